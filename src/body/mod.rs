@@ -1,0 +1,364 @@
+//! The avatars (Billard & Matarić 2000 §3.1): two identical 65-DOF humanoids, the imitatee and the imitator,
+//! "both avatars have the same dynamics", supported at the hips, with "two muscles (flexor and extensor)
+//! for each DOF" and gravity as the external force.
+//!
+//! Each segment is an entity in a parent/child hierarchy (`ChildOf`) carrying its joint's DOF state
+//! ([`JointState`]), its motor neurons' activation ([`MotorNeurons`], written by the spinal cord), its
+//! muscles' spring-damper drive ([`MuscleDrives`]) and its world pose ([`SegmentPose`]). The systems are
+//! thin adapters over the pure kernels in [`skeleton`], [`kinematics`] and [`muscles`]:
+//! muscles (once per tick) → dynamics ([`SUBSTEPS`] semi-implicit substeps of 1 ms) → kinematics.
+
+pub mod kinematics;
+pub mod muscles;
+pub mod skeleton;
+
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use nalgebra::{Matrix3, Vector3};
+
+use crate::params::Params;
+use crate::schedule::{SUBSTEPS, TICK_SECONDS, TickSystems};
+use kinematics::{Placement, Pose};
+use muscles::{BodyScratch, DofScale, Drive};
+use skeleton::Skeleton;
+
+/// The body description shared by both avatars, and the per-DOF muscle scales derived from it.
+#[derive(Resource, Clone, Debug)]
+pub struct BodyModel {
+    pub skeleton: Arc<Skeleton>,
+    pub scales: Arc<Vec<DofScale>>,
+}
+
+impl Default for BodyModel {
+    fn default() -> Self {
+        let skeleton = Skeleton::humanoid();
+        let scales = DofScale::for_skeleton(&skeleton);
+        Self {
+            skeleton: Arc::new(skeleton),
+            scales: Arc::new(scales),
+        }
+    }
+}
+
+/// Which avatar.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Role {
+    /// The demonstrator.
+    Imitatee,
+    /// The learner.
+    Imitator,
+}
+
+impl Role {
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Imitatee => "imitatee",
+            Role::Imitator => "imitator",
+        }
+    }
+}
+
+/// An avatar's root entity.
+#[derive(Component, Debug, Clone)]
+pub struct Avatar {
+    pub role: Role,
+    pub placement: Placement,
+    /// Segment entities in skeleton order.
+    pub segments: Vec<Entity>,
+}
+
+/// A segment of an avatar, at `index` in the skeleton.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct Segment {
+    pub avatar: Entity,
+    pub index: usize,
+}
+
+/// Angles (rad) and angular velocities (rad/s) of the segment's joint DOF, in rotation order (unused
+/// slots stay 0).
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq)]
+pub struct JointState {
+    pub angle: [f64; 3],
+    pub velocity: [f64; 3],
+}
+
+/// Activation ∈ [0, 1] of the flexor and extensor motor neurons of each of the joint's DOF.
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq)]
+pub struct MotorNeurons {
+    pub flexor: [f64; 3],
+    pub extensor: [f64; 3],
+}
+
+/// The spring-damper drive of each DOF's muscle pair this tick.
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq)]
+pub struct MuscleDrives(pub [Drive; 3]);
+
+/// World pose of the segment (its joint centre and frame), updated every tick.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct SegmentPose {
+    pub origin: Vector3<f64>,
+    pub rotation: Matrix3<f64>,
+}
+
+/// Spawns nothing by itself: provides the body model and the body systems. Avatars are spawned with
+/// [`spawn_avatar`].
+pub struct BodyPlugin;
+
+impl Plugin for BodyPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<BodyModel>()
+            .init_resource::<Params>()
+            .add_systems(FixedUpdate, update_muscle_drives.in_set(TickSystems::Muscles))
+            .add_systems(FixedUpdate, integrate_dynamics.in_set(TickSystems::Body))
+            .add_systems(FixedUpdate, update_kinematics.in_set(TickSystems::Kinematics));
+    }
+}
+
+/// Spawn an avatar at rest; returns its root entity.
+pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Entity {
+    let model = world.get_resource_or_init::<BodyModel>().clone();
+    let skeleton = &model.skeleton;
+    let rest = kinematics::forward(skeleton, &placement, &vec![0.0; skeleton.dof_count()]);
+    let root = world
+        .spawn((
+            Name::new(role.name()),
+            Transform::from_xyz(placement.origin.x as f32, placement.origin.y as f32, placement.origin.z as f32),
+        ))
+        .id();
+    let mut segments: Vec<Entity> = Vec::with_capacity(skeleton.segments.len());
+    for (index, seg) in skeleton.segments.iter().enumerate() {
+        let parent = seg.parent.map(|p| segments[p]).unwrap_or(root);
+        let e = world
+            .spawn((
+                Name::new(format!("{}.{}", role.name(), seg.name)),
+                Segment { avatar: root, index },
+                JointState::default(),
+                MotorNeurons::default(),
+                MuscleDrives::default(),
+                SegmentPose {
+                    origin: rest.origin[index],
+                    rotation: rest.rotation[index],
+                },
+                ChildOf(parent),
+            ))
+            .id();
+        segments.push(e);
+    }
+    world.entity_mut(root).insert(Avatar {
+        role,
+        placement,
+        segments,
+    });
+    root
+}
+
+/// Gather an avatar's joint angles (and velocities) in DOF order.
+pub fn gather_angles(skeleton: &Skeleton, avatar: &Avatar, joints: &Query<&JointState>, angles: &mut Vec<f64>) {
+    angles.clear();
+    angles.resize(skeleton.dof_count(), 0.0);
+    for (s, seg) in skeleton.segments.iter().enumerate() {
+        if let Ok(j) = joints.get(avatar.segments[s]) {
+            for (slot, &d) in seg.dofs.iter().enumerate() {
+                angles[d] = j.angle[slot];
+            }
+        }
+    }
+}
+
+/// Muscles: motor-neuron activation → spring-damper drive, once per tick.
+pub fn update_muscle_drives(
+    model: Res<BodyModel>,
+    params: Res<Params>,
+    mut segments: Query<(&Segment, &MotorNeurons, &mut MuscleDrives)>,
+) {
+    let p = params.muscles();
+    for (segment, mn, mut drives) in &mut segments {
+        let seg = &model.skeleton.segments[segment.index];
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            drives.0[slot] = muscles::drive(&model.scales[d], &p, mn.flexor[slot], mn.extensor[slot]);
+        }
+    }
+}
+
+#[derive(Default)]
+struct DynamicsScratch {
+    angles: Vec<f64>,
+    velocities: Vec<f64>,
+    drives: Vec<Drive>,
+    body: BodyScratch,
+}
+
+/// Dynamics: [`SUBSTEPS`] substeps of the joint integrator for every avatar.
+fn integrate_dynamics(
+    model: Res<BodyModel>,
+    params: Res<Params>,
+    avatars: Query<&Avatar>,
+    mut segments: Query<(&mut JointState, &MuscleDrives)>,
+    mut scratch: Local<DynamicsScratch>,
+) {
+    let sk = &model.skeleton;
+    let p = params.muscles();
+    let h = TICK_SECONDS / SUBSTEPS as f64;
+    let s = &mut *scratch;
+    for avatar in &avatars {
+        let n = sk.dof_count();
+        s.angles.resize(n, 0.0);
+        s.velocities.resize(n, 0.0);
+        s.drives.resize(n, Drive::default());
+        for (i, seg) in sk.segments.iter().enumerate() {
+            if let Ok((j, drives)) = segments.get(avatar.segments[i]) {
+                for (slot, &d) in seg.dofs.iter().enumerate() {
+                    s.angles[d] = j.angle[slot];
+                    s.velocities[d] = j.velocity[slot];
+                    s.drives[d] = drives.0[slot];
+                }
+            }
+        }
+        for _ in 0..SUBSTEPS {
+            muscles::step_body(sk, &model.scales, &p, &avatar.placement, &s.drives, &mut s.angles, &mut s.velocities, h, &mut s.body);
+        }
+        for (i, seg) in sk.segments.iter().enumerate() {
+            if let Ok((mut j, _)) = segments.get_mut(avatar.segments[i]) {
+                for (slot, &d) in seg.dofs.iter().enumerate() {
+                    j.angle[slot] = s.angles[d];
+                    j.velocity[slot] = s.velocities[d];
+                }
+            }
+        }
+    }
+}
+
+/// Kinematics: world pose of every segment from the joint angles.
+pub fn update_kinematics(
+    model: Res<BodyModel>,
+    avatars: Query<&Avatar>,
+    joints: Query<&JointState>,
+    mut poses: Query<&mut SegmentPose>,
+    mut scratch: Local<(Vec<f64>, Option<Pose>)>,
+) {
+    let sk = &model.skeleton;
+    let (angles, pose) = &mut *scratch;
+    for avatar in &avatars {
+        gather_angles(sk, avatar, &joints, angles);
+        let pose = pose.get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
+        kinematics::forward_into(sk, &avatar.placement, angles, pose);
+        for (i, &e) in avatar.segments.iter().enumerate() {
+            if let Ok(mut p) = poses.get_mut(e) {
+                let new = SegmentPose {
+                    origin: pose.origin[i],
+                    rotation: pose.rotation[i],
+                };
+                if *p != new {
+                    *p = new;
+                }
+            }
+        }
+    }
+}
+
+/// The world positions an observer sees on an avatar (joint centres, then markers), from its segment
+/// poses.
+pub fn observed_points(skeleton: &Skeleton, avatar: &Avatar, poses: &Query<&SegmentPose>, out: &mut Vec<Vector3<f64>>) {
+    out.clear();
+    for &e in &avatar.segments {
+        out.push(poses.get(e).map(|p| p.origin).unwrap_or_default());
+    }
+    for m in &skeleton.markers {
+        let p = poses.get(avatar.segments[m.segment]).ok();
+        out.push(p.map(|p| p.origin + p.rotation * m.local).unwrap_or_default());
+    }
+}
+
+/// Rows for `mimesis skeleton`.
+pub fn skeleton_table(skeleton: &Skeleton) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "{:<18} {:<16} {:>3}  {:<44} {:>8} {:>8}\n",
+        "joint", "parent", "dof", "axes: motion [min, max] deg", "length_m", "mass_kg"
+    ));
+    for seg in skeleton.segments.iter().skip(1) {
+        let parent = seg.parent.map(|p| skeleton.segments[p].name.as_str()).unwrap_or("-");
+        let axes: Vec<String> = seg
+            .dofs
+            .iter()
+            .map(|&d| {
+                let dof = &skeleton.dofs[d];
+                let motion = dof.name.split('.').nth(1).unwrap_or("");
+                format!("{motion} [{:.0}, {:.0}]", dof.min.to_degrees(), dof.max.to_degrees())
+            })
+            .collect();
+        out.push_str(&format!(
+            "{:<18} {:<16} {:>3}  {:<44} {:>8.3} {:>8.3}\n",
+            seg.name,
+            parent,
+            seg.dofs.len(),
+            axes.join(", "),
+            seg.length,
+            seg.mass
+        ));
+    }
+    let segments = skeleton.segments.len();
+    out.push_str(&format!(
+        "totals: {} DOF, {} muscles, {} segments ({} joints + the supported pelvis), {:.1} kg, {} markers\n",
+        skeleton.dof_count(),
+        2 * skeleton.dof_count(),
+        segments,
+        segments - 1,
+        skeleton.segments.iter().map(|s| s.mass).sum::<f64>(),
+        skeleton.markers.len()
+    ));
+    out
+}
+
+/// JSON for `mimesis skeleton --json`.
+pub fn skeleton_json(skeleton: &Skeleton) -> serde_json::Value {
+    let joints: Vec<serde_json::Value> = skeleton
+        .segments
+        .iter()
+        .skip(1)
+        .map(|seg| {
+            let axes: Vec<serde_json::Value> = seg
+                .dofs
+                .iter()
+                .map(|&d| {
+                    let dof = &skeleton.dofs[d];
+                    serde_json::json!({
+                        "name": dof.name,
+                        "axis": [dof.axis.x, dof.axis.y, dof.axis.z],
+                    })
+                })
+                .collect();
+            let limits: Vec<[f64; 2]> = seg
+                .dofs
+                .iter()
+                .map(|&d| [skeleton.dofs[d].min.to_degrees(), skeleton.dofs[d].max.to_degrees()])
+                .collect();
+            serde_json::json!({
+                "name": seg.name,
+                "parent": seg.parent.map(|p| skeleton.segments[p].name.clone()),
+                "dof": seg.dofs.len(),
+                "axes": axes,
+                "limits_deg": limits,
+                "length_m": seg.length,
+                "mass_kg": seg.mass,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "skeleton": skeleton::SKELETON_ID,
+        "joints": joints,
+        "markers": skeleton.markers.iter().map(|m| serde_json::json!({
+            "name": m.name, "segment": skeleton.segments[m.segment].name,
+            "local_m": [m.local.x, m.local.y, m.local.z],
+        })).collect::<Vec<_>>(),
+        "totals": {
+            "dof": skeleton.dof_count(),
+            "muscles": 2 * skeleton.dof_count(),
+            "segments": skeleton.segments.len(),
+            "joints": skeleton.segments.len() - 1,
+            "markers": skeleton.markers.len(),
+            "mass_kg": skeleton.segments.iter().map(|s| s.mass).sum::<f64>(),
+        },
+    })
+}

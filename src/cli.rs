@@ -1,0 +1,102 @@
+//! The `mimesis` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::drama::kernel::DramaParams;
+
+/// Mimesis: learning motor skills by imitation (Billard & Matarić 2000).
+#[derive(Parser, Debug)]
+#[command(name = "mimesis", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the DRAMA network alone on a time series (CSV in, CSV out).
+    Drama(DramaArgs),
+    /// Print the avatar's joints (name, parent, DOF, axes, limits, length, mass).
+    Skeleton {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Args, Debug)]
+pub struct DramaArgs {
+    /// Input series: a header, then rows `gate,x0,x1,…` (gate 1 or 0).
+    #[arg(long, value_name = "IN.csv")]
+    pub input: PathBuf,
+    /// Output activities: `t,y0,y1,…`, one row per step.
+    #[arg(long, value_name = "TRACE.csv")]
+    pub trace: PathBuf,
+    /// Output learned connections: `from,to,tau,weight`.
+    #[arg(long, value_name = "CONN.csv")]
+    pub connections: PathBuf,
+    /// Self-decay τ_ii of every unit.
+    #[arg(long, default_value_t = 0.95)]
+    pub decay: f64,
+    /// ε: relative width of the temporal window.
+    #[arg(long, default_value_t = 0.1)]
+    pub epsilon: f64,
+    /// θ: divisor of the weight threshold.
+    #[arg(long, default_value_t = 2.0)]
+    pub theta: f64,
+    /// a: confidence increment.
+    #[arg(long, default_value_t = 1.0)]
+    pub increment: f64,
+    /// Activities below this become 0.
+    #[arg(long, default_value_t = 0.01)]
+    pub floor: f64,
+}
+
+/// Parse the command line and run it.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Drama(a)) => {
+            let params = DramaParams {
+                epsilon: a.epsilon,
+                theta: a.theta,
+                increment: a.increment,
+                floor: a.floor,
+                decay: a.decay,
+            };
+            report(crate::drama::cli::drama_command(&a.input, &a.trace, &a.connections, params))
+        }
+        Some(Command::Skeleton { json }) => {
+            let skeleton = crate::body::skeleton::Skeleton::humanoid();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&crate::body::skeleton_json(&skeleton)).expect("json"));
+            } else {
+                print!("{}", crate::body::skeleton_table(&skeleton));
+            }
+            ExitCode::SUCCESS
+        }
+        None => {
+            use clap::CommandFactory;
+            let _ = Cli::command().print_help();
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn report(result: Result<String, String>) -> ExitCode {
+    match result {
+        Ok(summary) => {
+            if !summary.is_empty() {
+                println!("{summary}");
+            }
+            ExitCode::SUCCESS
+        }
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,124 @@
+//! DRAMA (Dynamical Recurrent Associative Memory Architecture, Billard & Matarić 2000 §2, eqs. 1–4) in the
+//! ECS: each network is a [`Layer`] entity carrying a [`DramaNetwork`] (its parameters, its sparse learned
+//! connections and this tick's learning gate); each unit is a neuron entity of that layer with its
+//! [`Activity`] and [`Input`] (and optionally a [`DecayOverride`]). [`step_networks`] steps every network
+//! once per tick with the pure [`kernel`], reading and writing the unit entities — the only copy of the
+//! activities.
+
+pub mod cli;
+pub mod kernel;
+
+use bevy::prelude::*;
+
+use crate::neural::{Activity, Input, Layer, LayerNeurons, NeuronName, NeuronOf};
+use crate::schedule::TickSystems;
+pub use kernel::{Connections, DramaParams, Link};
+
+/// A DRAMA network on a layer entity.
+#[derive(Component, Debug, Clone)]
+pub struct DramaNetwork {
+    pub params: DramaParams,
+    pub connections: Connections,
+    /// Learning happens this tick (set by the module that owns the network before the step).
+    pub learning_gate: bool,
+}
+
+impl DramaNetwork {
+    pub fn new(params: DramaParams) -> Self {
+        Self {
+            params,
+            connections: Connections::new(0),
+            learning_gate: false,
+        }
+    }
+}
+
+/// A unit's own self-decay τ_ii, overriding its network's.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct DecayOverride(pub f64);
+
+/// Steps every DRAMA network: synchronous retrieval (eqs. 1–2), then learning (eqs. 3–4) if its gate is
+/// open.
+pub struct DramaPlugin;
+
+impl Plugin for DramaPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, step_networks.in_set(TickSystems::Drama));
+    }
+}
+
+/// Spawn a DRAMA network with `units` units named by `name(i)`.
+pub fn spawn_network(
+    commands: &mut Commands,
+    name: &str,
+    params: DramaParams,
+    units: usize,
+    unit_name: impl Fn(usize) -> String,
+) -> Entity {
+    let mut network = DramaNetwork::new(params);
+    network.connections = Connections::new(units);
+    let layer = commands.spawn((Layer { name: name.to_string() }, network)).id();
+    for index in 0..units {
+        commands.spawn((NeuronOf { layer, index }, Activity(0.0), Input(0.0), NeuronName(unit_name(index))));
+    }
+    layer
+}
+
+/// Add one unit to a network already in the world; returns the unit entity.
+pub fn add_unit(commands: &mut Commands, network_entity: Entity, network: &mut DramaNetwork, name: String) -> Entity {
+    let index = network.connections.add_unit();
+    commands
+        .spawn((NeuronOf { layer: network_entity, index }, Activity(0.0), Input(0.0), NeuronName(name)))
+        .id()
+}
+
+#[derive(Default)]
+pub struct Scratch {
+    previous: Vec<f64>,
+    input: Vec<f64>,
+    decay: Vec<f64>,
+    next: Vec<f64>,
+}
+
+/// One DRAMA step of every network.
+pub fn step_networks(
+    mut networks: Query<(&mut DramaNetwork, &LayerNeurons)>,
+    mut units: Query<(&NeuronOf, &mut Activity, &Input, Option<&DecayOverride>)>,
+    mut scratch: Local<Scratch>,
+) {
+    let s = &mut *scratch;
+    for (mut network, members) in &mut networks {
+        let n = network.connections.units();
+        s.previous.clear();
+        s.previous.resize(n, 0.0);
+        s.input.clear();
+        s.input.resize(n, 0.0);
+        s.decay.clear();
+        s.decay.resize(n, network.params.decay);
+        s.next.clear();
+        s.next.resize(n, 0.0);
+        for &e in members.entities() {
+            if let Ok((of, y, x, decay)) = units.get(e) {
+                if of.index < n {
+                    s.previous[of.index] = y.0;
+                    s.input[of.index] = x.0;
+                    if let Some(d) = decay {
+                        s.decay[of.index] = d.0;
+                    }
+                }
+            }
+        }
+        let params = network.params;
+        kernel::retrieve(&network.connections, &s.previous, &s.input, |i| s.decay[i], &params, &mut s.next);
+        if network.learning_gate {
+            kernel::learn(&mut network.connections, &s.input, &s.next, params.increment);
+        }
+        for &e in members.entities() {
+            if let Ok((of, mut y, _, _)) = units.get_mut(e) {
+                if of.index < n {
+                    y.0 = s.next[of.index];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! Files that are never left half-written: write a temporary file in the target's folder, fsync it,
+//! then rename it over the target (and fsync the folder). A failure at any point leaves the previous
+//! file untouched and removes the temporary.
+
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// A file being written; becomes visible at `target` only on [`AtomicFile::commit`].
+pub struct AtomicFile {
+    target: PathBuf,
+    temporary: PathBuf,
+    writer: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    /// Start writing `target` (its folder must exist).
+    pub fn create(target: impl AsRef<Path>) -> io::Result<Self> {
+        let target = target.as_ref().to_path_buf();
+        let folder = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let name = target
+            .file_name()
+            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))?
+            .to_string_lossy()
+            .into_owned();
+        let temporary = folder.join(format!(".{name}.{}.partial", std::process::id()));
+        let file = File::create(&temporary)?;
+        Ok(Self {
+            target,
+            temporary,
+            writer: Some(BufWriter::new(file)),
+        })
+    }
+
+    /// The buffered writer of the temporary file.
+    pub fn writer(&mut self) -> &mut BufWriter<File> {
+        self.writer.as_mut().expect("writer present until commit")
+    }
+
+    /// Flush, fsync, rename over the target, fsync the folder.
+    pub fn commit(mut self) -> io::Result<()> {
+        let writer = self.writer.take().expect("commit once");
+        let file = writer.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        fs::rename(&self.temporary, &self.target)?;
+        if let Some(folder) = self.target.parent() {
+            let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
+            // Best effort: not every platform can open a directory for syncing.
+            if let Ok(dir) = File::open(folder) {
+                let _ = dir.sync_all();
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            self.writer = None;
+            let _ = fs::remove_file(&self.temporary);
+        }
+    }
+}
+
+/// Write `bytes` to `target` atomically.
+pub fn write_atomic(target: impl AsRef<Path>, bytes: &[u8]) -> io::Result<()> {
+    let mut file = AtomicFile::create(target)?;
+    file.writer().write_all(bytes)?;
+    file.commit()
+}
+
+/// Format an f64 so that parsing it back gives the same bits (shortest round-trip representation).
+pub fn fmt_f64(v: f64) -> String {
+    format!("{v:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh, empty folder for one test.
+    pub(crate) fn scratch_dir(tag: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("mimesis-unit-{tag}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn failed_write_keeps_previous_file() {
+        let dir = scratch_dir("atomic");
+        let path = dir.join("a.txt");
+        write_atomic(&path, b"old").unwrap();
+        {
+            let mut f = AtomicFile::create(&path).unwrap();
+            f.writer().write_all(b"new but abandoned").unwrap();
+            // dropped without commit, as on an error path
+        }
+        assert_eq!(fs::read(&path).unwrap(), b"old");
+        let leftovers: Vec<_> = fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(leftovers.len(), 1, "temporary removed");
+        write_atomic(&path, b"new").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"new");
+    }
+
+    #[test]
+    fn floats_round_trip() {
+        for v in [0.1, 1.0 / 3.0, 1e-300, 0.9f64.powi(77), 1.0, 0.0, 123456789.123456789] {
+            assert_eq!(fmt_f64(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
+        }
+    }
+}

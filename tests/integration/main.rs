@@ -1,0 +1,5 @@
+//! Mimesis integration tests: one test binary (every test binary links Bevy), one module per concern.
+
+mod common;
+mod drama_cli;
+mod drama_ecs;
