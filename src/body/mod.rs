@@ -101,18 +101,44 @@ pub struct SegmentPose {
     pub rotation: Matrix3<f64>,
 }
 
-/// Spawns nothing by itself: provides the body model and the body systems. Avatars are spawned with
-/// [`spawn_avatar`].
+/// Distance of each avatar's pelvis from the world origin along x (the imitatee at −x, the imitator at +x).
+pub const AVATAR_SPACING: f64 = 0.6;
+
+/// The two avatars' root entities.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct Avatars {
+    pub imitatee: Entity,
+    pub imitator: Entity,
+}
+
+impl Avatars {
+    pub fn get(&self, role: Role) -> Entity {
+        match role {
+            Role::Imitatee => self.imitatee,
+            Role::Imitator => self.imitator,
+        }
+    }
+}
+
+/// Spawns the imitatee and the imitator side by side at startup, and runs their muscles, dynamics and
+/// kinematics every tick.
 pub struct BodyPlugin;
 
 impl Plugin for BodyPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<BodyModel>()
             .init_resource::<Params>()
+            .add_systems(PreStartup, spawn_avatars)
             .add_systems(FixedUpdate, update_muscle_drives.in_set(TickSystems::Muscles))
             .add_systems(FixedUpdate, integrate_dynamics.in_set(TickSystems::Body))
             .add_systems(FixedUpdate, update_kinematics.in_set(TickSystems::Kinematics));
     }
+}
+
+fn spawn_avatars(world: &mut World) {
+    let imitatee = spawn_avatar(world, Role::Imitatee, Placement::at_x(-AVATAR_SPACING));
+    let imitator = spawn_avatar(world, Role::Imitator, Placement::at_x(AVATAR_SPACING));
+    world.insert_resource(Avatars { imitatee, imitator });
 }
 
 /// Spawn an avatar at rest; returns its root entity.

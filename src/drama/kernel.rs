@@ -91,56 +91,67 @@ pub struct Link {
 }
 
 /// The sparse connections of one network: for each target unit, its learned incoming links sorted by
-/// source.
+/// source, stored contiguously (compressed rows) so that a retrieval step streams through memory.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Connections {
-    incoming: Vec<Vec<Link>>,
+    /// `links[offsets[i]..offsets[i + 1]]` are the links into unit i.
+    offsets: Vec<usize>,
+    links: Vec<Link>,
 }
 
 impl Connections {
     /// No learned connection among `units` units.
     pub fn new(units: usize) -> Self {
         Self {
-            incoming: vec![Vec::new(); units],
+            offsets: vec![0; units + 1],
+            links: Vec::new(),
         }
     }
 
     /// Number of units.
     pub fn units(&self) -> usize {
-        self.incoming.len()
+        self.offsets.len().saturating_sub(1)
     }
 
     /// Add a unit (with no connection); returns its index.
     pub fn add_unit(&mut self) -> usize {
-        self.incoming.push(Vec::new());
-        self.incoming.len() - 1
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        self.offsets.push(self.links.len());
+        self.units() - 1
     }
 
     /// The learned links into `to`, sorted by source.
     pub fn incoming(&self, to: usize) -> &[Link] {
-        &self.incoming[to]
+        &self.links[self.offsets[to]..self.offsets[to + 1]]
+    }
+
+    fn find(&self, from: usize, to: usize) -> Result<usize, usize> {
+        let start = self.offsets[to];
+        match self.incoming(to).binary_search_by_key(&from, |l| l.from) {
+            Ok(k) => Ok(start + k),
+            Err(k) => Err(start + k),
+        }
     }
 
     /// The learned link `from → to`, if any.
     pub fn get(&self, from: usize, to: usize) -> Option<Link> {
-        let list = self.incoming.get(to)?;
-        list.binary_search_by_key(&from, |l| l.from)
-            .ok()
-            .map(|k| list[k])
+        if to >= self.units() {
+            return None;
+        }
+        self.find(from, to).ok().map(|k| self.links[k])
     }
 
     /// Total number of learned connections.
     pub fn count(&self) -> usize {
-        self.incoming.iter().map(Vec::len).sum()
+        self.links.len()
     }
 
     /// Every learned connection as `(from, to, link)`, sorted by `from` then `to`.
     pub fn sorted(&self) -> Vec<(usize, usize, Link)> {
-        let mut all: Vec<(usize, usize, Link)> = self
-            .incoming
-            .iter()
-            .enumerate()
-            .flat_map(|(to, list)| list.iter().map(move |l| (l.from, to, *l)))
+        let mut all: Vec<(usize, usize, Link)> = (0..self.units())
+            .flat_map(|to| self.incoming(to).iter().map(move |l| (l.from, to, *l)))
             .collect();
         all.sort_by_key(|&(from, to, _)| (from, to));
         all
@@ -150,41 +161,67 @@ impl Connections {
     /// connections; a link with `weight <= 0` is removed.
     pub fn set(&mut self, from: usize, to: usize, tau: f64, weight: f64) {
         assert!(from != to, "DRAMA has no explicit self-connection (τ_ii is the decay)");
-        let list = &mut self.incoming[to];
-        match list.binary_search_by_key(&from, |l| l.from) {
-            Ok(k) if weight > 0.0 => list[k] = Link { from, tau, weight },
+        match self.find(from, to) {
+            Ok(k) if weight > 0.0 => self.links[k] = Link { from, tau, weight },
             Ok(k) => {
-                list.remove(k);
+                self.links.remove(k);
+                self.offsets[to + 1..].iter_mut().for_each(|o| *o -= 1);
             }
-            Err(k) if weight > 0.0 => list.insert(k, Link { from, tau, weight }),
+            Err(k) if weight > 0.0 => {
+                self.links.insert(k, Link { from, tau, weight });
+                self.offsets[to + 1..].iter_mut().for_each(|o| *o += 1);
+            }
             Err(_) => {}
         }
     }
 
     /// Forget every learned link.
     pub fn clear(&mut self) {
-        self.incoming.iter_mut().for_each(Vec::clear);
+        self.links.clear();
+        self.offsets.iter_mut().for_each(|o| *o = 0);
     }
 
-    /// Apply the training rule (eqs. 3–4) to the pair j→i with the current activities.
-    fn reinforce(&mut self, from: usize, to: usize, ratio: f64, increment: f64) {
-        let list = &mut self.incoming[to];
-        match list.binary_search_by_key(&from, |l| l.from) {
-            Ok(k) => {
-                let link = &mut list[k];
-                let n = link.weight / increment;
-                link.tau = (link.tau * n + ratio) / (n + 1.0);
-                link.weight += increment;
+    /// Apply the training rule (eqs. 3–4) to a batch of pairs `(from, to, y_from/y_to)`: existing links
+    /// are updated in place, new ones merged in one pass.
+    pub fn reinforce(&mut self, pairs: &[(usize, usize, f64)], increment: f64) {
+        let mut fresh: Vec<(usize, usize, f64)> = Vec::new();
+        for &(from, to, ratio) in pairs {
+            match self.find(from, to) {
+                Ok(k) => {
+                    let link = &mut self.links[k];
+                    let n = link.weight / increment;
+                    link.tau = (link.tau * n + ratio) / (n + 1.0);
+                    link.weight += increment;
+                }
+                Err(_) => fresh.push((from, to, ratio)),
             }
-            Err(k) => list.insert(
-                k,
-                Link {
-                    from,
-                    tau: ratio,
-                    weight: increment,
-                },
-            ),
         }
+        if fresh.is_empty() {
+            return;
+        }
+        fresh.sort_by_key(|&(from, to, _)| (to, from));
+        let units = self.units();
+        let mut links = Vec::with_capacity(self.links.len() + fresh.len());
+        let mut offsets = Vec::with_capacity(units + 1);
+        let mut f = 0;
+        for to in 0..units {
+            offsets.push(links.len());
+            let old = &self.links[self.offsets[to]..self.offsets[to + 1]];
+            let mut o = 0;
+            while o < old.len() || (f < fresh.len() && fresh[f].1 == to) {
+                let take_fresh = f < fresh.len() && fresh[f].1 == to && (o >= old.len() || fresh[f].0 < old[o].from);
+                if take_fresh {
+                    links.push(Link { from: fresh[f].0, tau: fresh[f].2, weight: increment });
+                    f += 1;
+                } else {
+                    links.push(old[o]);
+                    o += 1;
+                }
+            }
+        }
+        offsets.push(links.len());
+        self.links = links;
+        self.offsets = offsets;
     }
 }
 
@@ -197,25 +234,33 @@ pub fn temporal_match(link: &Link, y_from: f64, epsilon: f64) -> bool {
 /// `Σ_j A_ji·B_ji` for one target: the number of links that satisfy the temporal condition and whose
 /// confidence is at least `max w / θ` among those.
 pub fn retrieval_sum(links: &[Link], previous: &[f64], epsilon: f64, theta: f64) -> f64 {
-    let mut max_weight = 0.0f64;
-    let mut any = false;
+    // First pass: the confidences of the links that satisfy the temporal condition (kept on the stack
+    // so the sources' activities are read once) and their maximum; then count those ≥ max/θ.
+    const STACK: usize = 32;
+    let mut matched = [0.0f64; STACK];
+    let mut count = 0usize;
+    let mut max_weight = f64::NEG_INFINITY;
     for link in links {
         if temporal_match(link, previous[link.from], epsilon) {
-            any = true;
+            if count < STACK {
+                matched[count] = link.weight;
+            }
+            count += 1;
             max_weight = max_weight.max(link.weight);
         }
     }
-    if !any {
+    if count == 0 {
         return 0.0;
     }
     let delta = max_weight / theta;
-    let mut sum = 0.0;
-    for link in links {
-        if temporal_match(link, previous[link.from], epsilon) && link.weight >= delta {
-            sum += 1.0;
-        }
+    if count <= STACK {
+        matched[..count].iter().filter(|&&w| w >= delta).count() as f64
+    } else {
+        links
+            .iter()
+            .filter(|l| l.weight >= delta && temporal_match(l, previous[l.from], epsilon))
+            .count() as f64
     }
-    sum
 }
 
 /// Eq. 1 with the floor for one unit.
@@ -238,7 +283,7 @@ pub fn retrieve(
     let n = conn.units();
     debug_assert!(previous.len() == n && input.len() == n && next.len() == n);
     for i in 0..n {
-        let retrieved = retrieval_sum(&conn.incoming[i], previous, params.epsilon, params.theta);
+        let retrieved = retrieval_sum(conn.incoming(i), previous, params.epsilon, params.theta);
         next[i] = activation(input[i], decay(i), previous[i], retrieved, params.floor);
     }
 }
@@ -247,16 +292,18 @@ pub fn retrieve(
 /// `x_i(t) > 0`, `y_j(t) > 0`, `y_i(t) > 0` (j ≠ i) is reinforced.
 pub fn learn(conn: &mut Connections, input: &[f64], activity: &[f64], increment: f64) {
     let active: Vec<usize> = (0..activity.len()).filter(|&j| activity[j] > 0.0).collect();
+    let mut pairs = Vec::new();
     for &i in &active {
         if input[i] <= 0.0 {
             continue;
         }
         for &j in &active {
             if j != i {
-                conn.reinforce(j, i, activity[j] / activity[i], increment);
+                pairs.push((j, i, activity[j] / activity[i]));
             }
         }
     }
+    conn.reinforce(&pairs, increment);
 }
 
 /// A self-contained DRAMA network (connections, per-unit decay and activities), used by the

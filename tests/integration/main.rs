@@ -1,5 +1,6 @@
 //! Mimesis integration tests: one test binary (every test binary links Bevy), one module per concern.
 
 mod common;
+mod body;
 mod drama_cli;
 mod drama_ecs;

@@ -1,0 +1,197 @@
+//! The avatars' bodies in a headless app: gravity, muscle equilibria, stiffness, limits, determinism.
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use mimesis::body::muscles::activations_for;
+use mimesis::body::{Avatar, Avatars, BodyModel, BodyPlugin, JointState, MotorNeurons, Role};
+use mimesis::params::Params;
+use mimesis::schedule::{TICK, TickSchedulePlugin};
+
+pub fn body_app() -> App {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins((TickSchedulePlugin, BodyPlugin))
+        .insert_resource(TimeUpdateStrategy::ManualDuration(TICK));
+    app.update();
+    app
+}
+
+fn segment_of(app: &App, role: Role, dof: &str) -> (Entity, usize) {
+    let model = app.world().resource::<BodyModel>();
+    let d = model.skeleton.dof_index(dof).unwrap();
+    let dof = &model.skeleton.dofs[d];
+    let avatar = app.world().resource::<Avatars>().get(role);
+    let seg = app.world().get::<Avatar>(avatar).unwrap().segments[dof.segment];
+    (seg, dof.slot)
+}
+
+fn angle(app: &App, role: Role, dof: &str) -> f64 {
+    let (e, slot) = segment_of(app, role, dof);
+    app.world().get::<JointState>(e).unwrap().angle[slot]
+}
+
+fn set_angle(app: &mut App, role: Role, dof: &str, value: f64) {
+    let (e, slot) = segment_of(app, role, dof);
+    app.world_mut().get_mut::<JointState>(e).unwrap().angle[slot] = value;
+}
+
+fn command(app: &mut App, role: Role, dof: &str, flexor: f64, extensor: f64) {
+    let (e, slot) = segment_of(app, role, dof);
+    let mut mn = app.world_mut().get_mut::<MotorNeurons>(e).unwrap();
+    mn.flexor[slot] = flexor;
+    mn.extensor[slot] = extensor;
+}
+
+/// (F, E) with total `tone` whose equilibrium is `target_deg`.
+fn command_for(app: &App, dof: &str, target_deg: f64, tone: f64) -> (f64, f64) {
+    let model = app.world().resource::<BodyModel>();
+    let d = model.skeleton.dof_index(dof).unwrap();
+    let p = app.world().resource::<Params>().muscles();
+    activations_for(&model.scales[d], &p, target_deg.to_radians(), tone)
+}
+
+/// Command every DOF of an avatar to hold the rest posture (balanced tone 0.6).
+fn hold_rest(app: &mut App, role: Role) {
+    let model = app.world().resource::<BodyModel>().clone();
+    for dof in &model.skeleton.dofs {
+        command(app, role, &dof.name, 0.3, 0.3);
+    }
+}
+
+fn run(app: &mut App, seconds: f64) {
+    for _ in 0..(seconds / 0.01).round() as usize {
+        app.update();
+    }
+}
+
+const SHOULDER: &str = "left_shoulder.flexion";
+
+#[test]
+fn two_avatars_of_65_dof_side_by_side() {
+    let mut app = body_app();
+    let avatars = *app.world().resource::<Avatars>();
+    let mut q = app.world_mut().query::<&Avatar>();
+    let list: Vec<&Avatar> = q.iter(app.world()).collect();
+    assert_eq!(list.len(), 2);
+    for a in list {
+        assert_eq!(a.segments.len(), 44);
+    }
+    let x = |e: Entity| app.world().get::<Avatar>(e).unwrap().placement.origin.x;
+    assert!(x(avatars.imitatee) < 0.0 && x(avatars.imitator) > 0.0);
+    // the hierarchy: a finger's parent chain reaches the avatar root
+    let (finger, _) = segment_of(&app, Role::Imitator, "left_index_3.flexion");
+    let mut e = finger;
+    let mut depth = 0;
+    while let Some(parent) = app.world().get::<ChildOf>(e) {
+        e = parent.parent();
+        depth += 1;
+    }
+    assert_eq!(e, avatars.imitator);
+    assert_eq!(depth, 8, "index_3 → index_2 → index_1 → wrist → elbow → shoulder → waist → pelvis → root");
+}
+
+#[test]
+fn a_raised_arm_with_no_command_falls_and_settles() {
+    let mut app = body_app();
+    // the rest of the body holds its posture; the left shoulder gets no command at all
+    hold_rest(&mut app, Role::Imitatee);
+    for dof in ["left_shoulder.flexion", "left_shoulder.rotation", "left_shoulder.abduction"] {
+        command(&mut app, Role::Imitatee, dof, 0.0, 0.0);
+    }
+    set_angle(&mut app, Role::Imitatee, SHOULDER, 90f64.to_radians());
+    run(&mut app, 0.3);
+    let early = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
+    assert!(early < 60.0, "falling: {early}°");
+    run(&mut app, 6.0);
+    let a = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
+    run(&mut app, 0.5);
+    let b = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
+    assert!(a.abs() < 3.0, "hangs near vertical: {a}°");
+    assert!((a - b).abs() < 0.2, "settled: {a}° → {b}°");
+}
+
+#[test]
+fn a_held_command_reaches_a_monotone_repeatable_equilibrium_within_a_second() {
+    let mut finals = Vec::new();
+    for target in [-30.0, 0.0, 45.0, 90.0, 135.0] {
+        let mut app = body_app();
+        hold_rest(&mut app, Role::Imitatee);
+        let (f, e) = command_for(&app, SHOULDER, target, 0.6);
+        command(&mut app, Role::Imitatee, SHOULDER, f, e);
+        run(&mut app, 1.0);
+        let at_one_second = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
+        run(&mut app, 1.0);
+        let settled = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
+        assert!((at_one_second - settled).abs() < 1.0, "target {target}: {at_one_second} at 1 s vs {settled}");
+        // gravity sags the arm a little below its equilibrium, never more than a few degrees
+        assert!((settled - target).abs() < 3.0, "target {target}° reached {settled}°");
+        finals.push(settled);
+        // repeatable: same command, same posture, bit for bit
+        let mut again = body_app();
+        hold_rest(&mut again, Role::Imitatee);
+        command(&mut again, Role::Imitatee, SHOULDER, f, e);
+        run(&mut again, 2.0);
+        assert_eq!(angle(&again, Role::Imitatee, SHOULDER).to_bits(), angle(&app, Role::Imitatee, SHOULDER).to_bits());
+    }
+    assert!(finals.windows(2).all(|w| w[0] < w[1]), "monotone in the balance: {finals:?}");
+}
+
+#[test]
+fn co_contraction_stiffens_without_moving_the_equilibrium() {
+    let sag = |tone: f64, gravity: f64| {
+        let mut app = body_app();
+        hold_rest(&mut app, Role::Imitatee);
+        app.world_mut().resource_mut::<Params>().gravity = gravity;
+        let (f, e) = command_for(&app, SHOULDER, 90.0, tone);
+        command(&mut app, Role::Imitatee, SHOULDER, f, e);
+        run(&mut app, 2.0);
+        90.0 - angle(&app, Role::Imitatee, SHOULDER).to_degrees()
+    };
+    // without gravity the equilibrium does not depend on the co-contraction
+    assert!(sag(0.3, 0.0).abs() < 1e-6 && sag(1.0, 0.0).abs() < 1e-6);
+    // with gravity the stiffer joint sags less
+    let soft = sag(0.3, 9.81);
+    let stiff = sag(0.9, 9.81);
+    assert!(soft > 0.0 && stiff > 0.0);
+    assert!(stiff < soft / 2.5, "sag {soft}° at tone 0.3, {stiff}° at 0.9");
+}
+
+#[test]
+fn joint_limits_hold() {
+    let mut app = body_app();
+    hold_rest(&mut app, Role::Imitator);
+    // the equilibria of these commands lie beyond the stops: the elbow at 0° (full extension), the hip at
+    // −30° (its extension limit)
+    let elbow = "right_elbow.flexion";
+    let hip = "left_hip.flexion";
+    command(&mut app, Role::Imitator, elbow, 0.0, 1.0);
+    command(&mut app, Role::Imitator, hip, 0.0, 1.0);
+    let model = app.world().resource::<BodyModel>().clone();
+    let hip_min = model.skeleton.dofs[model.skeleton.dof_index(hip).unwrap()].min;
+    for _ in 0..200 {
+        app.update();
+        assert!(angle(&app, Role::Imitator, elbow) >= 0.0);
+        assert!(angle(&app, Role::Imitator, hip) >= hip_min);
+    }
+    assert_eq!(angle(&app, Role::Imitator, elbow), 0.0);
+    assert_eq!(angle(&app, Role::Imitator, hip), hip_min);
+}
+
+#[test]
+fn the_same_commands_give_a_bit_identical_trajectory() {
+    let trajectory = || {
+        let mut app = body_app();
+        let mut out = Vec::new();
+        for k in 0..150 {
+            let (f, e) = if k < 50 { (0.5, 0.1) } else { (0.2, 0.4) };
+            for dof in [SHOULDER, "left_wrist.pronation", "left_index_2.flexion", "waist.rotation"] {
+                command(&mut app, Role::Imitator, dof, f, e);
+            }
+            app.update();
+            out.push(angle(&app, Role::Imitator, SHOULDER).to_bits());
+            out.push(angle(&app, Role::Imitator, "left_index_2.flexion").to_bits());
+        }
+        out
+    };
+    assert_eq!(trajectory(), trajectory());
+}
