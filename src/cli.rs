@@ -19,6 +19,24 @@ pub struct Cli {
 pub enum Command {
     /// Run the DRAMA network alone on a time series (CSV in, CSV out).
     Drama(DramaArgs),
+    /// Run a scene headless: observe, reproduce, measure; write metrics, traces and figures.
+    Run {
+        /// Scene file (or a name in scenes/).
+        scene: String,
+        /// Output folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a parameter: name=value (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Print simulated and wall seconds and their ratio.
+        #[arg(long)]
+        timing: bool,
+    },
+    /// Check a scene without running it.
+    Check {
+        scene: String,
+    },
     /// Print the avatar's joints (name, parent, DOF, axes, limits, length, mass).
     Skeleton {
         /// Print JSON instead of a table.
@@ -68,6 +86,20 @@ pub fn main() -> ExitCode {
                 decay: a.decay,
             };
             report(crate::drama::cli::drama_command(&a.input, &a.trace, &a.connections, params))
+        }
+        Some(Command::Run { scene, out, set, timing }) => {
+            let path = crate::scene::resolve(&scene);
+            let options = crate::experiment::run::RunOptions {
+                out,
+                set,
+                timing,
+                progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            };
+            report(crate::experiment::run::run_command(&path, &options))
+        }
+        Some(Command::Check { scene }) => {
+            let path = crate::scene::resolve(&scene);
+            report(crate::scene::Scene::load(&path).map(|s| format!("{}: ok ({} phases)", path.display(), s.phases.len())).map_err(|e| e.to_string()))
         }
         Some(Command::Skeleton { json }) => {
             let skeleton = crate::body::skeleton::Skeleton::humanoid();

@@ -6,9 +6,32 @@
 //! `drama`, `neural`, `params`, `schedule`.
 
 pub mod body;
+pub mod brain;
 pub mod cli;
+pub mod demonstration;
 pub mod drama;
+pub mod experiment;
 pub mod fsutil;
 pub mod neural;
 pub mod params;
+pub mod rng;
+pub mod scene;
 pub mod schedule;
+
+use bevy::prelude::*;
+
+/// Everything that simulates, without a window: the tick schedule, DRAMA, the bodies, the brain and the
+/// demonstration. Headless runs and tests add these to `MinimalPlugins`; the lab adds them to a window.
+pub struct SimulationPlugins;
+
+impl Plugin for SimulationPlugins {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((
+            schedule::TickSchedulePlugin,
+            drama::DramaPlugin,
+            body::BodyPlugin,
+            brain::BrainPlugin,
+            demonstration::DemonstrationPlugin,
+        ));
+    }
+}

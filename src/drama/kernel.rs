@@ -158,9 +158,10 @@ impl Connections {
     }
 
     /// Set (or create) the link `from → to`. Used to restore saved networks and to pre-wire innate
-    /// connections; a link with `weight <= 0` is removed.
+    /// connections; a link with `weight <= 0` is removed. (Within one network `from == to` would be a
+    /// self-connection, which DRAMA does not have — τ_ii is the decay; between two populations, as in a
+    /// [`Projection`], the indices are in different spaces.)
     pub fn set(&mut self, from: usize, to: usize, tau: f64, weight: f64) {
-        assert!(from != to, "DRAMA has no explicit self-connection (τ_ii is the decay)");
         match self.find(from, to) {
             Ok(k) if weight > 0.0 => self.links[k] = Link { from, tau, weight },
             Ok(k) => {
@@ -306,6 +307,67 @@ pub fn learn(conn: &mut Connections, input: &[f64], activity: &[f64], increment:
     conn.reinforce(&pairs, increment);
 }
 
+/// Learned connections between two populations (a *lower* one, e.g. M1 cells or cerebellar units, and an
+/// *upper* one, PM nodes), learned in both directions at once — the paper's "In DRAMA, learning is
+/// bidirectional". `up` holds the links lower → upper (indexed by upper unit), `down` the links
+/// upper → lower (indexed by lower unit); both follow eqs. 3–4.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Projection {
+    pub up: Connections,
+    pub down: Connections,
+}
+
+impl Projection {
+    pub fn new(lower: usize, upper: usize) -> Self {
+        Self {
+            up: Connections::new(upper),
+            down: Connections::new(lower),
+        }
+    }
+
+    /// Grow the upper population by one unit.
+    pub fn add_upper(&mut self) -> usize {
+        self.up.add_unit()
+    }
+
+    /// Grow the lower population by one unit.
+    pub fn add_lower(&mut self) -> usize {
+        self.down.add_unit()
+    }
+
+    /// Number of learned links in both directions.
+    pub fn count(&self) -> usize {
+        self.up.count() + self.down.count()
+    }
+
+    /// Learning on an open gate: for every upper unit i with `x_i > 0` and `y_i > 0` and every lower
+    /// unit j with `y_j > 0`, the link j→i learns the ratio `y_j/y_i` and the link i→j the ratio
+    /// `y_i/y_j` (eqs. 3–4 in both directions).
+    pub fn learn(&mut self, lower_y: &[f64], upper_x: &[f64], upper_y: &[f64], increment: f64) {
+        let mut up = Vec::new();
+        let mut down = Vec::new();
+        for (i, (&x, &yi)) in upper_x.iter().zip(upper_y).enumerate() {
+            if x <= 0.0 || yi <= 0.0 {
+                continue;
+            }
+            for (j, &yj) in lower_y.iter().enumerate() {
+                if yj > 0.0 {
+                    up.push((j, i, yj / yi));
+                    down.push((i, j, yi / yj));
+                }
+            }
+        }
+        self.up.reinforce(&up, increment);
+        self.down.reinforce(&down, increment);
+    }
+
+    /// Forget every learned link, keeping the sizes.
+    pub fn clear(&mut self) {
+        self.up.clear();
+        self.down.clear();
+    }
+}
+
 /// A self-contained DRAMA network (connections, per-unit decay and activities), used by the
 /// `mimesis drama` command, the benchmarks and the tests. The ECS keeps activities in unit entities
 /// instead and calls [`retrieve`] and [`learn`] directly.
@@ -361,6 +423,11 @@ impl Network {
         if learn_gate {
             learn(&mut self.connections, input, &self.activity, self.params.increment);
         }
+    }
+
+    /// Overwrite the activities (a module's inhibition acting on the network between steps).
+    pub fn set_activity(&mut self, y: &[f64]) {
+        self.activity.copy_from_slice(y);
     }
 
     /// Set every activity back to 0 (y(−1) = 0), keeping what was learned.
@@ -603,6 +670,21 @@ mod tests {
         let early_bound = (1.1f64.ln() / 0.95f64.ln().abs()).ceil() as i32;
         let t = fired.expect("replayed") as i32;
         assert!(t <= gap && t >= gap - early_bound, "fired at {t}, learned {gap}");
+    }
+
+    #[test]
+    fn projections_learn_both_directions() {
+        let mut p = Projection::new(3, 2);
+        // upper unit 1 driven at 1, lower units 0 and 2 active at 0.5 and 0.25
+        p.learn(&[0.5, 0.0, 0.25], &[0.0, 1.0], &[0.0, 1.0], 1.0);
+        assert_eq!(p.up.get(0, 1).unwrap().tau, 0.5);
+        assert_eq!(p.up.get(2, 1).unwrap().tau, 0.25);
+        assert_eq!(p.down.get(1, 0).unwrap().tau, 2.0);
+        assert_eq!(p.down.get(1, 2).unwrap().tau, 4.0);
+        assert_eq!(p.count(), 4);
+        // an upper unit without input learns nothing
+        p.learn(&[0.5, 0.5, 0.5], &[0.0, 0.0], &[1.0, 1.0], 1.0);
+        assert_eq!(p.count(), 4);
     }
 
     #[test]

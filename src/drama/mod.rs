@@ -12,7 +12,7 @@ use bevy::prelude::*;
 
 use crate::neural::{Activity, Input, Layer, LayerNeurons, NeuronName, NeuronOf};
 use crate::schedule::TickSystems;
-pub use kernel::{Connections, DramaParams, Link};
+pub use kernel::{Connections, DramaParams, Link, Projection};
 
 /// A DRAMA network on a layer entity.
 #[derive(Component, Debug, Clone)]

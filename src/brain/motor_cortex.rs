@@ -1,0 +1,158 @@
+//! Primary motor cortex (M1), Billard & Matarić (2000) §2: "The primary motor cortex (M1) contains a motor
+//! map of the body. It is divided into two layers of three-neuron networks, each activating distinct
+//! (extensor-flexor) muscle pairs. The first layer of neurons gets excited by the output of the visual
+//! system (TC module) for the recognition of specific limb movements in the imitatee's behaviors. The
+//! second layer of nodes gets activated by the outputs of the premotor area for activating a motor command
+//! ordered by the drive module through the cerebellum and the premotor cortex." And: "M1 can also activate
+//! spinal cord neurons."
+//!
+//! # The three-neuron network
+//! One per DOF (per flexor/extensor pair) in each layer: a *flexion* and an *extension* principal neuron
+//! and an inhibitory interneuron excited by both, which inhibits both by the same amount (reciprocal
+//! inhibition): `inh = min(f, e)`, outputs `f − inh`, `e − inh`. At most one principal neuron of a pair
+//! is active, so a pair codes one signed angle — the same `+`/`−` code as the TC cells and the spinal
+//! postural interneurons.
+//!
+//! * Layer 1 (recognition) is excited by TC's two cells of its DOF; its principal neurons are the *M1
+//!   cells* PM learns from.
+//! * Layer 2 (command) is excited by PM's readout; when a learned PM posture is active it commands the
+//!   spinal postural interneurons (the whole posture), and its trigger neurons — one per spinal primitive
+//!   — fire the spinal circuits that innate PM nodes are wired to.
+
+use bevy::prelude::*;
+
+use super::spinal_cord::SpinalCord;
+use super::temporal_cortex::{RecognizeSystems, TemporalCortex};
+use crate::body::{Avatars, BodyModel};
+use crate::neural::Layers;
+use crate::schedule::TickSystems;
+
+/// One three-neuron network: inputs (flexion, extension) → (flexion, extension, inhibitory).
+pub fn reciprocal(flexion: f64, extension: f64) -> [f64; 3] {
+    let inhibition = flexion.min(extension).max(0.0);
+    [(flexion - inhibition).max(0.0), (extension - inhibition).max(0.0), inhibition]
+}
+
+/// Neuron names of one layer: `left_elbow.flexion/flexion`, `…/extension`, `…/inhibitory`.
+pub fn layer_names(skeleton: &crate::body::skeleton::Skeleton) -> Vec<String> {
+    skeleton
+        .dofs
+        .iter()
+        .flat_map(|d| ["flexion", "extension", "inhibitory"].map(|k| format!("{}/{k}", d.name)))
+        .collect()
+}
+
+/// Run every trio of a layer: `cells` (two per DOF) → `layer` (three per DOF).
+pub fn run_layer(cells: &[f64], layer: &mut Vec<f64>) {
+    layer.clear();
+    for pair in cells.chunks(2) {
+        layer.extend_from_slice(&reciprocal(pair[0], pair[1]));
+    }
+}
+
+/// The principal neurons of a layer (two per DOF, the M1 cells).
+pub fn principal(layer: &[f64], cells: &mut Vec<f64>) {
+    cells.clear();
+    for trio in layer.chunks(3) {
+        cells.push(trio[0]);
+        cells.push(trio[1]);
+    }
+}
+
+/// M1's layers.
+#[derive(Component, Debug, Clone)]
+pub struct MotorCortex {
+    /// Recognition layer (three per DOF), excited by TC.
+    pub layer1: Entity,
+    /// Command layer (three per DOF), excited by PM.
+    pub layer2: Entity,
+    /// One trigger neuron per spinal primitive.
+    pub triggers: Entity,
+    /// Layer 2 carries a posture command this tick (a learned PM posture is active).
+    pub commanding: bool,
+}
+
+/// Layer 1 from TC every tick; layer 2 to the spinal cord when PM commands.
+pub struct MotorCortexPlugin;
+
+impl Plugin for MotorCortexPlugin {
+    fn build(&self, app: &mut App) {
+        app.configure_sets(FixedUpdate, RecognizeSystems::TemporalCortex.before(RecognizeSystems::MotorCortex))
+            .add_systems(
+                FixedUpdate,
+                (
+                    recognize_layer1.in_set(TickSystems::Recognize).in_set(RecognizeSystems::MotorCortex),
+                    command_layer2.in_set(TickSystems::Command).in_set(super::CommandSystems::MotorCortex),
+                ),
+            );
+    }
+}
+
+fn recognize_layer1(
+    tc: Query<Entity, With<TemporalCortex>>,
+    m1: Query<&MotorCortex>,
+    mut layers: Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>)>,
+) {
+    let (Ok(tc), Ok(m1)) = (tc.single(), m1.single()) else { return };
+    let (cells, layer) = &mut *scratch;
+    layers.activities(tc, cells);
+    run_layer(cells, layer);
+    layers.set_activities(m1.layer1, layer);
+}
+
+/// Layer 2: PM's readout (already in the layer's inputs) through the trios; when commanding, the
+/// imitator's spinal postural interneurons take the posture and the trigger neurons fire their primitive.
+fn command_layer2(
+    model: Res<BodyModel>,
+    avatars: Option<Res<Avatars>>,
+    m1: Query<&MotorCortex>,
+    cords: Query<&SpinalCord>,
+    mut layers: Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
+) {
+    let Ok(m1) = m1.single() else { return };
+    let (inputs, layer, cells, triggers) = &mut *scratch;
+    layers.inputs(m1.layer2, inputs);
+    if inputs.len() != 3 * model.skeleton.dof_count() {
+        return;
+    }
+    // inputs hold the two principal drives per DOF at trio positions 0 and 1
+    let drives: Vec<f64> = inputs.chunks(3).flat_map(|t| [t[0], t[1]]).collect();
+    run_layer(&drives, layer);
+    layers.set_activities(m1.layer2, layer);
+    layers.inputs(m1.triggers, triggers);
+    layers.set_activities(m1.triggers, triggers);
+    let Some(cord) = avatars.and_then(|a| cords.get(a.imitator).ok()) else { return };
+    if m1.commanding {
+        principal(layer, cells);
+        layers.set_activities(cord.posture, cells);
+    }
+    if triggers.iter().any(|&t| t > 0.0) {
+        layers.set_inputs(cord.commands, triggers);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reciprocal_inhibition_keeps_the_net_direction() {
+        assert_eq!(reciprocal(0.7, 0.0), [0.7, 0.0, 0.0]);
+        assert_eq!(reciprocal(0.0, 0.4), [0.0, 0.4, 0.0]);
+        let [f, e, i] = reciprocal(0.7, 0.2);
+        assert!((f - 0.5).abs() < 1e-12 && e == 0.0 && (i - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn principal_cells_round_trip() {
+        let cells = vec![0.3, 0.0, 0.0, 0.8];
+        let mut layer = Vec::new();
+        run_layer(&cells, &mut layer);
+        assert_eq!(layer.len(), 6);
+        let mut back = Vec::new();
+        principal(&layer, &mut back);
+        assert_eq!(back, cells);
+    }
+}

@@ -1,0 +1,506 @@
+//! Premotor cortex (PM), Billard & Matarić (2000) §2: "the PM module is the location of the first stage of
+//! the learning of movement sequences. It learns combinations of excitation of the neurons in the first
+//! layer of the M1, which encode the recognition of limb movements in the imitatee." Fig. 8: "Initially,
+//! some nodes in M1 and PM are already connected. These connections encode the activation of the spinal
+//! oscillatory movements for open-loop walking, the reaching movements (in the two frontal directions)
+//! and grasping using each hand. During learning, new connections are created between the PM and M1 to
+//! represent new coordinated activation of muscles."
+//!
+//! # The network
+//! PM is a DRAMA network of *posture nodes*. It is bidirectionally connected with the M1 cells (the
+//! principal neurons of M1 layer 1, two per DOF) by a [`Projection`] learned with eqs. 3–4: when a node is
+//! driven (its input x > 0) on an open gate, every active M1 cell m learns `m → node` with
+//! `τ = y_m / y_node` and `node → m` with `τ = y_node / y_m`. A recruited node is driven at 1, so
+//! `τ(m → node)` is cell m's amplitude in the posture and `τ(node → m) = 1/amplitude`.
+//!
+//! # Choices, and the traps they solve
+//! * **Recruitment** (a node learns only through its input, x > 0): at each posture event attention
+//!   reports, PM recognises the posture by DRAMA's own retrieval rule over the `M1 → PM` links: a node is
+//!   the posture when its significant links (τ ≥ [`SIGNIFICANT`], confidence ≥ max/θ — eq. 2's B) are
+//!   exactly the significant active cells and every one satisfies eq. 2's A, `|y_m − τ| < ε·τ`. The
+//!   recognised node (the one with the most such links; the nearest) is driven again — a repeated posture
+//!   strengthens its node, w grows and τ becomes the mean amplitude. Otherwise a free node is recruited; if
+//!   the pool ([`CAPACITY`]) is full, the nearest node is reused. ε is therefore also PM's tolerance for
+//!   "the same posture": the smaller ε, the more a noisy repetition is taken for a new posture — the
+//!   trade-off the paper describes. Innate nodes with no significant link (`stand`) are never recognised.
+//! * **Amplitude readout** (retrieval saturates activity at 1, so amplitude cannot ride on activity): M1
+//!   layer 2 reads each cell's amplitude from the learned τ of the active node's `node → m` link,
+//!   `amplitude = y_node/τ` (the confidence-weighted mean over the active nodes whose links pass eq. 2's B).
+//!   A cell with no link is at rest, so a learned node commands a whole posture, which the spinal cord
+//!   then holds.
+//! * **PM has no time of its own** (units driven together learn τ = 1 both ways and hold each other at 1):
+//!   PM's self-decay defaults to 0, so a node is active only on the ticks it is driven, and PM is
+//!   winner-take-all — at most one node stays active per tick — so no two PM nodes are ever co-active and
+//!   no PM ↔ PM link forms. Timing is the cerebellum's (see [`super::cerebellum`]). A user who raises
+//!   `premotor_decay` lets PM learn its own short sequences again.
+//! * **Innate nodes**, one per spinal primitive: their `M1 → PM` links hold the primitive's posture (for
+//!   recognition), their only outgoing links go to M1's trigger neuron of that primitive, so activating
+//!   one fires the spinal circuit (a reach, a grasp, the walking CPG) rather than a whole posture.
+
+use bevy::prelude::*;
+
+use crate::body::skeleton::Skeleton;
+use crate::drama::kernel::{Connections, Link, Projection, temporal_match};
+use crate::drama::{DramaNetwork, add_unit};
+use crate::neural::{Input, NeuronOf};
+
+use super::spinal_cord::{PRIMITIVES, synergy, walking_offsets};
+use super::temporal_cortex::cells;
+
+/// Largest number of PM nodes (innate included).
+pub const CAPACITY: usize = 256;
+/// A cell is part of a posture when its amplitude reaches this (5 % of its range).
+pub const SIGNIFICANT: f64 = 0.05;
+
+/// What a PM node is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum NodeKind {
+    /// Pre-wired to the spinal primitive with this index in [`PRIMITIVES`].
+    Innate(usize),
+    /// Recruited by learning.
+    Learned,
+}
+
+/// PM's connections with M1 and its node table, on the PM network entity.
+#[derive(Component, Debug, Clone)]
+pub struct Premotor {
+    /// M1 cells (lower) ↔ PM nodes (upper).
+    pub m1: Projection,
+    /// PM node → M1 trigger neuron (innate wiring), indexed by trigger.
+    pub triggers: Connections,
+    pub kinds: Vec<NodeKind>,
+    /// The node driven by this tick's posture event.
+    pub posture_event: Option<usize>,
+}
+
+/// The innate wiring: for each primitive, its node's `M1 → PM` links (cell, amplitude) and its trigger.
+pub fn innate_wiring(skeleton: &Skeleton) -> Premotor {
+    let cells_n = 2 * skeleton.dof_count();
+    let mut m1 = Projection::new(cells_n, PRIMITIVES.len());
+    let mut triggers = Connections::new(PRIMITIVES.len());
+    let mut kinds = Vec::new();
+    let mut cell_values = Vec::new();
+    for (k, name) in PRIMITIVES.iter().enumerate() {
+        kinds.push(NodeKind::Innate(k));
+        let mut angles = vec![0.0; skeleton.dof_count()];
+        if *name == "walk" {
+            for (dof, deg) in walking_offsets(1.0) {
+                if let Some(d) = skeleton.dof_index(dof) {
+                    angles[d] = deg.to_radians();
+                }
+            }
+        } else {
+            for (dof, deg) in synergy(name) {
+                if let Some(d) = skeleton.dof_index(&dof) {
+                    angles[d] = deg.to_radians();
+                }
+            }
+        }
+        cells(skeleton, &angles, &mut cell_values);
+        for (c, &a) in cell_values.iter().enumerate() {
+            if a > 0.0 {
+                m1.up.set(c, k, a, 1.0);
+            }
+        }
+        triggers.set(k, k, 1.0, 1.0);
+    }
+    Premotor {
+        m1,
+        triggers,
+        kinds,
+        posture_event: None,
+    }
+}
+
+/// The significant links of a node that pass eq. 2's B against the node's own strongest link.
+fn significant_links(links: &[Link], theta: f64) -> impl Iterator<Item = &Link> {
+    let max = links.iter().map(|l| l.weight).fold(0.0, f64::max);
+    links.iter().filter(move |l| l.tau >= SIGNIFICANT && l.weight >= max / theta)
+}
+
+/// The node that *is* this posture, if any (see the module doc), and its support.
+pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Option<usize> {
+    let active: Vec<usize> = (0..cells.len()).filter(|&m| cells[m] >= SIGNIFICANT).collect();
+    let mut best: Option<(usize, usize)> = None;
+    for node in 0..pm.m1.up.units() {
+        let links: Vec<&Link> = significant_links(pm.m1.up.incoming(node), theta).collect();
+        if links.is_empty() && (!active.is_empty() || pm.kinds[node] != NodeKind::Learned) {
+            continue;
+        }
+        if links.len() != active.len() {
+            continue;
+        }
+        let all_match = links
+            .iter()
+            .zip(&active)
+            .all(|(l, &m)| l.from == m && temporal_match(l, cells[m], epsilon));
+        if all_match && best.is_none_or(|(_, support)| links.len() > support) {
+            best = Some((node, links.len()));
+        }
+    }
+    best.map(|(node, _)| node)
+}
+
+/// The learned node whose posture is nearest to `cells` (squared distance of amplitudes), for a full pool.
+pub fn nearest(pm: &Premotor, cells: &[f64]) -> Option<usize> {
+    let mut best: Option<(usize, f64)> = None;
+    for node in 0..pm.m1.up.units() {
+        if pm.kinds[node] != NodeKind::Learned {
+            continue;
+        }
+        let mut stored = vec![0.0; cells.len()];
+        for l in pm.m1.up.incoming(node) {
+            stored[l.from] = l.tau;
+        }
+        let d: f64 = stored.iter().zip(cells).map(|(a, b)| (a - b) * (a - b)).sum();
+        if best.is_none_or(|(_, bd)| d < bd) {
+            best = Some((node, d));
+        }
+    }
+    best.map(|(n, _)| n)
+}
+
+/// M1 layer 2's drive from the active PM nodes: each cell's amplitude `y_node/τ(node → m)`, the
+/// confidence-weighted mean over the active nodes whose links pass eq. 2's B. Returns whether any
+/// learned posture is active.
+pub fn readout(pm: &Premotor, pm_activity: &[f64], theta: f64, amplitudes: &mut Vec<f64>) -> bool {
+    let cells_n = pm.m1.down.units();
+    amplitudes.clear();
+    amplitudes.resize(cells_n, 0.0);
+    let commanding = pm_activity
+        .iter()
+        .enumerate()
+        .any(|(n, &y)| y > 0.0 && pm.kinds.get(n) == Some(&NodeKind::Learned));
+    if !commanding {
+        return false;
+    }
+    for (m, amp) in amplitudes.iter_mut().enumerate() {
+        let links = pm.m1.down.incoming(m);
+        let max = links
+            .iter()
+            .filter(|l| pm_activity.get(l.from).copied().unwrap_or(0.0) > 0.0)
+            .map(|l| l.weight)
+            .fold(0.0, f64::max);
+        if max <= 0.0 {
+            continue;
+        }
+        let (mut sum, mut weight) = (0.0, 0.0);
+        for l in links {
+            let y = pm_activity.get(l.from).copied().unwrap_or(0.0);
+            if y > 0.0 && l.weight >= max / theta {
+                sum += l.weight * (y / l.tau);
+                weight += l.weight;
+            }
+        }
+        if weight > 0.0 {
+            *amp = (sum / weight).clamp(0.0, 1.0);
+        }
+    }
+    true
+}
+
+/// M1 trigger drive from the active innate nodes.
+pub fn trigger_readout(pm: &Premotor, pm_activity: &[f64], triggers: &mut Vec<f64>) {
+    triggers.clear();
+    triggers.extend((0..pm.triggers.units()).map(|t| {
+        pm.triggers
+            .incoming(t)
+            .iter()
+            .filter(|l| pm_activity.get(l.from).copied().unwrap_or(0.0) > 0.0)
+            .map(|_| 1.0)
+            .fold(0.0, f64::max)
+    }));
+}
+
+/// Winner-take-all among PM nodes: keep the most active (ties: larger input, then lower index).
+pub fn winner_take_all(activity: &mut [f64], input: &[f64]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for n in 0..activity.len() {
+        if activity[n] <= 0.0 {
+            continue;
+        }
+        best = match best {
+            None => Some(n),
+            Some(b) if activity[n] > activity[b] || (activity[n] == activity[b] && input[n] > input[b]) => Some(n),
+            keep => keep,
+        };
+    }
+    for (n, y) in activity.iter_mut().enumerate() {
+        if Some(n) != best {
+            *y = 0.0;
+        }
+    }
+    best
+}
+
+/// Recruit a node for a posture: the recognised one, a free one, or (pool full) the nearest.
+pub fn recruit(
+    commands: &mut Commands,
+    pm_entity: Entity,
+    network: &mut DramaNetwork,
+    pm: &mut Premotor,
+    cerebellum: &mut super::cerebellum::Cerebellum,
+    cells: &[f64],
+    epsilon: f64,
+    theta: f64,
+) -> (usize, Option<Entity>) {
+    if let Some(node) = recognize(pm, cells, epsilon, theta) {
+        return (node, None);
+    }
+    if pm.kinds.len() >= CAPACITY
+        && let Some(node) = nearest(pm, cells)
+    {
+        return (node, None);
+    }
+    let index = pm.kinds.len();
+    let e = add_unit(commands, pm_entity, network, format!("pm_{index}"));
+    pm.m1.add_upper();
+    pm.kinds.push(NodeKind::Learned);
+    cerebellum.pm.add_upper();
+    (index, Some(e))
+}
+
+/// Spawn PM with its innate nodes; returns the network entity.
+pub fn spawn_premotor(commands: &mut Commands, skeleton: &Skeleton, params: crate::drama::DramaParams) -> Entity {
+    let pm = innate_wiring(skeleton);
+    let network = crate::drama::spawn_network(commands, "premotor", params, pm.kinds.len(), |k| {
+        format!("pm_{}", PRIMITIVES[k])
+    });
+    commands.entity(network).insert(pm);
+    network
+}
+
+/// Names of PM nodes for display.
+pub fn node_label(pm: &Premotor, node: usize) -> String {
+    match pm.kinds.get(node) {
+        Some(NodeKind::Innate(k)) => PRIMITIVES[*k].to_string(),
+        _ => format!("pm_{node}"),
+    }
+}
+
+/// Helper used by systems: current input of every PM node (for WTA ties).
+pub fn inputs_of(q: &Query<(&NeuronOf, &Input)>, n: usize) -> Vec<f64> {
+    let mut v = vec![0.0; n];
+    for (of, x) in q {
+        if of.index < n {
+            v[of.index] = x.0;
+        }
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> (Skeleton, Premotor) {
+        let s = Skeleton::humanoid();
+        let pm = innate_wiring(&s);
+        (s, pm)
+    }
+
+    fn posture(s: &Skeleton, targets: &[(&str, f64)]) -> Vec<f64> {
+        let mut q = vec![0.0; s.dof_count()];
+        for (d, deg) in targets {
+            q[s.dof_index(d).unwrap()] = deg.to_radians();
+        }
+        let mut c = Vec::new();
+        cells(s, &q, &mut c);
+        c
+    }
+
+    fn learn(pm: &mut Premotor, cells: &[f64]) -> usize {
+        let node = recognize(pm, cells, 0.1, 2.0).unwrap_or_else(|| {
+            pm.m1.add_upper();
+            pm.kinds.push(NodeKind::Learned);
+            pm.kinds.len() - 1
+        });
+        let mut x = vec![0.0; pm.kinds.len()];
+        x[node] = 1.0;
+        pm.m1.learn(cells, &x, &x, 1.0);
+        node
+    }
+
+    #[test]
+    fn innate_nodes_recognise_their_primitive_posture() {
+        let (s, pm) = setup();
+        let reach = posture(&s, &[("right_shoulder.flexion", 88.0), ("right_shoulder.abduction", 30.5)]);
+        assert_eq!(recognize(&pm, &reach, 0.1, 2.0), Some(5), "reach_outward_right");
+        // with ε = 0.01 a 2° sag is too far
+        assert_eq!(recognize(&pm, &reach, 0.01, 2.0), None);
+        // rest is not `stand`
+        assert_eq!(recognize(&pm, &posture(&s, &[]), 0.1, 2.0), None);
+    }
+
+    #[test]
+    fn repeated_postures_share_a_node_and_distinct_ones_do_not() {
+        let (s, mut pm) = setup();
+        let a = posture(&s, &[("left_elbow.flexion", 90.0), ("right_knee.flexion", 60.0)]);
+        let a2 = posture(&s, &[("left_elbow.flexion", 92.0), ("right_knee.flexion", 59.0)]);
+        let b = posture(&s, &[("left_elbow.flexion", 45.0), ("right_knee.flexion", 60.0)]);
+        let c = posture(&s, &[("left_elbow.flexion", 90.0)]);
+        let na = learn(&mut pm, &a);
+        assert_eq!(learn(&mut pm, &a2), na);
+        let nb = learn(&mut pm, &b);
+        let nc = learn(&mut pm, &c);
+        assert!(nb != na && nc != na && nc != nb);
+        // the node's amplitude is the mean of what it saw
+        let cell = 2 * s.dof_index("left_elbow.flexion").unwrap();
+        let link = pm.m1.up.get(cell, na).unwrap();
+        assert_eq!(link.weight, 2.0);
+        assert!((link.tau - (a[cell] + a2[cell]) / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn readout_gives_back_the_amplitudes() {
+        let (s, mut pm) = setup();
+        let a = posture(&s, &[("left_elbow.flexion", 90.0), ("waist.rotation", -20.0)]);
+        let node = learn(&mut pm, &a);
+        let mut y = vec![0.0; pm.kinds.len()];
+        y[node] = 1.0;
+        let mut amp = Vec::new();
+        assert!(readout(&pm, &y, 2.0, &mut amp));
+        for (m, (&got, &want)) in amp.iter().zip(&a).enumerate() {
+            assert!((got - want).abs() < 1e-12, "cell {m}: {got} vs {want}");
+        }
+        // no active learned node: no command
+        assert!(!readout(&pm, &vec![0.0; pm.kinds.len()], 2.0, &mut amp));
+    }
+
+    #[test]
+    fn innate_nodes_trigger_their_primitive() {
+        let (_, pm) = setup();
+        let mut y = vec![0.0; pm.kinds.len()];
+        y[9] = 1.0; // grasp_right
+        let mut t = Vec::new();
+        trigger_readout(&pm, &y, &mut t);
+        assert_eq!(t.iter().filter(|&&v| v > 0.0).count(), 1);
+        assert_eq!(t[9], 1.0);
+        let mut amp = Vec::new();
+        assert!(!readout(&pm, &y, 2.0, &mut amp), "innate nodes command no posture");
+    }
+
+    #[test]
+    fn winner_take_all_keeps_one() {
+        let mut y = vec![0.0, 1.0, 0.5, 1.0];
+        let w = winner_take_all(&mut y, &[0.0, 1.0, 0.0, 2.0]);
+        assert_eq!(w, Some(3));
+        assert_eq!(y, vec![0.0, 0.0, 0.0, 1.0]);
+    }
+}
+
+/// Drives PM — its posture node at each posture event while watching, the nodes the cerebellum recalls
+/// while replaying — then keeps one winner, learns the projections, and reads the posture out to M1.
+pub struct PremotorPlugin;
+
+impl Plugin for PremotorPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, premotor_inputs.in_set(super::AssociateSystems::Premotor))
+            .add_systems(FixedUpdate, premotor_learning.in_set(super::CommandSystems::Premotor))
+            .add_systems(FixedUpdate, premotor_readout.in_set(super::CommandSystems::Readout));
+    }
+}
+
+type PmQuery<'w, 's> = Query<'w, 's, (Entity, &'static mut DramaNetwork, &'static mut Premotor)>;
+type CbQuery<'w, 's> =
+    Query<'w, 's, (Entity, &'static mut super::cerebellum::Cerebellum), Without<Premotor>>;
+
+#[allow(clippy::too_many_arguments)]
+fn premotor_inputs(
+    mut commands: Commands,
+    drive: Res<super::drive::Drive>,
+    params: Res<crate::params::Params>,
+    attention: Query<&super::attention::Attention>,
+    m1: Query<&super::motor_cortex::MotorCortex>,
+    mut pm_q: PmQuery,
+    mut cb_q: CbQuery,
+    mut layers: crate::neural::Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+) {
+    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, mut cb))) = (pm_q.single_mut(), cb_q.single_mut()) else {
+        return;
+    };
+    let (Ok(attention), Ok(m1)) = (attention.single(), m1.single()) else { return };
+    let (layer1, cells_v, cb_y) = &mut *scratch;
+    pm.posture_event = None;
+    network.learning_gate = false;
+    let mut x = vec![0.0; pm.kinds.len()];
+    if drive.observing() && attention.event == Some(super::attention::AttentionEvent::Posture) {
+        layers.activities(m1.layer1, layer1);
+        super::motor_cortex::principal(layer1, cells_v);
+        let (node, spawned) =
+            recruit(&mut commands, pm_e, &mut network, &mut pm, &mut cb, cells_v, params.epsilon, params.theta);
+        x.resize(pm.kinds.len(), 0.0);
+        x[node] = 1.0;
+        if let Some(e) = spawned {
+            commands.entity(e).insert(Input(1.0));
+        }
+        pm.posture_event = Some(node);
+        network.learning_gate = true;
+    } else if drive.motor_output() {
+        layers.activities(cb_e, cb_y);
+        for (p, xp) in x.iter_mut().enumerate() {
+            *xp = crate::drama::kernel::retrieval_sum(cb.pm.up.incoming(p), cb_y, params.epsilon, params.theta);
+        }
+    }
+    layers.set_inputs(pm_e, &x);
+}
+
+fn premotor_learning(
+    params: Res<crate::params::Params>,
+    m1: Query<&super::motor_cortex::MotorCortex>,
+    mut pm_q: PmQuery,
+    mut cb_q: CbQuery,
+    mut layers: crate::neural::Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
+) {
+    let (Ok((pm_e, _, mut pm)), Ok((cb_e, mut cb))) = (pm_q.single_mut(), cb_q.single_mut()) else {
+        return;
+    };
+    let Ok(m1) = m1.single() else { return };
+    let (y, x, layer1, cells_v) = &mut *scratch;
+    layers.activities(pm_e, y);
+    layers.inputs(pm_e, x);
+    if y.iter().filter(|&&v| v > 0.0).count() > 1 {
+        winner_take_all(y, x);
+        layers.set_activities(pm_e, y);
+    }
+    if pm.posture_event.is_some() {
+        layers.activities(m1.layer1, layer1);
+        super::motor_cortex::principal(layer1, cells_v);
+        pm.m1.learn(cells_v, x, y, params.increment);
+        let cb_y = layers.activity_vec(cb_e);
+        cb.pm.learn(&cb_y, x, y, params.increment);
+    }
+}
+
+fn premotor_readout(
+    drive: Res<super::drive::Drive>,
+    params: Res<crate::params::Params>,
+    pm_q: Query<(Entity, &Premotor)>,
+    mut m1: Query<&mut super::motor_cortex::MotorCortex>,
+    mut layers: crate::neural::Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
+) {
+    let (Ok((pm_e, pm)), Ok(mut m1)) = (pm_q.single(), m1.single_mut()) else { return };
+    let (y, amplitudes, layer2, triggers) = &mut *scratch;
+    layers.activities(pm_e, y);
+    let n3 = layers.len(m1.layer2);
+    layer2.clear();
+    layer2.resize(n3, 0.0);
+    m1.commanding = false;
+    triggers.clear();
+    triggers.resize(PRIMITIVES.len(), 0.0);
+    if drive.motor_output() {
+        m1.commanding = readout(pm, y, params.theta, amplitudes);
+        if m1.commanding {
+            for (d, pair) in amplitudes.chunks(2).enumerate() {
+                layer2[3 * d] = pair[0];
+                layer2[3 * d + 1] = pair[1];
+            }
+        }
+        trigger_readout(pm, y, triggers);
+    }
+    layers.set_inputs(m1.layer2, layer2);
+    layers.set_inputs(m1.triggers, triggers);
+}

@@ -1,0 +1,92 @@
+//! The imitator's eyes: what reaches the temporal cortex and attention.
+//!
+//! The paper's TC "takes as input the Cartesian coordinates of each joint of the imitatee's limbs in an
+//! extrinsic frame of reference". Each tick the eyes sample the world positions of the imitatee's joint
+//! centres and marker sites (and nothing else: no angles, no motor neurons), add optional Gaussian noise
+//! (σ = `observation_noise`, metres, per coordinate, from the scene's seeded generator) and low-pass
+//! filter them with time constant `visual_smoothing` (`p̂ ← p̂ + (1 − e^(−Δt/T))(p − p̂)`), the persistence
+//! of vision that keeps a noisy tracker from flickering. The previous tick's filtered positions are kept
+//! for attention's change detection.
+
+use bevy::prelude::*;
+use nalgebra::Vector3;
+use rand_distr::{Distribution, Normal};
+
+use crate::body::{Avatar, Avatars, BodyModel, SegmentPose, observed_points};
+use crate::params::Params;
+use crate::rng::SimRng;
+use crate::schedule::{TICK_SECONDS, TickSystems};
+
+/// The imitator's view of the imitatee.
+#[derive(Component, Debug, Clone, Default)]
+pub struct Vision {
+    /// This tick's filtered positions (joint centres then markers).
+    pub smoothed: Vec<Vector3<f64>>,
+    /// Last tick's filtered positions.
+    pub previous: Vec<Vector3<f64>>,
+    /// No sample yet (the first sample initialises the filter).
+    pub fresh: bool,
+}
+
+impl Vision {
+    pub fn new() -> Self {
+        Self { fresh: true, ..Default::default() }
+    }
+
+    /// Forget the past (the next sample initialises the filter and shows no motion).
+    pub fn reset(&mut self) {
+        self.fresh = true;
+    }
+}
+
+/// Smoothing factor of the visual filter for time constant `t` (s).
+pub fn smoothing_factor(t: f64) -> f64 {
+    if t <= 0.0 { 1.0 } else { 1.0 - (-TICK_SECONDS / t).exp() }
+}
+
+/// Samples the imitatee's joint positions every tick.
+pub struct VisionPlugin;
+
+impl Plugin for VisionPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, observe_imitatee.in_set(TickSystems::Observe));
+    }
+}
+
+fn observe_imitatee(
+    model: Res<BodyModel>,
+    params: Res<Params>,
+    avatars: Option<Res<Avatars>>,
+    avatar_q: Query<&Avatar>,
+    poses: Query<&SegmentPose>,
+    mut vision: Query<&mut Vision>,
+    mut rng: ResMut<SimRng>,
+    mut raw: Local<Vec<Vector3<f64>>>,
+) {
+    let (Some(avatars), Ok(mut vision)) = (avatars, vision.single_mut()) else {
+        return;
+    };
+    let Ok(imitatee) = avatar_q.get(avatars.imitatee) else {
+        return;
+    };
+    observed_points(&model.skeleton, imitatee, &poses, &mut raw);
+    if params.observation_noise > 0.0 {
+        let normal = Normal::new(0.0, params.observation_noise).expect("σ validated");
+        for p in raw.iter_mut() {
+            for k in 0..3 {
+                p[k] += normal.sample(&mut rng.0);
+            }
+        }
+    }
+    let v = &mut *vision;
+    if v.fresh || v.smoothed.len() != raw.len() {
+        v.smoothed.clone_from(&raw);
+        v.previous.clone_from(&raw);
+        v.fresh = false;
+        return;
+    }
+    let a = smoothing_factor(params.visual_smoothing);
+    std::mem::swap(&mut v.previous, &mut v.smoothed);
+    v.smoothed.clear();
+    v.smoothed.extend(v.previous.iter().zip(raw.iter()).map(|(s, r)| s + (r - s) * a));
+}

@@ -1,0 +1,228 @@
+//! `mimesis run`: build the app from a scene (the same plugins as the lab, no window), step it through
+//! the scene's plan, and measure.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use serde::Serialize;
+
+use super::metrics::{self, Measures, Series};
+use super::recorder::{Recorder, RecorderPlugin, Streams, Window};
+use crate::SimulationPlugins;
+use crate::body::BodyModel;
+use crate::brain::drive::{Drive, DriveRequest, PhaseStep};
+use crate::brain::premotor::Premotor;
+use crate::brain::cerebellum::Cerebellum;
+use crate::demonstration::Demonstration;
+use crate::drama::DramaNetwork;
+use crate::params::Params;
+use crate::rng::SimRng;
+use crate::scene::{Scene, SceneError};
+use crate::schedule::{SimClock, TICK_SECONDS};
+
+/// Fixed ticks per `App::update` in batch runs.
+pub const TICKS_PER_UPDATE: u32 = 50;
+
+/// A headless app for a scene, its plan requested.
+pub fn build_app(scene: &Scene, file: &str, overrides: &[String]) -> Result<App, SceneError> {
+    let mut params = scene.params(file)?;
+    for o in overrides {
+        params.apply_assignment(o).map_err(|e| SceneError {
+            file: "--set".into(),
+            location: String::new(),
+            message: e.to_string(),
+        })?;
+    }
+    let model = BodyModel::default();
+    let program = scene.program(file, &model.skeleton)?;
+    let mut drive = Drive::new(program.repetition_seconds, scene.phases.clone());
+    drive.request = Some(DriveRequest::RunPlan);
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .insert_resource(model)
+        .insert_resource(params)
+        .insert_resource(SimRng::seeded(scene.seed))
+        .insert_resource(Demonstration { program })
+        .insert_resource(drive)
+        .add_plugins((SimulationPlugins, RecorderPlugin))
+        .insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    app.finish();
+    app.cleanup();
+    // Startup runs on the first update, which also runs one fixed tick.
+    Ok(app)
+}
+
+/// Run until the plan is finished (or `max_ticks`), calling `progress` now and then.
+pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    app.update();
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(TICKS_PER_UPDATE));
+    loop {
+        let tick = app.world().resource::<SimClock>().tick;
+        let drive = app.world().resource::<Drive>();
+        if drive.finished || tick >= max_ticks {
+            break;
+        }
+        // Step exactly to the end: the last update may be shorter.
+        let remaining = plan_ticks(app).saturating_sub(tick);
+        if remaining > 0 && remaining < TICKS_PER_UPDATE as u64 {
+            app.insert_resource(TimeUpdateStrategy::FixedTimesteps(remaining as u32));
+        }
+        app.update();
+        progress(app.world().resource::<SimClock>().tick);
+    }
+}
+
+/// Total ticks of the scene's plan.
+pub fn plan_ticks(app: &App) -> u64 {
+    let d = app.world().resource::<Drive>();
+    1 + d
+        .plan
+        .iter()
+        .map(|s| match *s {
+            PhaseStep::Observe { repetitions } => d.repetition_ticks * repetitions as u64,
+            PhaseStep::Rest { seconds } => (seconds / TICK_SECONDS).round() as u64,
+            PhaseStep::Reproduce { cycles } => d.reproduce_ticks(cycles),
+        })
+        .sum::<u64>()
+}
+
+/// The demonstration (imitatee) and reproduction (imitator) windows as series for the measures.
+pub fn series(window: &Window, avatar: usize) -> Series {
+    Series {
+        pattern: window.frames.iter().map(|f| f.motor[avatar].clone()).collect(),
+        angles: window.frames.iter().map(|f| f.angles[avatar].clone()).collect(),
+    }
+}
+
+/// Everything `metrics.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Metrics {
+    pub scene: String,
+    pub seed: u64,
+    pub steps_demonstrated: usize,
+    pub steps_reproduced: usize,
+    pub order_correct: f64,
+    pub onset_timing_error: Option<f64>,
+    pub posture_rmse_deg: Option<f64>,
+    pub motor_correlation: Option<f64>,
+    pub learned_pm_m1_connections: usize,
+    pub learned_cerebellum_connections: usize,
+    pub pm_nodes: usize,
+    pub cerebellum_units: usize,
+    pub demonstrated_onsets_s: Vec<f64>,
+    pub reproduced_onsets_s: Vec<f64>,
+    pub parameters: Params,
+}
+
+/// Measure a finished run.
+pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures) {
+    let world = app.world();
+    let recorder = world.resource::<Recorder>();
+    let demo = series(&recorder.demonstration, 0);
+    let repro = series(&recorder.reproduction, 1);
+    let model = world.resource::<BodyModel>();
+    let mask = vec![true; model.skeleton.dof_count()];
+    let m = metrics::measure(&demo, &repro, &mask, metrics::ONSET_RATE, false);
+    let (pm_links, pm_nodes) = learned_pm(app);
+    let (cb_links, cb_units) = learned_cerebellum(app);
+    let params = app.world().resource::<Params>().clone();
+    let metrics = Metrics {
+        scene: scene_name.to_string(),
+        seed,
+        steps_demonstrated: m.steps_demonstrated,
+        steps_reproduced: m.steps_reproduced,
+        order_correct: m.order_correct,
+        onset_timing_error: m.onset_timing_error,
+        posture_rmse_deg: m.posture_rmse_deg,
+        motor_correlation: Some(m.correlation),
+        learned_pm_m1_connections: pm_links,
+        learned_cerebellum_connections: cb_links,
+        pm_nodes,
+        cerebellum_units: cb_units,
+        demonstrated_onsets_s: m.demonstrated_onsets.iter().map(|&t| t as f64 * TICK_SECONDS).collect(),
+        reproduced_onsets_s: m.reproduced_onsets.iter().map(|&t| t as f64 * TICK_SECONDS).collect(),
+        parameters: params,
+    };
+    (metrics, m)
+}
+
+/// Learned M1 ↔ PM links (beyond the innate ones) and the number of PM nodes.
+pub fn learned_pm(app: &mut App) -> (usize, usize) {
+    let mut q = app.world_mut().query::<&Premotor>();
+    let innate = crate::brain::premotor::innate_wiring(&app.world().resource::<BodyModel>().skeleton).m1.count();
+    q.iter(app.world()).next().map(|pm| (pm.m1.count().saturating_sub(innate), pm.kinds.len())).unwrap_or((0, 0))
+}
+
+/// Learned cerebellar links (internal and with PM) and the number of units.
+pub fn learned_cerebellum(app: &mut App) -> (usize, usize) {
+    let mut q = app.world_mut().query::<(&DramaNetwork, &Cerebellum)>();
+    q.iter(app.world())
+        .next()
+        .map(|(n, c)| (n.connections.count() + c.pm.count(), n.connections.units()))
+        .unwrap_or((0, 0))
+}
+
+/// Options of `mimesis run`.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    pub out: Option<PathBuf>,
+    pub set: Vec<String>,
+    pub timing: bool,
+    pub progress: bool,
+}
+
+/// `mimesis run SCENE`.
+pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, String> {
+    let file = scene_path.display().to_string();
+    let scene = Scene::load(scene_path).map_err(|e| e.to_string())?;
+    let mut app = build_app(&scene, &file, &options.set).map_err(|e| e.to_string())?;
+    if let Some(dir) = &options.out {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+        let streams = Streams::create(dir, app.world().resource::<BodyModel>()).map_err(|e| format!("{}: {e}", dir.display()))?;
+        app.world_mut().resource_mut::<Recorder>().streams = Some(streams);
+    }
+    let total = plan_ticks(&app);
+    let bar = options.progress.then(|| {
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} ticks ({elapsed} elapsed, {eta} left)")
+                .expect("template"),
+        );
+        b
+    });
+    let start = Instant::now();
+    run_plan(&mut app, total + 10, |t| {
+        if let Some(b) = &bar {
+            b.set_position(t.min(total));
+        }
+    });
+    let wall = start.elapsed().as_secs_f64();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let name = scene_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let (metrics, _) = measure(&mut app, &name, scene.seed);
+    let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
+    if let Some(dir) = &options.out {
+        let mut recorder = app.world_mut().resource_mut::<Recorder>();
+        if let Some(s) = recorder.streams.as_mut() {
+            s.finish().map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        if let Some(e) = recorder.error.take() {
+            return Err(format!("{}: writing outputs failed: {e}", dir.display()));
+        }
+        crate::fsutil::write_atomic(dir.join("metrics.json"), json.as_bytes()).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let mut out = json;
+    if options.timing {
+        let simulated = app.world().resource::<SimClock>().seconds();
+        out.push_str(&format!(
+            "\ntiming: {simulated:.2} s simulated in {wall:.2} s wall: {:.1}× real time",
+            simulated / wall.max(1e-9)
+        ));
+    }
+    Ok(out)
+}

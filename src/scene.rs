@@ -1,0 +1,255 @@
+//! Scenes: RON files in `scenes/` that say what the imitatee demonstrates, with which parameters,
+//! noise and seed, and the plan of phases (observe N repetitions, rest, reproduce).
+//!
+//! ```ron
+//! (
+//!     format_version: 1,
+//!     name: "Sequence 1",
+//!     seed: 1,
+//!     parameters: { "observation_noise": 0.0 },   // any parameter of `mimesis run --set`; the rest default
+//!     demonstration: Program((
+//!         repetition_seconds: 5.5,
+//!         steps: [
+//!             (at: 0.5, label: "arms out", targets: { "left_shoulder.abduction": 80.0 }),
+//!             (at: 1.5, primitives: ["grasp_right"]),
+//!         ],
+//!     )),
+//!     phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)],
+//! )
+//! ```
+//!
+//! A program step sets joint targets in degrees (DOF names as `mimesis skeleton` prints them) and may
+//! trigger spinal primitives; targets accumulate within a repetition (each repetition starts again from
+//! the rest posture) and are held by the imitatee's spinal cord until changed.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::skeleton::Skeleton;
+use crate::brain::drive::PhaseStep;
+use crate::brain::spinal_cord::{PRIMITIVES, primitive_index, synergy};
+use crate::params::Params;
+
+/// The scene format this build writes and reads.
+pub const SCENE_FORMAT_VERSION: u32 = 1;
+
+/// A scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub format_version: u32,
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default)]
+    pub seed: u64,
+    /// Parameter overrides by name.
+    #[serde(default)]
+    pub parameters: BTreeMap<String, f64>,
+    pub demonstration: DemonstrationSpec,
+    pub phases: Vec<PhaseStep>,
+}
+
+/// What the imitatee does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum DemonstrationSpec {
+    /// A timed motor program driving the imitatee's own spinal cord and motor neurons.
+    Program(ProgramSpec),
+}
+
+/// A scripted motor program.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProgramSpec {
+    /// Length of one repetition (s); default: the last step's time + 1 s.
+    #[serde(default)]
+    pub repetition_seconds: Option<f64>,
+    pub steps: Vec<StepSpec>,
+}
+
+/// One step of a motor program.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSpec {
+    /// Onset (s from the start of the repetition).
+    pub at: f64,
+    #[serde(default)]
+    pub label: String,
+    /// Joint targets: DOF name → degrees.
+    #[serde(default)]
+    pub targets: BTreeMap<String, f64>,
+    /// Spinal primitives to trigger.
+    #[serde(default)]
+    pub primitives: Vec<String>,
+}
+
+/// A scene problem, located.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}{location}: {message}")]
+pub struct SceneError {
+    pub file: String,
+    /// `:line:column` when known, else empty or a description of the place.
+    pub location: String,
+    pub message: String,
+}
+
+/// A compiled program step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgramStep {
+    pub at: f64,
+    pub label: String,
+    /// The imitatee's whole commanded posture after this step (rad per DOF).
+    pub posture: Vec<f64>,
+    /// Primitive indices to trigger.
+    pub primitives: Vec<usize>,
+    /// DOF this step changes.
+    pub moves: Vec<usize>,
+}
+
+/// A compiled motor program.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorProgram {
+    pub repetition_seconds: f64,
+    pub steps: Vec<ProgramStep>,
+}
+
+impl Scene {
+    /// Parse and validate a scene from text; `file` names it in errors.
+    pub fn parse(file: &str, text: &str) -> Result<Scene, SceneError> {
+        let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let scene: Scene = options.from_str(text).map_err(|e| SceneError {
+            file: file.to_string(),
+            location: format!(":{}:{}", e.span.start.line, e.span.start.col),
+            message: e.code.to_string(),
+        })?;
+        scene.validate(file)?;
+        Ok(scene)
+    }
+
+    /// Read a scene file.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let meta = std::fs::metadata(path).map_err(|e| SceneError { file: file.clone(), location: String::new(), message: format!("cannot read: {e}") })?;
+        if meta.len() > 64 * 1024 * 1024 {
+            return Err(SceneError { file, location: String::new(), message: "larger than 64 MiB; not a scene".into() });
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: file.clone(), location: String::new(), message: format!("cannot read: {e}") })?;
+        Scene::parse(&file, &text)
+    }
+
+    fn err(file: &str, location: impl Into<String>, message: impl Into<String>) -> SceneError {
+        SceneError { file: file.to_string(), location: location.into(), message: message.into() }
+    }
+
+    /// Check everything a run needs.
+    pub fn validate(&self, file: &str) -> Result<(), SceneError> {
+        if self.format_version > SCENE_FORMAT_VERSION {
+            return Err(Self::err(file, "", format!(
+                "format_version {} is newer than this build understands ({SCENE_FORMAT_VERSION}); update mimesis",
+                self.format_version
+            )));
+        }
+        if self.format_version == 0 {
+            return Err(Self::err(file, "", "format_version 0 is not a scene version (the first is 1)"));
+        }
+        self.params(file)?;
+        if self.phases.is_empty() {
+            return Err(Self::err(file, " (phases)", "the plan has no phase"));
+        }
+        for (k, p) in self.phases.iter().enumerate() {
+            let bad = match *p {
+                PhaseStep::Observe { repetitions } => (repetitions == 0 || repetitions > 10_000).then_some("repetitions must be 1 to 10000"),
+                PhaseStep::Rest { seconds } => (!(0.0..=3600.0).contains(&seconds)).then_some("rest seconds must be in [0, 3600]"),
+                PhaseStep::Reproduce { cycles } => (cycles == 0 || cycles > 10_000).then_some("cycles must be 1 to 10000"),
+            };
+            if let Some(msg) = bad {
+                return Err(Self::err(file, format!(" (phases[{k}])"), msg));
+            }
+        }
+        self.program(file, &Skeleton::humanoid()).map(|_| ())
+    }
+
+    /// The parameters: defaults overridden by the scene.
+    pub fn params(&self, file: &str) -> Result<Params, SceneError> {
+        let mut p = Params::default();
+        for (name, &value) in &self.parameters {
+            p.set(name, value).map_err(|e| Self::err(file, format!(" (parameters.{name})"), e.to_string()))?;
+        }
+        Ok(p)
+    }
+
+    /// Compile the demonstration's program against a skeleton.
+    pub fn program(&self, file: &str, skeleton: &Skeleton) -> Result<MotorProgram, SceneError> {
+        let DemonstrationSpec::Program(spec) = &self.demonstration;
+        if spec.steps.is_empty() {
+            return Err(Self::err(file, " (demonstration)", "the program has no step"));
+        }
+        let mut posture = vec![0.0; skeleton.dof_count()];
+        let mut steps = Vec::new();
+        let mut last_at = f64::NEG_INFINITY;
+        for (k, step) in spec.steps.iter().enumerate() {
+            let place = format!(" (demonstration step {k}{})", if step.label.is_empty() { String::new() } else { format!(", `{}`", step.label) });
+            if !step.at.is_finite() || step.at < 0.0 || step.at > 3600.0 {
+                return Err(Self::err(file, place, format!("at = {} must be in [0, 3600] s", step.at)));
+            }
+            if step.at <= last_at {
+                return Err(Self::err(file, place, format!("at = {} is not after the previous step ({last_at})", step.at)));
+            }
+            last_at = step.at;
+            let before = posture.clone();
+            let mut prims = Vec::new();
+            for name in &step.primitives {
+                let index = primitive_index(name).ok_or_else(|| Self::err(file, place.clone(), format!(
+                    "unknown primitive `{name}`; valid: {}", PRIMITIVES.join(", ")
+                )))?;
+                for (dof, deg) in synergy(name) {
+                    let d = skeleton.dof_index(&dof).expect("synergies name real DOF");
+                    posture[d] = deg.to_radians();
+                }
+                prims.push(index);
+            }
+            for (name, &deg) in &step.targets {
+                let d = skeleton.dof_index(name).ok_or_else(|| Self::err(file, place.clone(), format!(
+                    "unknown DOF `{name}` (see `mimesis skeleton` for the names)"
+                )))?;
+                let dof = &skeleton.dofs[d];
+                let r = deg.to_radians();
+                if !deg.is_finite() || r < dof.min - 1e-9 || r > dof.max + 1e-9 {
+                    return Err(Self::err(file, place.clone(), format!(
+                        "{name} = {deg}° is outside its range [{:.0}, {:.0}]°", dof.min.to_degrees(), dof.max.to_degrees()
+                    )));
+                }
+                posture[d] = r;
+            }
+            let moves = (0..posture.len()).filter(|&d| (posture[d] - before[d]).abs() > 1e-12).collect();
+            steps.push(ProgramStep { at: step.at, label: step.label.clone(), posture: posture.clone(), primitives: prims, moves });
+        }
+        let repetition_seconds = spec.repetition_seconds.unwrap_or(last_at + 1.0);
+        if !repetition_seconds.is_finite() || repetition_seconds <= last_at || repetition_seconds > 3600.0 {
+            return Err(Self::err(file, " (demonstration.repetition_seconds)", format!(
+                "{repetition_seconds} s must be longer than the last step's time ({last_at} s)"
+            )));
+        }
+        Ok(MotorProgram { repetition_seconds, steps })
+    }
+}
+
+/// Resolve a scene argument: a path, or a name in `scenes/` (with or without `.ron`).
+pub fn resolve(arg: &str) -> PathBuf {
+    let p = PathBuf::from(arg);
+    if p.exists() {
+        return p;
+    }
+    let in_scenes = Path::new("scenes").join(arg);
+    if in_scenes.exists() {
+        return in_scenes;
+    }
+    let with_ext = Path::new("scenes").join(format!("{arg}.ron"));
+    if with_ext.exists() {
+        return with_ext;
+    }
+    p
+}
