@@ -78,7 +78,7 @@ parameters! {
         "Cerebellar activities below this are 0: the longest learnable delay is ln(floor/(1-ε))/ln(decay) ticks.";
     premotor_decay: 0.0, [0.0, 0.99], "", "DRAMA", true,
         "Self-decay of PM posture nodes (0: a posture node is active only while driven; time is the cerebellum's).";
-    attention_threshold: 0.05, [0.001, 1.0], "m/s", "Attention", false,
+    attention_threshold: 0.02, [0.001, 1.0], "m/s", "Attention", false,
         "A limb moves significantly when an observed point moves faster than this between ticks.";
     attention_window: 0.35, [0.05, 2.0], "s", "Attention", false,
         "How long attention stays open after a movement onset; the posture is recognised at its end.";

@@ -7,8 +7,9 @@
 //! # The rule used here
 //! A tick shows a *significant change* when some observed point (a joint centre or marker of the
 //! imitatee, after the eyes' filter) moved faster than `attention_threshold` (m/s) since the previous
-//! tick. When [`CONFIRM_TICKS`] consecutive ticks show one, the inhibition lifts: the gate opens for a
-//! window of `attention_window` seconds. The tick the window opens is the movement's **onset** (it pulses
+//! tick; the change *starts a movement* when it is also faster than the previous tick's (the slowing tail
+//! of a movement is not a new one). When [`CONFIRM_TICKS`] consecutive ticks show a movement starting,
+//! the inhibition lifts: the gate opens for a window of `attention_window` seconds. The tick the window opens is the movement's **onset** (it pulses
 //! the cerebellum); the window's last tick is the **posture** event: the limbs have come to rest in the
 //! movement's new posture, which PM learns while the flow is still open. Then the inhibition returns until
 //! the next significant change. Two consecutive ticks are required so that a single noisy sample does not
@@ -38,24 +39,27 @@ pub enum AttentionEvent {
 /// The gate's state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Gate {
-    /// Inhibition, ready for the next movement.
+    /// Inhibition; this many consecutive ticks of a starting movement so far.
     #[default]
     Closed,
-    /// Inhibition; this many consecutive ticks of significant change so far.
     Confirming(u32),
     /// Open; `remaining` ticks after this one.
     Open(u32),
-    /// Inhibition after a window, until the limbs are still for a tick (re-arming).
-    Settling,
+}
+
+/// A tick shows a movement *starting*: a significant change (faster than `threshold`) that is growing.
+/// The slowing tail of a movement is significant but not growing, so it starts nothing.
+pub fn starting(speed: f64, previous_speed: f64, threshold: f64) -> bool {
+    speed > threshold && speed > previous_speed
 }
 
 /// One tick of the gate: returns whether it is open and the event, if any.
-pub fn step_gate(gate: &mut Gate, significant: bool, window_ticks: u32) -> (bool, Option<AttentionEvent>) {
+pub fn step_gate(gate: &mut Gate, starting: bool, window_ticks: u32) -> (bool, Option<AttentionEvent>) {
     match *gate {
         Gate::Closed | Gate::Confirming(_) => {
             let run = match *gate {
-                Gate::Confirming(r) if significant => r + 1,
-                Gate::Closed if significant => 1,
+                Gate::Confirming(r) if starting => r + 1,
+                Gate::Closed if starting => 1,
                 _ => 0,
             };
             if run >= CONFIRM_TICKS {
@@ -68,18 +72,12 @@ pub fn step_gate(gate: &mut Gate, significant: bool, window_ticks: u32) -> (bool
         }
         Gate::Open(remaining) => {
             if remaining <= 1 {
-                *gate = Gate::Settling;
+                *gate = Gate::Closed;
                 (true, Some(AttentionEvent::Posture))
             } else {
                 *gate = Gate::Open(remaining - 1);
                 (true, None)
             }
-        }
-        Gate::Settling => {
-            if !significant {
-                *gate = Gate::Closed;
-            }
-            (false, None)
         }
     }
 }
@@ -131,7 +129,8 @@ fn attend(params: Res<Params>, vision: Query<&Vision>, mut attention: Query<&mut
     };
     let speed = max_speed(&vision.previous, &vision.smoothed);
     let a = &mut *attention;
-    let (open, event) = step_gate(&mut a.gate, speed > params.attention_threshold, window_ticks(&params));
+    let start = starting(speed, a.speed, params.attention_threshold);
+    let (open, event) = step_gate(&mut a.gate, start, window_ticks(&params));
     a.open = open;
     a.event = event;
     a.speed = speed;
@@ -147,7 +146,7 @@ mod tests {
     }
 
     #[test]
-    fn two_ticks_of_motion_open_a_fixed_window() {
+    fn two_ticks_of_a_starting_movement_open_a_fixed_window() {
         let out = run(&[false, true, true, true, false, false, false, false], 3);
         assert_eq!(out[1], (false, None));
         assert_eq!(out[2], (true, Some(AttentionEvent::Onset)));
@@ -164,14 +163,12 @@ mod tests {
     }
 
     #[test]
-    fn the_tail_of_a_movement_is_not_a_new_one() {
-        let onsets = |pattern: &[bool]| -> Vec<usize> {
-            run(pattern, 3).iter().enumerate().filter(|(_, o)| o.1 == Some(AttentionEvent::Onset)).map(|(t, _)| t).collect()
-        };
-        assert_eq!(onsets(&[true; 12]), vec![1]);
-        // a pause of one tick re-arms the gate
-        let mut p = vec![true; 8];
-        p.extend([false, true, true, true]);
-        assert_eq!(onsets(&p), vec![1, 10]);
+    fn only_growing_significant_changes_start_a_movement() {
+        // speed profile of one movement: up, peak, slow tail above the threshold
+        let speeds = [0.0, 0.1, 0.5, 0.9, 0.7, 0.4, 0.2, 0.1, 0.06, 0.04];
+        let starts: Vec<bool> = speeds.windows(2).map(|w| starting(w[1], w[0], 0.05)).collect();
+        assert_eq!(starts, vec![true, true, true, false, false, false, false, false, false]);
+        // a second movement beginning during the tail is growing again
+        assert!(starting(0.15, 0.1, 0.05));
     }
 }

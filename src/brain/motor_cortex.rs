@@ -9,9 +9,9 @@
 //! # The three-neuron network
 //! One per DOF (per flexor/extensor pair) in each layer: a *flexion* and an *extension* principal neuron
 //! and an inhibitory interneuron excited by both, which inhibits both by the same amount (reciprocal
-//! inhibition): `inh = min(f, e)`, outputs `f − inh`, `e − inh`. At most one principal neuron of a pair
-//! is active, so a pair codes one signed angle — the same `+`/`−` code as the TC cells and the spinal
-//! postural interneurons.
+//! inhibition): `inh = min(f, e)`, outputs `f − inh`, `e − inh`, each firing only above
+//! [`FIRING_THRESHOLD`]. At most one principal neuron of a pair is active, so a pair codes one signed
+//! angle — the same `+`/`−` code as the TC cells and the spinal postural interneurons.
 //!
 //! * Layer 1 (recognition) is excited by TC's two cells of its DOF; its principal neurons are the *M1
 //!   cells* PM learns from.
@@ -27,10 +27,15 @@ use crate::body::{Avatars, BodyModel};
 use crate::neural::Layers;
 use crate::schedule::TickSystems;
 
+/// Principal neurons fire only above this (1 % of a joint's range, one or two degrees): the sag of a
+/// joint under gravity is not a movement worth learning.
+pub const FIRING_THRESHOLD: f64 = 0.01;
+
 /// One three-neuron network: inputs (flexion, extension) → (flexion, extension, inhibitory).
 pub fn reciprocal(flexion: f64, extension: f64) -> [f64; 3] {
     let inhibition = flexion.min(extension).max(0.0);
-    [(flexion - inhibition).max(0.0), (extension - inhibition).max(0.0), inhibition]
+    let fire = |v: f64| if v >= FIRING_THRESHOLD { v } else { 0.0 };
+    [fire(flexion - inhibition), fire(extension - inhibition), inhibition]
 }
 
 /// Neuron names of one layer: `left_elbow.flexion/flexion`, `…/extension`, `…/inhibitory`.

@@ -35,7 +35,9 @@
 //!   `premotor_decay` lets PM learn its own short sequences again.
 //! * **Innate nodes**, one per spinal primitive: their `M1 → PM` links hold the primitive's posture (for
 //!   recognition), their only outgoing links go to M1's trigger neuron of that primitive, so activating
-//!   one fires the spinal circuit (a reach, a grasp, the walking CPG) rather than a whole posture.
+//!   one fires the spinal circuit (a reach, a grasp, the walking CPG). When a demonstrated posture is
+//!   recognised as an innate node's, that node learns `node → M1` links like any other and from then on
+//!   also commands the whole posture (learning builds on the primitives, as in Fig. 8).
 
 use bevy::prelude::*;
 
@@ -160,17 +162,25 @@ pub fn nearest(pm: &Premotor, cells: &[f64]) -> Option<usize> {
     best.map(|(n, _)| n)
 }
 
+/// Whether a node commands a whole posture: a learned node always (a node with no link to any cell is
+/// the rest posture), an innate node once it has learned links to M1 cells (it was recognised as a
+/// demonstrated posture).
+pub fn commands_posture(pm: &Premotor, node: usize) -> bool {
+    match pm.kinds.get(node) {
+        Some(NodeKind::Learned) => true,
+        Some(NodeKind::Innate(_)) => (0..pm.m1.down.units()).any(|m| pm.m1.down.get(node, m).is_some()),
+        None => false,
+    }
+}
+
 /// M1 layer 2's drive from the active PM nodes: each cell's amplitude `y_node/τ(node → m)`, the
-/// confidence-weighted mean over the active nodes whose links pass eq. 2's B. Returns whether any
-/// learned posture is active.
+/// confidence-weighted mean over the active nodes whose links pass eq. 2's B. Returns whether a posture
+/// is commanded (see [`commands_posture`]).
 pub fn readout(pm: &Premotor, pm_activity: &[f64], theta: f64, amplitudes: &mut Vec<f64>) -> bool {
     let cells_n = pm.m1.down.units();
     amplitudes.clear();
     amplitudes.resize(cells_n, 0.0);
-    let commanding = pm_activity
-        .iter()
-        .enumerate()
-        .any(|(n, &y)| y > 0.0 && pm.kinds.get(n) == Some(&NodeKind::Learned));
+    let commanding = pm_activity.iter().enumerate().any(|(n, &y)| y > 0.0 && commands_posture(pm, n));
     if !commanding {
         return false;
     }
@@ -365,6 +375,13 @@ mod tests {
         }
         // no active learned node: no command
         assert!(!readout(&pm, &vec![0.0; pm.kinds.len()], 2.0, &mut amp));
+        // an innate node that learned a posture commands it
+        let retract = posture(&s, &[("right_shoulder.flexion", 20.0), ("right_elbow.flexion", 110.0)]);
+        assert_eq!(learn(&mut pm, &retract), 7);
+        let mut y = vec![0.0; pm.kinds.len()];
+        y[7] = 1.0;
+        assert!(readout(&pm, &y, 2.0, &mut amp));
+        assert!((amp[2 * s.dof_index("right_elbow.flexion").unwrap()] - 110.0 / 150.0).abs() < 1e-9);
     }
 
     #[test]

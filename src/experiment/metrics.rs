@@ -9,6 +9,8 @@
 //!   demonstration. Two postures' distance is the RMS of their differences over the involved DOF.
 //! * `steps_demonstrated`: onsets in one repetition of the demonstration. `steps_reproduced`: reproduced
 //!   steps whose posture lies within [`MATCH_TOLERANCE_DEG`] of its nearest demonstrated step posture.
+//!   A posture that recurs in the demonstration (several demonstrated postures within [`TIE_DEG`] of the
+//!   nearest) matches the first of them after the previous reproduced step's match.
 //! * `order_correct`: longest common subsequence of the demonstrated order (0, 1, …, n−1) and the
 //!   matched indices of the reproduced steps, over n.
 //! * `onset_timing_error`: over consecutive demonstrated steps k, k+1 both aligned by that subsequence,
@@ -27,6 +29,8 @@ pub const ONSET_RATE: f64 = 0.003;
 pub const QUIET_TICKS: usize = 10;
 /// Largest RMS distance (degrees, involved DOF) at which a reproduced posture matches a demonstrated one.
 pub const MATCH_TOLERANCE_DEG: f64 = 15.0;
+/// Demonstrated postures this close to the nearest one (degrees) count as the same posture recurring.
+pub const TIE_DEG: f64 = 2.0;
 /// A DOF is involved when it ranges over more than this during the demonstration (degrees).
 pub const INVOLVED_DEG: f64 = 2.0;
 /// A step moves a DOF when it changes it by more than this (degrees).
@@ -162,18 +166,24 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], onset_rate: f64, co
     let dofs = involved(&demo.angles, mask);
     let d_post = if d_on.is_empty() { Vec::new() } else { step_postures(&demo.angles, &d_on) };
     let r_post = if r_on.is_empty() { Vec::new() } else { step_postures(&repro.angles, &r_on) };
-    let matches: Vec<Option<usize>> = r_post
-        .iter()
-        .map(|rp| {
-            d_post
-                .iter()
-                .enumerate()
-                .map(|(k, dp)| (k, rms_deg(rp, dp, &dofs)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .filter(|&(_, dist)| dist <= MATCH_TOLERANCE_DEG)
-                .map(|(k, _)| k)
-        })
-        .collect();
+    // Nearest demonstrated posture; among demonstrated postures as near as the nearest (within
+    // TIE_DEG: a posture that recurs), the first after the previous match.
+    let mut matches: Vec<Option<usize>> = Vec::with_capacity(r_post.len());
+    let mut previous: Option<usize> = None;
+    for rp in &r_post {
+        let dist: Vec<f64> = d_post.iter().map(|dp| rms_deg(rp, dp, &dofs)).collect();
+        let best = dist.iter().cloned().fold(f64::INFINITY, f64::min);
+        let m = if best > MATCH_TOLERANCE_DEG {
+            None
+        } else {
+            let ties: Vec<usize> = (0..dist.len()).filter(|&k| dist[k] <= best + TIE_DEG).collect();
+            ties.iter().copied().find(|&k| previous.is_none_or(|p| k > p)).or_else(|| ties.first().copied())
+        };
+        if m.is_some() {
+            previous = m;
+        }
+        matches.push(m);
+    }
     let matched_seq: Vec<(usize, usize)> = matches.iter().enumerate().filter_map(|(j, m)| m.map(|k| (j, k))).collect();
     let demo_order: Vec<usize> = (0..d_on.len()).collect();
     let repro_order: Vec<usize> = matched_seq.iter().map(|&(_, k)| k).collect();
