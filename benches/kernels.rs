@@ -1,5 +1,5 @@
 //! Criterion benchmarks of the pure kernels: one DRAMA retrieval step (N units, ~10 learned connections
-//! per unit) and one body substep (65 DOF).
+//! per unit) and one 10 ms body tick (65 DOF, gravity and ten 1 ms substeps).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -75,9 +75,9 @@ fn body_substep(cr: &mut Criterion) {
     let mut w = vec![0.0; 65];
     let mut scratch = BodyScratch::default();
     let placement = Placement::default();
-    cr.bench_function("body_substep_65dof", |b| {
+    cr.bench_function("body_tick_65dof_10_substeps", |b| {
         b.iter(|| {
-            muscles::step_body(&skeleton, &scales, &p, &placement, &drives, &mut q, &mut w, 0.001, &mut scratch);
+            muscles::step_body(&skeleton, &scales, &p, &placement, &drives, &mut q, &mut w, 0.001, 10, &mut scratch);
             black_box(&q);
         })
     });

@@ -44,9 +44,23 @@ pub struct Pose {
     pub joint_frames: Vec<[Matrix3<f64>; 3]>,
 }
 
-/// Rotation about a unit axis by `angle` (rad).
+/// Rotation about a unit axis by `angle` (rad). Joint axes are signed principal axes, for which the
+/// matrix is written directly (the general Rodrigues form is the fallback).
 pub fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle).into_inner()
+    let principal = |k: usize| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0;
+    let (s, c) = angle.sin_cos();
+    if principal(0) {
+        let s = s * axis.x;
+        Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+    } else if principal(1) {
+        let s = s * axis.y;
+        Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+    } else if principal(2) {
+        let s = s * axis.z;
+        Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+    } else {
+        Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle).into_inner()
+    }
 }
 
 /// The rotation of a joint relative to its parent: the product of its DOF rotations in order.
@@ -219,6 +233,17 @@ mod tests {
             let pose = forward(&s, &Placement::default(), &q);
             let d = at(&s, &pose, &format!("{side}_index_2")) - at(&s, &pose, &format!("{side}_index_1"));
             assert_relative_eq!(d, Vector3::new(sign * 0.045, 0.0, 0.0), epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn principal_rotations_match_rodrigues() {
+        for axis in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
+            for angle in [0.3, -1.2, 2.9] {
+                let fast = axis_rotation(&axis, angle);
+                let general = Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angle).into_inner();
+                assert_relative_eq!(fast, general, epsilon = 1e-15);
+            }
         }
     }
 

@@ -241,9 +241,7 @@ fn integrate_dynamics(
                 }
             }
         }
-        for _ in 0..SUBSTEPS {
-            muscles::step_body(sk, &model.scales, &p, &avatar.placement, &s.drives, &mut s.angles, &mut s.velocities, h, &mut s.body);
-        }
+        muscles::step_body(sk, &model.scales, &p, &avatar.placement, &s.drives, &mut s.angles, &mut s.velocities, h, SUBSTEPS, &mut s.body);
         for (i, seg) in sk.segments.iter().enumerate() {
             if let Ok((mut j, _)) = segments.get_mut(avatar.segments[i]) {
                 for (slot, &d) in seg.dofs.iter().enumerate() {

@@ -41,7 +41,9 @@
 //! Semi-implicit: the spring and the damper are implicit, gravity explicit,
 //! `ω' = (ω + h/I·(τ_g + K(θ_eq − θ))) / (1 + h·B/I + h²·K/I)`, `θ' = θ + h·ω'`, then the joint limits
 //! (an inelastic stop). The linear part is unconditionally stable, so the lightest finger segment (ω_n
-//! above 100 rad/s) is stable at the 1 ms substep for every parameter value in [`crate::params`].
+//! above 100 rad/s) is stable at the 1 ms substep for every parameter value in [`crate::params`]. The
+//! gravity torques are evaluated at the start of each 10 ms tick and held over its ten substeps (the
+//! slowest part of the dynamics; the fastest gravitational rate, a finger's, is under 30 rad/s).
 
 use nalgebra::Vector3;
 
@@ -236,7 +238,9 @@ pub struct BodyScratch {
     subtree: Vec<(f64, Vector3<f64>)>,
 }
 
-/// One substep of the whole body: gravity at the current pose, then every DOF integrated.
+/// `substeps` substeps of `h` of the whole body: gravity at the current pose (held for the substeps:
+/// it changes little in one 10 ms tick, and the stiff parts — springs and dampers — stay implicit in
+/// every substep), then every DOF integrated.
 #[allow(clippy::too_many_arguments)]
 pub fn step_body(
     skeleton: &Skeleton,
@@ -247,6 +251,7 @@ pub fn step_body(
     angles: &mut [f64],
     velocities: &mut [f64],
     h: f64,
+    substeps: u32,
     scratch: &mut BodyScratch,
 ) {
     let pose = scratch.pose.get_or_insert_with(|| super::kinematics::forward(skeleton, placement, angles));
@@ -254,7 +259,10 @@ pub fn step_body(
     gravity_torques(skeleton, pose, p, &mut scratch.gravity, &mut scratch.subtree);
     for (d, dof) in skeleton.dofs.iter().enumerate() {
         let inertia = scales[d].inertia * p.mass_scale;
-        let (q, w) = integrate(angles[d], velocities[d], &drives[d], scratch.gravity[d], inertia, dof.min, dof.max, h);
+        let (mut q, mut w) = (angles[d], velocities[d]);
+        for _ in 0..substeps {
+            (q, w) = integrate(q, w, &drives[d], scratch.gravity[d], inertia, dof.min, dof.max, h);
+        }
         angles[d] = q;
         velocities[d] = w;
     }
@@ -343,8 +351,8 @@ mod tests {
             }).collect();
             let mut w = vec![0.0; 65];
             let mut scratch = BodyScratch::default();
-            for _ in 0..2000 {
-                step_body(&s, &scales, &p, &Placement::default(), &drives, &mut q, &mut w, 0.001, &mut scratch);
+            for _ in 0..200 {
+                step_body(&s, &scales, &p, &Placement::default(), &drives, &mut q, &mut w, 0.001, 10, &mut scratch);
             }
             for d in 0..65 {
                 let dof = &s.dofs[d];

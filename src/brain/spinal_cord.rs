@@ -240,8 +240,8 @@ impl RestState {
         let mut q = vec![0.0; sk.dof_count()];
         let mut w = vec![0.0; sk.dof_count()];
         let mut scratch = muscles::BodyScratch::default();
-        for _ in 0..2000 {
-            muscles::step_body(sk, &model.scales, &p, &Default::default(), &drives, &mut q, &mut w, 0.001, &mut scratch);
+        for _ in 0..200 {
+            muscles::step_body(sk, &model.scales, &p, &Default::default(), &drives, &mut q, &mut w, 0.001, 10, &mut scratch);
         }
         Self { angles: q }
     }

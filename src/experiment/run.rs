@@ -48,10 +48,19 @@ pub fn build_app(scene: &Scene, file: &str, overrides: &[String]) -> Result<App,
         .insert_resource(drive)
         .add_plugins((SimulationPlugins, RecorderPlugin))
         .insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    single_threaded(&mut app);
     app.finish();
     app.cleanup();
     // Startup runs on the first update, which also runs one fixed tick.
     Ok(app)
+}
+
+/// A tick is a chain of small systems: single-threaded executors run it with less overhead than waking
+/// worker threads for every schedule of every tick.
+pub fn single_threaded(app: &mut App) {
+    for (_, schedule) in app.world_mut().resource_mut::<Schedules>().iter_mut() {
+        schedule.set_executor(bevy::ecs::schedule::SingleThreadedExecutor::new());
+    }
 }
 
 /// Run until the plan is finished (or `max_ticks`), calling `progress` now and then.
@@ -204,9 +213,10 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         b.finish_and_clear();
     }
     let name = scene_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let (metrics, _) = measure(&mut app, &name, scene.seed);
+    let (metrics, measures) = measure(&mut app, &name, scene.seed);
     let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
     if let Some(dir) = &options.out {
+        write_figures(&mut app, &measures, &scene.name, dir)?;
         let mut recorder = app.world_mut().resource_mut::<Recorder>();
         if let Some(s) = recorder.streams.as_mut() {
             s.finish().map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -225,4 +235,38 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         ));
     }
     Ok(out)
+}
+
+/// The figures of a finished run into `dir`.
+pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Result<(), String> {
+    let model = app.world().resource::<BodyModel>().clone();
+    let sk = &model.skeleton;
+    let recorder = app.world().resource::<Recorder>();
+    let demo = series(&recorder.demonstration, 0);
+    let repro = series(&recorder.reproduction, 1);
+    let demo_postures = if m.demonstrated_onsets.is_empty() { Vec::new() } else { metrics::step_postures(&demo.angles, &m.demonstrated_onsets) };
+    let repro_postures = if m.reproduced_onsets.is_empty() { Vec::new() } else { metrics::step_postures(&repro.angles, &m.reproduced_onsets) };
+    super::figures::snapshots(&dir.join("snapshots.png"), sk, title, &demo_postures, &repro_postures)?;
+    if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
+        let names = sk.muscle_names();
+        let mut ranked: Vec<(usize, f64)> = (0..names.len())
+            .map(|i| {
+                let (lo, hi) = demo.pattern.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r[i]), hi.max(r[i])));
+                (i, hi - lo)
+            })
+            .filter(|&(_, r)| r > metrics::INVOLVED_ACTIVITY)
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let mut muscles: Vec<usize> = ranked.iter().take(12).map(|&(i, _)| i).collect();
+        muscles.sort_unstable();
+        let d0 = m.demonstrated_onsets.first().copied().unwrap_or(0);
+        let r0 = m.reproduced_onsets.first().copied().unwrap_or(0);
+        super::figures::motor_neurons(&dir.join("fig7_motor_neurons.png"), &names, &muscles, &demo.pattern, &repro.pattern, d0.saturating_sub(20), r0.saturating_sub(20), TICK_SECONDS)?;
+    }
+    let before = crate::brain::premotor::innate_wiring(sk);
+    let mut q = app.world_mut().query::<&Premotor>();
+    if let Some(after) = q.iter(app.world()).next() {
+        super::figures::connectivity(&dir.join("fig8_connectivity.png"), sk, &before, after)?;
+    }
+    Ok(())
 }
