@@ -33,6 +33,22 @@ pub enum Command {
         #[arg(long)]
         timing: bool,
     },
+    /// Run a scene over a grid of ε and observation noise, several seeds each; print a Markdown table.
+    Sweep {
+        scene: String,
+        /// Values of ε, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [0.02, 0.05, 0.1, 0.2])]
+        epsilon: Vec<f64>,
+        /// Observation noise σ in metres, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [0.0, 0.001, 0.003])]
+        noise: Vec<f64>,
+        /// Seeds, comma-separated.
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2, 3])]
+        seeds: Vec<u64>,
+        /// Other parameter overrides: name=value (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+    },
     /// Check a scene without running it.
     Check {
         scene: String,
@@ -96,6 +112,10 @@ pub fn main() -> ExitCode {
                 progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
             };
             report(crate::experiment::run::run_command(&path, &options))
+        }
+        Some(Command::Sweep { scene, epsilon, noise, seeds, set }) => {
+            let path = crate::scene::resolve(&scene);
+            report(crate::experiment::run::sweep_command(&path, &epsilon, &noise, &seeds, &set))
         }
         Some(Command::Check { scene }) => {
             let path = crate::scene::resolve(&scene);

@@ -6,9 +6,13 @@
 //!
 //! # The rule used here
 //! A tick shows a *significant change* when some observed point (a joint centre or marker of the
-//! imitatee, after the eyes' filter) moved faster than `attention_threshold` (m/s) since the previous
-//! tick; the change *starts a movement* when it is also faster than the previous tick's (the slowing tail
-//! of a movement is not a new one). When [`CONFIRM_TICKS`] consecutive ticks show a movement starting,
+//! imitatee, after the eyes' filter) has moved faster than `attention_threshold` (m/s) — measured over
+//! the last [`BASELINE_TICKS`](super::vision::BASELINE_TICKS) ticks (40 ms), which keeps position noise
+//! from passing for motion; the change *starts a movement* when it is also faster than at the previous
+//! tick (the slowing tail of a movement is not a new one). Attention adapts to its background: the
+//! threshold in force is at least [`BACKGROUND_FACTOR`] times the lower quartile of the speeds of the
+//! last two seconds — zero for a clean demonstration, the noise's own level for a noisy one, so that
+//! noise alone does not pass for movement. When [`CONFIRM_TICKS`] consecutive ticks show a movement starting,
 //! the inhibition lifts: the gate opens for a window of `attention_window` seconds. The tick the window opens is the movement's **onset** (it pulses
 //! the cerebellum); the window's last tick is the **posture** event: the limbs have come to rest in the
 //! movement's new posture, which PM learns while the flow is still open. Then the inhibition returns until
@@ -82,15 +86,21 @@ pub fn step_gate(gate: &mut Gate, starting: bool, window_ticks: u32) -> (bool, O
     }
 }
 
-/// The largest speed (m/s) of any observed point between two samples.
-pub fn max_speed(previous: &[nalgebra::Vector3<f64>], current: &[nalgebra::Vector3<f64>]) -> f64 {
+/// The largest mean speed (m/s) of any observed point between two samples `ticks` apart.
+pub fn max_speed(previous: &[nalgebra::Vector3<f64>], current: &[nalgebra::Vector3<f64>], ticks: usize) -> f64 {
     previous
         .iter()
         .zip(current)
         .map(|(a, b)| (b - a).norm())
         .fold(0.0, f64::max)
-        / TICK_SECONDS
+        / (TICK_SECONDS * ticks.max(1) as f64)
 }
+
+/// Ticks of speed history attention adapts to (2 s).
+pub const ADAPTATION_TICKS: usize = 200;
+/// The effective threshold is at least this many times the background (the lower quartile of recent
+/// speeds, which is what noise alone produces when the limbs are still).
+pub const BACKGROUND_FACTOR: f64 = 2.5;
 
 /// The attention module's state.
 #[derive(Component, Debug, Clone, Default)]
@@ -101,12 +111,27 @@ pub struct Attention {
     pub event: Option<AttentionEvent>,
     /// The fastest observed point this tick (m/s).
     pub speed: f64,
+    /// Recent speeds (bounded to [`ADAPTATION_TICKS`]).
+    pub recent: std::collections::VecDeque<f64>,
+    /// The threshold in force this tick (m/s).
+    pub threshold: f64,
 }
 
 impl Attention {
     pub fn reset(&mut self) {
-        *self = Self::default();
+        let recent = std::mem::take(&mut self.recent);
+        *self = Self { recent, ..Self::default() };
     }
+}
+
+/// The background speed: the lower quartile of `recent`.
+pub fn background(recent: &std::collections::VecDeque<f64>) -> f64 {
+    if recent.is_empty() {
+        return 0.0;
+    }
+    let mut v: Vec<f64> = recent.iter().copied().collect();
+    let k = v.len() / 4;
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
 /// Number of ticks in the attention window.
@@ -127,9 +152,15 @@ fn attend(params: Res<Params>, vision: Query<&Vision>, mut attention: Query<&mut
     let (Ok(vision), Ok(mut attention)) = (vision.single(), attention.single_mut()) else {
         return;
     };
-    let speed = max_speed(&vision.previous, &vision.smoothed);
+    let (baseline, ticks) = vision.baseline();
+    let speed = max_speed(baseline, &vision.smoothed, ticks);
     let a = &mut *attention;
-    let start = starting(speed, a.speed, params.attention_threshold);
+    if a.recent.len() == ADAPTATION_TICKS {
+        a.recent.pop_front();
+    }
+    a.recent.push_back(speed);
+    a.threshold = params.attention_threshold.max(BACKGROUND_FACTOR * background(&a.recent));
+    let start = starting(speed, a.speed, a.threshold);
     let (open, event) = step_gate(&mut a.gate, start, window_ticks(&params));
     a.open = open;
     a.event = event;
@@ -160,6 +191,15 @@ mod tests {
     fn a_single_noisy_tick_does_not_open_the_gate() {
         let out = run(&[true, false, true, false, true, false], 3);
         assert!(out.iter().all(|&(open, ev)| !open && ev.is_none()));
+    }
+
+    #[test]
+    fn the_threshold_adapts_to_the_background() {
+        let mut recent: std::collections::VecDeque<f64> = (0..100).map(|k| 0.01 + 0.0001 * (k % 7) as f64).collect();
+        recent.extend([1.0; 20]);
+        let b = background(&recent);
+        assert!((0.01..0.0107).contains(&b), "{b}");
+        assert_eq!(background(&std::collections::VecDeque::new()), 0.0);
     }
 
     #[test]

@@ -27,8 +27,8 @@ use crate::body::{Avatars, BodyModel};
 use crate::neural::Layers;
 use crate::schedule::TickSystems;
 
-/// Principal neurons fire only above this (1 % of a joint's range, one or two degrees): the sag of a
-/// joint under gravity is not a movement worth learning.
+/// Principal neurons fire only above this (0.01 × 180° ≈ 2°): the sag of a joint under gravity is not a
+/// movement worth learning.
 pub const FIRING_THRESHOLD: f64 = 0.01;
 
 /// One three-neuron network: inputs (flexion, extension) → (flexion, extension, inhibitory).

@@ -16,8 +16,10 @@
 //! # Choices, and the traps they solve
 //! * **Recruitment** (a node learns only through its input, x > 0): at each posture event attention
 //!   reports, PM recognises the posture by DRAMA's own retrieval rule over the `M1 → PM` links: a node is
-//!   the posture when its significant links (τ ≥ [`SIGNIFICANT`], confidence ≥ max/θ — eq. 2's B) are
-//!   exactly the significant active cells and every one satisfies eq. 2's A, `|y_m − τ| < ε·τ`. The
+//!   the posture when its significant links (τ ≥ [`SIGNIFICANT`], confidence ≥ max/θ — eq. 2's B) and
+//!   the significant active cells agree — each cell significant in both satisfies eq. 2's A,
+//!   `|y_m − τ| < ε·τ`, and a cell significant in only one is still small in the other (a cell at the
+//!   boundary is not a different posture). The
 //!   recognised node (the one with the most such links; the nearest) is driven again — a repeated posture
 //!   strengthens its node, w grows and τ becomes the mean amplitude. Otherwise a free node is recruited; if
 //!   the pool ([`CAPACITY`]) is full, the nearest node is reused. ε is therefore also PM's tolerance for
@@ -51,7 +53,7 @@ use super::temporal_cortex::cells;
 
 /// Largest number of PM nodes (innate included).
 pub const CAPACITY: usize = 256;
-/// A cell is part of a posture when its amplitude reaches this (5 % of its range).
+/// A cell is part of a posture when its amplitude reaches this (0.05 × 180° = 9°).
 pub const SIGNIFICANT: f64 = 0.05;
 
 /// What a PM node is.
@@ -120,24 +122,39 @@ fn significant_links(links: &[Link], theta: f64) -> impl Iterator<Item = &Link> 
     links.iter().filter(move |l| l.tau >= SIGNIFICANT && l.weight >= max / theta)
 }
 
-/// The node that *is* this posture, if any (see the module doc), and its support.
+/// The node that *is* this posture, if any (see the module doc): every cell significant in the node or
+/// in the posture is matched — both significant and within eq. 2's window `|y − τ| < ε·τ`, or both
+/// small (under twice [`SIGNIFICANT`]: a cell hovering at the boundary is not a different posture) —
+/// and at least one cell matches by the window. Among such nodes, the one with most window matches.
 pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Option<usize> {
-    let active: Vec<usize> = (0..cells.len()).filter(|&m| cells[m] >= SIGNIFICANT).collect();
     let mut best: Option<(usize, usize)> = None;
+    let mut stored = vec![0.0; cells.len()];
     for node in 0..pm.m1.up.units() {
         let links: Vec<&Link> = significant_links(pm.m1.up.incoming(node), theta).collect();
-        if links.is_empty() && (!active.is_empty() || pm.kinds[node] != NodeKind::Learned) {
+        if links.is_empty() && pm.kinds[node] != NodeKind::Learned {
             continue;
         }
-        if links.len() != active.len() {
-            continue;
+        stored.iter_mut().for_each(|v| *v = 0.0);
+        for l in &links {
+            stored[l.from] = l.tau;
         }
-        let all_match = links
-            .iter()
-            .zip(&active)
-            .all(|(l, &m)| l.from == m && temporal_match(l, cells[m], epsilon));
-        if all_match && best.is_none_or(|(_, support)| links.len() > support) {
-            best = Some((node, links.len()));
+        let mut window_matches = 0usize;
+        let mut ok = true;
+        for m in 0..cells.len() {
+            let (s, c) = (stored[m], cells[m]);
+            if s < SIGNIFICANT && c < SIGNIFICANT {
+                continue;
+            }
+            if s >= SIGNIFICANT && c >= SIGNIFICANT && (c - s).abs() < epsilon * s {
+                window_matches += 1;
+            } else if s.max(c) >= 2.0 * SIGNIFICANT {
+                ok = false;
+                break;
+            }
+        }
+        let nothing_significant = links.is_empty() && cells.iter().all(|&c| c < SIGNIFICANT);
+        if ok && (window_matches > 0 || nothing_significant) && best.is_none_or(|(_, support)| window_matches > support) {
+            best = Some((node, window_matches));
         }
     }
     best.map(|(node, _)| node)
@@ -381,7 +398,7 @@ mod tests {
         let mut y = vec![0.0; pm.kinds.len()];
         y[7] = 1.0;
         assert!(readout(&pm, &y, 2.0, &mut amp));
-        assert!((amp[2 * s.dof_index("right_elbow.flexion").unwrap()] - 110.0 / 150.0).abs() < 1e-9);
+        assert!((amp[2 * s.dof_index("right_elbow.flexion").unwrap()] - 110.0 / 180.0).abs() < 1e-9);
     }
 
     #[test]

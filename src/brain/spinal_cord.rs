@@ -191,12 +191,13 @@ pub struct SpinalCord {
     pub walking: bool,
 }
 
-/// Set a DOF's held posture (rad) in a posture vector (two cells per DOF).
+/// Set a DOF's held posture (rad) in a posture vector (two cells per DOF, the TC code).
 pub fn hold_angle(skeleton: &Skeleton, posture: &mut [f64], dof: usize, angle: f64) {
     let d = &skeleton.dofs[dof];
     let q = angle.clamp(d.min, d.max);
-    posture[2 * dof] = if d.max > 0.0 { (q / d.max).max(0.0) } else { 0.0 };
-    posture[2 * dof + 1] = if d.min < 0.0 { (q / d.min).max(0.0) } else { 0.0 };
+    let scale = crate::brain::temporal_cortex::CELL_SCALE;
+    posture[2 * dof] = (q / scale).max(0.0);
+    posture[2 * dof + 1] = (-q / scale).max(0.0);
 }
 
 /// Applies the spinal circuits of both avatars every tick.

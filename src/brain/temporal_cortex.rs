@@ -22,9 +22,10 @@
 //!
 //! # The cells
 //! Two cells per DOF — one per direction (`+` toward the upper limit, `−` toward the lower) — with
-//! activity `clamp(q/max, 0, 1)` and `clamp(q/min, 0, 1)`: the larger the angle, the stronger the cell.
-//! A direction with no range (the elbow cannot hyperextend) has a cell that never fires, so a 1-DOF joint
-//! shows one or two cells and a 3-DOF joint up to six, as the paper's footnote says.
+//! activity `clamp(±q/π, 0, 1)` ([`CELL_SCALE`]): the larger the angle, the stronger the cell, on one
+//! scale for every joint. A direction with no range (the elbow cannot hyperextend) has a cell that never
+//! fires, so a 1-DOF joint shows one or two cells and a 3-DOF joint up to six, as the paper's footnote
+//! says.
 
 use bevy::prelude::*;
 use nalgebra::{Matrix3, Vector3};
@@ -178,12 +179,18 @@ pub fn cell_names(skeleton: &Skeleton) -> Vec<String> {
         .collect()
 }
 
-/// The cells' activities for joint angles: `[q/max, q/min]` per DOF, clamped to [0, 1].
+/// The angle (rad) that excites a cell fully: every cell uses the same scale, so a cell's activity
+/// says how large the angle is, whichever joint it belongs to (and a joint with a small range — a
+/// thumb's hyperextension — does not turn a degree of visual noise into a large excitation).
+pub const CELL_SCALE: f64 = std::f64::consts::PI;
+
+/// The cells' activities for joint angles: `[q/π, −q/π]` per DOF, each clamped to [0, 1]; a direction
+/// the joint cannot move in never fires.
 pub fn cells(skeleton: &Skeleton, angles: &[f64], out: &mut Vec<f64>) {
     out.clear();
     for (dof, &q) in skeleton.dofs.iter().zip(angles) {
-        let plus = if dof.max > 0.0 { (q / dof.max).clamp(0.0, 1.0) } else { 0.0 };
-        let minus = if dof.min < 0.0 { (q / dof.min).clamp(0.0, 1.0) } else { 0.0 };
+        let plus = if dof.max > 0.0 { (q / CELL_SCALE).clamp(0.0, 1.0) } else { 0.0 };
+        let minus = if dof.min < 0.0 { (-q / CELL_SCALE).clamp(0.0, 1.0) } else { 0.0 };
         out.push(plus);
         out.push(minus);
     }
@@ -191,7 +198,7 @@ pub fn cells(skeleton: &Skeleton, angles: &[f64], out: &mut Vec<f64>) {
 
 /// The signed angle encoded by a DOF's two cells (the inverse of [`cells`]).
 pub fn angle_of_cells(dof: &crate::body::skeleton::Dof, plus: f64, minus: f64) -> f64 {
-    plus * dof.max.max(0.0) + minus * dof.min.min(0.0)
+    ((plus - minus) * CELL_SCALE).clamp(dof.min, dof.max)
 }
 
 /// The TC layer (one neuron per cell) and the frame-point table.
@@ -342,10 +349,14 @@ mod tests {
         let mut c = Vec::new();
         cells(&s, &q, &mut c);
         assert_eq!(c.len(), 130);
-        assert_eq!((c[2 * elbow], c[2 * elbow + 1]), (0.5, 0.0));
-        assert_eq!((c[2 * abd], c[2 * abd + 1]), (0.0, 1.0));
+        assert_eq!((c[2 * elbow], c[2 * elbow + 1]), (q[elbow] / CELL_SCALE, 0.0));
+        assert_eq!((c[2 * abd], c[2 * abd + 1]), (0.0, -s.dofs[abd].min / CELL_SCALE));
         assert_eq!(c.iter().filter(|&&v| v > 0.0).count(), 2);
-        assert!((angle_of_cells(&s.dofs[elbow], 0.5, 0.0) - q[elbow]).abs() < 1e-12);
+        assert!((angle_of_cells(&s.dofs[elbow], c[2 * elbow], 0.0) - q[elbow]).abs() < 1e-12);
+        // a larger angle excites its cell more, on the same scale for every joint
+        q[elbow] = s.dofs[elbow].max;
+        cells(&s, &q, &mut c);
+        assert!(c[2 * elbow] > 0.5);
         // the elbow's extension cell can never fire
         q[elbow] = -0.3;
         cells(&s, &q, &mut c);

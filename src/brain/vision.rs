@@ -5,8 +5,8 @@
 //! centres and marker sites (and nothing else: no angles, no motor neurons), add optional Gaussian noise
 //! (σ = `observation_noise`, metres, per coordinate, from the scene's seeded generator) and low-pass
 //! filter them with time constant `visual_smoothing` (`p̂ ← p̂ + (1 − e^(−Δt/T))(p − p̂)`), the persistence
-//! of vision that keeps a noisy tracker from flickering. The previous tick's filtered positions are kept
-//! for attention's change detection.
+//! of vision that keeps a noisy tracker from flickering. The filtered positions of the last
+//! [`BASELINE_TICKS`] ticks are kept for attention's change detection.
 
 use bevy::prelude::*;
 use nalgebra::Vector3;
@@ -17,13 +17,16 @@ use crate::params::Params;
 use crate::rng::SimRng;
 use crate::schedule::{TICK_SECONDS, TickSystems};
 
+/// How many ticks back attention compares positions with.
+pub const BASELINE_TICKS: usize = 4;
+
 /// The imitator's view of the imitatee.
 #[derive(Component, Debug, Clone, Default)]
 pub struct Vision {
     /// This tick's filtered positions (joint centres then markers).
     pub smoothed: Vec<Vector3<f64>>,
-    /// Last tick's filtered positions.
-    pub previous: Vec<Vector3<f64>>,
+    /// Filtered positions of the previous ticks, oldest first (at most [`BASELINE_TICKS`]).
+    pub past: std::collections::VecDeque<Vec<Vector3<f64>>>,
     /// No sample yet (the first sample initialises the filter).
     pub fresh: bool,
 }
@@ -36,6 +39,14 @@ impl Vision {
     /// Forget the past (the next sample initialises the filter and shows no motion).
     pub fn reset(&mut self) {
         self.fresh = true;
+    }
+
+    /// The positions [`BASELINE_TICKS`] ticks ago (or the oldest kept), and how many ticks back that is.
+    pub fn baseline(&self) -> (&[Vector3<f64>], usize) {
+        match self.past.front() {
+            Some(p) => (p, self.past.len()),
+            None => (&self.smoothed, 1),
+        }
     }
 }
 
@@ -81,12 +92,14 @@ fn observe_imitatee(
     let v = &mut *vision;
     if v.fresh || v.smoothed.len() != raw.len() {
         v.smoothed.clone_from(&raw);
-        v.previous.clone_from(&raw);
+        v.past.clear();
         v.fresh = false;
         return;
     }
     let a = smoothing_factor(params.visual_smoothing);
-    std::mem::swap(&mut v.previous, &mut v.smoothed);
-    v.smoothed.clear();
-    v.smoothed.extend(v.previous.iter().zip(raw.iter()).map(|(s, r)| s + (r - s) * a));
+    let mut recycled = if v.past.len() >= BASELINE_TICKS { v.past.pop_front().unwrap_or_default() } else { Vec::new() };
+    recycled.clear();
+    recycled.extend(v.smoothed.iter().zip(raw.iter()).map(|(s, r)| s + (r - s) * a));
+    let previous = std::mem::replace(&mut v.smoothed, recycled);
+    v.past.push_back(previous);
 }

@@ -270,3 +270,76 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
     }
     Ok(())
 }
+
+/// One cell of a sweep: the means over seeds.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepCell {
+    pub epsilon: f64,
+    pub noise: f64,
+    pub runs: usize,
+    pub order_correct: f64,
+    pub steps_reproduced_ratio: f64,
+    pub onset_timing_error: f64,
+    pub posture_rmse_deg: f64,
+    pub motor_correlation: f64,
+    pub pm_nodes: f64,
+    /// Runs meeting every criterion (order 1, all steps, timing ≤ 0.10, posture ≤ 10°).
+    pub successes: usize,
+}
+
+/// `mimesis sweep`: the scene's metrics over ε × observation noise × seeds, as a Markdown table.
+pub fn sweep_command(scene_path: &Path, epsilons: &[f64], noises: &[f64], seeds: &[u64], set: &[String]) -> Result<String, String> {
+    let file = scene_path.display().to_string();
+    let base = Scene::load(scene_path).map_err(|e| e.to_string())?;
+    let mut cells = Vec::new();
+    for &epsilon in epsilons {
+        for &noise in noises {
+            let mut acc = SweepCell {
+                epsilon, noise, runs: 0, order_correct: 0.0, steps_reproduced_ratio: 0.0, onset_timing_error: 0.0,
+                posture_rmse_deg: 0.0, motor_correlation: 0.0, pm_nodes: 0.0, successes: 0,
+            };
+            for &seed in seeds {
+                let mut scene = base.clone();
+                scene.seed = seed;
+                let mut overrides = set.to_vec();
+                overrides.push(format!("epsilon={epsilon}"));
+                overrides.push(format!("observation_noise={noise}"));
+                let mut app = build_app(&scene, &file, &overrides).map_err(|e| e.to_string())?;
+                let total = plan_ticks(&app);
+                run_plan(&mut app, total + 10, |_| {});
+                let (m, _) = measure(&mut app, "", seed);
+                let timing = m.onset_timing_error.unwrap_or(1.0);
+                let posture = m.posture_rmse_deg.unwrap_or(90.0);
+                acc.runs += 1;
+                acc.order_correct += m.order_correct;
+                acc.steps_reproduced_ratio += m.steps_reproduced as f64 / m.steps_demonstrated.max(1) as f64;
+                acc.onset_timing_error += timing;
+                acc.posture_rmse_deg += posture;
+                acc.motor_correlation += m.motor_correlation.unwrap_or(0.0);
+                acc.pm_nodes += m.pm_nodes as f64;
+                if m.order_correct == 1.0 && m.steps_reproduced == m.steps_demonstrated && timing <= 0.10 && posture <= 10.0 {
+                    acc.successes += 1;
+                }
+            }
+            let n = acc.runs.max(1) as f64;
+            acc.order_correct /= n;
+            acc.steps_reproduced_ratio /= n;
+            acc.onset_timing_error /= n;
+            acc.posture_rmse_deg /= n;
+            acc.motor_correlation /= n;
+            acc.pm_nodes /= n;
+            cells.push(acc);
+        }
+    }
+    let mut out = String::from(
+        "| ε | noise (mm) | runs | order_correct | reproduced / demonstrated | onset_timing_error | posture_rmse_deg | motor_correlation | PM nodes | all criteria met |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in &cells {
+        out.push_str(&format!(
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.3} | {:.1} | {}/{} |\n",
+            c.epsilon, c.noise * 1000.0, c.runs, c.order_correct, c.steps_reproduced_ratio, c.onset_timing_error,
+            c.posture_rmse_deg, c.motor_correlation, c.pm_nodes, c.successes, c.runs
+        ));
+    }
+    Ok(out)
+}
