@@ -18,8 +18,8 @@
 //!   reports, PM recognises the posture by DRAMA's own retrieval rule over the `M1 → PM` links: a node is
 //!   the posture when its significant links (τ ≥ [`SIGNIFICANT`], confidence ≥ max/θ — eq. 2's B) and
 //!   the significant active cells agree — each cell significant in both satisfies eq. 2's A,
-//!   `|y_m − τ| < ε·τ`, and a cell significant in only one is still small in the other (a cell at the
-//!   boundary is not a different posture). The
+//!   `|y_m − τ| < ε·τ`, and a cell significant in only one differs by less than half the significance
+//!   level (a cell at the boundary is not a different posture). The
 //!   recognised node (the one with the most such links; the nearest) is driven again — a repeated posture
 //!   strengthens its node, w grows and τ becomes the mean amplitude. Otherwise a free node is recruited; if
 //!   the pool ([`CAPACITY`]) is full, the nearest node is reused. ε is therefore also PM's tolerance for
@@ -123,9 +123,10 @@ fn significant_links(links: &[Link], theta: f64) -> impl Iterator<Item = &Link> 
 }
 
 /// The node that *is* this posture, if any (see the module doc): every cell significant in the node or
-/// in the posture is matched — both significant and within eq. 2's window `|y − τ| < ε·τ`, or both
-/// small (under twice [`SIGNIFICANT`]: a cell hovering at the boundary is not a different posture) —
-/// and at least one cell matches by the window. Among such nodes, the one with most window matches.
+/// in the posture is matched — both significant and within eq. 2's window `|y − τ| < ε·τ`, or, for a
+/// cell significant in only one, closer than half of [`SIGNIFICANT`] (a cell hovering at the boundary is
+/// not a different posture) — and at least one cell matches by the window. Among such nodes, the one
+/// with most window matches.
 pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Option<usize> {
     let mut best: Option<(usize, usize)> = None;
     let mut stored = vec![0.0; cells.len()];
@@ -147,7 +148,7 @@ pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Opti
             }
             if s >= SIGNIFICANT && c >= SIGNIFICANT && (c - s).abs() < epsilon * s {
                 window_matches += 1;
-            } else if s.max(c) >= 2.0 * SIGNIFICANT {
+            } else if (s >= SIGNIFICANT && c >= SIGNIFICANT) || (s - c).abs() >= 0.5 * SIGNIFICANT {
                 ok = false;
                 break;
             }

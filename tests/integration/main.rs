@@ -4,3 +4,5 @@ mod common;
 mod body;
 mod drama_cli;
 mod drama_ecs;
+mod imitation;
+mod run_cli;

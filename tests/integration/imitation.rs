@@ -1,0 +1,150 @@
+//! Learning by imitation end to end, headless: the paper's sequences, an untuned scene, random scenes.
+
+use std::collections::BTreeMap;
+
+use bevy::prelude::*;
+use mimesis::body::skeleton::Skeleton;
+use mimesis::brain::drive::PhaseStep;
+use mimesis::experiment::run::{Metrics, build_app, measure, plan_ticks, run_plan};
+use mimesis::neural::{Layer, LayerNeurons};
+use mimesis::scene::{DemonstrationSpec, ProgramSpec, Scene, StepSpec};
+
+use crate::common::repo;
+
+fn run_scene(scene: &Scene, overrides: &[String]) -> (Metrics, App) {
+    let mut app = build_app(scene, "test scene", overrides).expect("scene builds");
+    let total = plan_ticks(&app);
+    run_plan(&mut app, total + 10, |_| {});
+    let (m, _) = measure(&mut app, &scene.name, scene.seed);
+    (m, app)
+}
+
+fn load(name: &str) -> Scene {
+    Scene::load(&repo().join("scenes").join(name)).expect("scene loads")
+}
+
+/// The bar of the imitation issue.
+fn assert_imitated(m: &Metrics, what: &str) {
+    assert_eq!(m.order_correct, 1.0, "{what}: order {m:?}");
+    assert_eq!(m.steps_reproduced, m.steps_demonstrated, "{what}: steps {m:?}");
+    assert!(m.steps_demonstrated >= 3, "{what}: {m:?}");
+    let timing = m.onset_timing_error.expect("timing measured");
+    assert!(timing <= 0.10, "{what}: onset timing error {timing}");
+    let posture = m.posture_rmse_deg.expect("posture measured");
+    assert!(posture <= 10.0, "{what}: posture RMSE {posture}°");
+    assert!(m.motor_correlation.unwrap_or(0.0) > 0.9, "{what}: motor correlation {:?}", m.motor_correlation);
+}
+
+#[test]
+fn sequence_1_is_learned_from_observation_and_reproduced() {
+    let (m, _) = run_scene(&load("sequence1.ron"), &[]);
+    assert_eq!(m.steps_demonstrated, 5);
+    assert_imitated(&m, "sequence 1");
+    assert!(m.learned_pm_m1_connections > 0 && m.learned_cerebellum_connections >= 4);
+    assert_eq!(m.parameters.epsilon, 0.1);
+    assert_eq!(m.parameters.theta, 2.0);
+}
+
+#[test]
+fn sequence_3_reach_grasp_rotate_release_retract() {
+    let (m, _) = run_scene(&load("sequence3.ron"), &[]);
+    assert_eq!(m.steps_demonstrated, 5);
+    assert_imitated(&m, "sequence 3");
+}
+
+#[test]
+fn an_untuned_five_step_scene_of_other_joints() {
+    let (m, _) = run_scene(&load("five_steps_other_joints.ron"), &[]);
+    assert_eq!(m.steps_demonstrated, 5);
+    assert_imitated(&m, "five steps of other joints");
+}
+
+#[test]
+fn recurring_postures_get_their_own_occurrence() {
+    // "up, down, up, down, up, rest": three postures, six occurrences
+    let (m, _) = run_scene(&load("sequence2_scripted.ron"), &[]);
+    assert_eq!(m.steps_demonstrated, 6);
+    assert_imitated(&m, "scripted sequence 2");
+    assert_eq!(m.cerebellum_units, 6, "one cerebellar unit per occurrence");
+    assert_eq!(m.pm_nodes - 12, 3, "one PM node per distinct posture (12 innate)");
+}
+
+/// A random program: 3 to 8 steps, 1 to 4 joints each, 0.5 to 3 s apart.
+fn random_scene(skeleton: &Skeleton, seed: u64) -> Scene {
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(777);
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let steps_n = 3 + (rnd() * 6.0) as usize;
+    let mut at = 0.5;
+    let mut posture = vec![0.0f64; skeleton.dof_count()];
+    let mut steps = Vec::new();
+    for k in 0..steps_n {
+        let mut targets = BTreeMap::new();
+        while targets.is_empty() {
+            for _ in 0..1 + (rnd() * 4.0) as usize {
+                let d = (rnd() * skeleton.dof_count() as f64) as usize;
+                let dof = &skeleton.dofs[d];
+                let v = if rnd() < 0.2 { 0.0 } else { 0.8 * (dof.min + (dof.max - dof.min) * rnd()) };
+                targets.insert(dof.name.clone(), v.to_degrees().round());
+            }
+            let moves = targets.iter().any(|(n, v)| (v.to_radians() - posture[skeleton.dof_index(n).unwrap()]).abs() >= 10f64.to_radians());
+            if !moves {
+                targets.clear();
+            }
+        }
+        for (n, v) in &targets {
+            posture[skeleton.dof_index(n).unwrap()] = v.to_radians();
+        }
+        steps.push(StepSpec { at: (at * 100.0f64).round() / 100.0, label: format!("step {k}"), targets, primitives: vec![] });
+        at += 0.5 + 2.5 * rnd();
+    }
+    let last = steps.last().unwrap().at;
+    Scene {
+        format_version: 1,
+        name: format!("random {seed}"),
+        description: String::new(),
+        seed,
+        parameters: BTreeMap::new(),
+        demonstration: DemonstrationSpec::Program(ProgramSpec { repetition_seconds: Some(last + 1.5), steps }),
+        phases: vec![PhaseStep::Observe { repetitions: 3 }, PhaseStep::Rest { seconds: 1.0 }, PhaseStep::Reproduce { cycles: 1 }],
+    }
+}
+
+#[test]
+fn random_scenes_of_any_joints_are_imitated() {
+    let skeleton = Skeleton::humanoid();
+    for seed in [1001, 1002, 1003, 1004] {
+        let scene = random_scene(&skeleton, seed);
+        let (m, _) = run_scene(&scene, &[]);
+        assert_imitated(&m, &format!("random scene {seed}: {}", ron::to_string(&scene).unwrap()));
+    }
+}
+
+#[test]
+fn every_module_has_its_neurons_as_entities() {
+    let (_, mut app) = run_scene(&load("sequence1.ron"), &[]);
+    let mut q = app.world_mut().query::<(&Layer, &LayerNeurons)>();
+    let sizes: BTreeMap<String, Vec<usize>> = q.iter(app.world()).fold(BTreeMap::new(), |mut acc, (l, n)| {
+        acc.entry(l.name.clone()).or_default().push(n.entities().len());
+        acc
+    });
+    assert_eq!(sizes["temporal_cortex"], vec![130]);
+    assert_eq!(sizes["m1_layer1"], vec![195]);
+    assert_eq!(sizes["m1_layer2"], vec![195]);
+    assert_eq!(sizes["m1_triggers"], vec![12]);
+    assert_eq!(sizes["spinal_posture"], vec![130, 130], "both avatars have a spinal cord");
+    assert_eq!(sizes["premotor"], vec![17], "12 innate + 5 learned postures");
+    assert_eq!(sizes["cerebellum"], vec![5], "one unit per step");
+}
+
+#[test]
+fn a_smaller_epsilon_replays_more_precisely() {
+    let scene = load("sequence1.ron");
+    let (tight, _) = run_scene(&scene, &["epsilon=0.02".into()]);
+    let (loose, _) = run_scene(&scene, &["epsilon=0.2".into()]);
+    assert!(tight.onset_timing_error.unwrap() < loose.onset_timing_error.unwrap(), "{tight:?} vs {loose:?}");
+}
