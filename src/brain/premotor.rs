@@ -15,11 +15,11 @@
 //!
 //! # Choices, and the traps they solve
 //! * **Recruitment** (a node learns only through its input, x > 0): at each posture event attention
-//!   reports, PM recognises the posture by DRAMA's own retrieval rule over the `M1 → PM` links: a node is
-//!   the posture when its significant links (τ ≥ [`SIGNIFICANT`], confidence ≥ max/θ — eq. 2's B) and
-//!   the significant active cells agree — each cell significant in both satisfies eq. 2's A,
-//!   `|y_m − τ| < ε·τ`, and a cell significant in only one differs by less than half the significance
-//!   level (a cell at the boundary is not a different posture). The
+//!   reports, PM recognises the posture by DRAMA's own retrieval rule over the `M1 → PM` links (those
+//!   with confidence ≥ max/θ — eq. 2's B): a node is the posture when every M1 cell agrees with its link
+//!   — a cell of at least [`SIGNIFICANT`] amplitude on both sides satisfies eq. 2's A,
+//!   `|y_m − τ| < ε·τ`; any other cell differs by less than half the significance level (a small angle
+//!   moving a few degrees is noise, not a new posture). The
 //!   recognised node (the one with the most such links; the nearest) is driven again — a repeated posture
 //!   strengthens its node, w grows and τ becomes the mean amplitude. Otherwise a free node is recruited; if
 //!   the pool ([`CAPACITY`]) is full, the nearest node is reused. ε is therefore also PM's tolerance for
@@ -44,7 +44,7 @@
 use bevy::prelude::*;
 
 use crate::body::skeleton::Skeleton;
-use crate::drama::kernel::{Connections, Link, Projection, temporal_match};
+use crate::drama::kernel::{Connections, Projection};
 use crate::drama::{DramaNetwork, add_unit};
 use crate::neural::{Input, NeuronOf};
 
@@ -116,45 +116,35 @@ pub fn innate_wiring(skeleton: &Skeleton) -> Premotor {
     }
 }
 
-/// The significant links of a node that pass eq. 2's B against the node's own strongest link.
-fn significant_links(links: &[Link], theta: f64) -> impl Iterator<Item = &Link> {
-    let max = links.iter().map(|l| l.weight).fold(0.0, f64::max);
-    links.iter().filter(move |l| l.tau >= SIGNIFICANT && l.weight >= max / theta)
-}
-
-/// The node that *is* this posture, if any (see the module doc): every cell significant in the node or
-/// in the posture is matched — both significant and within eq. 2's window `|y − τ| < ε·τ`, or, for a
-/// cell significant in only one, closer than half of [`SIGNIFICANT`] (a cell hovering at the boundary is
-/// not a different posture) — and at least one cell matches by the window. Among such nodes, the one
-/// with most window matches.
+/// The node that *is* this posture, if any (see the module doc): every cell agrees with the node's link
+/// from it (its τ, or 0 without a link; links weaker than max/θ — eq. 2's B — do not count): where both
+/// are at least [`SIGNIFICANT`], within eq. 2's window `|y − τ| < ε·τ`; elsewhere closer than half of
+/// [`SIGNIFICANT`] (a small angle moving a few degrees is not a different posture, one moving across
+/// the significance level is). Among such nodes, the one with most window matches.
 pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Option<usize> {
     let mut best: Option<(usize, usize)> = None;
     let mut stored = vec![0.0; cells.len()];
     for node in 0..pm.m1.up.units() {
-        let links: Vec<&Link> = significant_links(pm.m1.up.incoming(node), theta).collect();
-        if links.is_empty() && pm.kinds[node] != NodeKind::Learned {
+        let links = pm.m1.up.incoming(node);
+        let max = links.iter().map(|l| l.weight).fold(0.0, f64::max);
+        if pm.kinds[node] != NodeKind::Learned && !links.iter().any(|l| l.tau >= SIGNIFICANT) {
             continue;
         }
         stored.iter_mut().for_each(|v| *v = 0.0);
-        for l in &links {
+        for l in links.iter().filter(|l| l.weight >= max / theta) {
             stored[l.from] = l.tau;
         }
         let mut window_matches = 0usize;
-        let mut ok = true;
-        for m in 0..cells.len() {
-            let (s, c) = (stored[m], cells[m]);
-            if s < SIGNIFICANT && c < SIGNIFICANT {
-                continue;
+        let agrees = cells.iter().zip(&stored).all(|(&c, &s)| {
+            if s >= SIGNIFICANT && c >= SIGNIFICANT {
+                let inside = (c - s).abs() < epsilon * s;
+                window_matches += usize::from(inside);
+                inside
+            } else {
+                (s - c).abs() < 0.5 * SIGNIFICANT
             }
-            if s >= SIGNIFICANT && c >= SIGNIFICANT && (c - s).abs() < epsilon * s {
-                window_matches += 1;
-            } else if (s >= SIGNIFICANT && c >= SIGNIFICANT) || (s - c).abs() >= 0.5 * SIGNIFICANT {
-                ok = false;
-                break;
-            }
-        }
-        let nothing_significant = links.is_empty() && cells.iter().all(|&c| c < SIGNIFICANT);
-        if ok && (window_matches > 0 || nothing_significant) && best.is_none_or(|(_, support)| window_matches > support) {
+        });
+        if agrees && best.is_none_or(|(_, support)| window_matches > support) {
             best = Some((node, window_matches));
         }
     }
