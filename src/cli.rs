@@ -32,6 +32,12 @@ pub enum Command {
         /// Print simulated and wall seconds and their ratio.
         #[arg(long)]
         timing: bool,
+        /// Save the learned networks to FILE when observation ends.
+        #[arg(long, value_name = "FILE")]
+        save: Option<PathBuf>,
+        /// Skip observing: reproduce from the networks saved in FILE.
+        #[arg(long, value_name = "FILE", conflicts_with = "save")]
+        load: Option<PathBuf>,
     },
     /// Run a scene over a grid of ε and observation noise, several seeds each; print a Markdown table.
     Sweep {
@@ -53,6 +59,9 @@ pub enum Command {
     Check {
         scene: String,
     },
+    /// Write the largest network the bounds allow to FILE (for testing saves).
+    #[command(hide = true)]
+    SaveLargest { file: PathBuf },
     /// Print the avatar's joints (name, parent, DOF, axes, limits, length, mass).
     Skeleton {
         /// Print JSON instead of a table.
@@ -103,13 +112,15 @@ pub fn main() -> ExitCode {
             };
             report(crate::drama::cli::drama_command(&a.input, &a.trace, &a.connections, params))
         }
-        Some(Command::Run { scene, out, set, timing }) => {
+        Some(Command::Run { scene, out, set, timing, save, load }) => {
             let path = crate::scene::resolve(&scene);
             let options = crate::experiment::run::RunOptions {
                 out,
                 set,
                 timing,
                 progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+                save,
+                load,
             };
             report(crate::experiment::run::run_command(&path, &options))
         }
@@ -120,6 +131,9 @@ pub fn main() -> ExitCode {
         Some(Command::Check { scene }) => {
             let path = crate::scene::resolve(&scene);
             report(crate::scene::Scene::load(&path).map(|s| format!("{}: ok ({} phases)", path.display(), s.phases.len())).map_err(|e| e.to_string()))
+        }
+        Some(Command::SaveLargest { file }) => {
+            report(crate::persist::save(&file, &crate::persist::largest_network()).map(|_| String::new()).map_err(|e| e.to_string()))
         }
         Some(Command::Skeleton { json }) => {
             let skeleton = crate::body::skeleton::Skeleton::humanoid();

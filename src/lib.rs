@@ -14,6 +14,7 @@ pub mod experiment;
 pub mod fsutil;
 pub mod neural;
 pub mod params;
+pub mod persist;
 pub mod rng;
 pub mod scene;
 pub mod schedule;

@@ -253,3 +253,66 @@ pub fn resolve(arg: &str) -> PathBuf {
     }
     p
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn valid() -> String {
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/sequence1.ron")).unwrap()
+    }
+
+    #[test]
+    fn the_shipped_scene_parses() {
+        let s = Scene::parse("s.ron", &valid()).unwrap();
+        assert_eq!(s.phases.len(), 3);
+        let p = s.program("s.ron", &Skeleton::humanoid()).unwrap();
+        assert_eq!(p.steps.len(), 5);
+        assert_eq!(p.repetition_seconds, 6.0);
+    }
+
+    #[test]
+    fn versions_and_parameters_are_checked() {
+        let e = Scene::parse("s.ron", &valid().replace("format_version: 1", "format_version: 2")).unwrap_err();
+        assert!(e.message.contains("newer"), "{e}");
+        let e = Scene::parse("s.ron", &valid().replace("parameters: {}", "parameters: {\"theta\": 0.2}")).unwrap_err();
+        assert!(e.to_string().contains("parameters.theta") && e.message.contains("[1, 10]"), "{e}");
+        let e = Scene::parse("s.ron", &valid().replace("\"left_elbow.flexion\": 90.0", "\"left_elbow.flexion\": 190.0")).unwrap_err();
+        assert!(e.message.contains("outside its range"), "{e}");
+        let e = Scene::parse("s.ron", &valid().replace("at: 1.5,", "at: 0.2,")).unwrap_err();
+        assert!(e.message.contains("not after the previous step"), "{e}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+        #[test]
+        fn garbage_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
+            let text = String::from_utf8_lossy(&bytes);
+            let e = Scene::parse("g.ron", &text).unwrap_err();
+            prop_assert!(e.to_string().starts_with("g.ron"), "{}", e);
+        }
+
+        #[test]
+        fn truncations_name_a_position(cut in 0usize..3000) {
+            let text = valid();
+            let body_end = text.rfind(')').unwrap();
+            let cut = cut.min(body_end);
+            if let Some(prefix) = text.get(..cut) {
+                let e = Scene::parse("t.ron", prefix).unwrap_err();
+                prop_assert!(e.to_string().starts_with("t.ron:"), "{}", e);
+            }
+        }
+
+        #[test]
+        fn mutations_never_panic(pos in 0usize..3000, byte in any::<u8>()) {
+            let mut bytes = valid().into_bytes();
+            let pos = pos % bytes.len();
+            bytes[pos] = byte;
+            if let Err(e) = Scene::parse("m.ron", &String::from_utf8_lossy(&bytes)) {
+                prop_assert!(e.to_string().starts_with("m.ron"), "{}", e);
+            }
+        }
+    }
+}

@@ -192,3 +192,72 @@ fn sync_parameters(
         n.params = params.cerebellum();
     }
 }
+
+/// Replace the imitator's learned networks (PM and cerebellum, with their projections) by `restored`:
+/// the unit entities are respawned to match. Used to load a save and to forget.
+pub fn install_networks(world: &mut World, restored: crate::persist::Restored, params: &Params) {
+    let mut pm_q = world.query_filtered::<Entity, With<premotor::Premotor>>();
+    let mut cb_q = world.query_filtered::<Entity, With<cerebellum::Cerebellum>>();
+    let (Some(pm_e), Some(cb_e)) = (pm_q.iter(world).next(), cb_q.iter(world).next()) else { return };
+    for (network, units, names) in [
+        (pm_e, restored.premotor.kinds.len(), (0..restored.premotor.kinds.len()).map(|k| premotor::node_label(&restored.premotor, k)).collect::<Vec<_>>()),
+        (cb_e, restored.cerebellum_connections.units(), (0..restored.cerebellum_connections.units()).map(|k| format!("cb_{k}")).collect()),
+    ] {
+        let old: Vec<Entity> = world
+            .get::<crate::neural::LayerNeurons>(network)
+            .map(|n| n.entities().to_vec())
+            .unwrap_or_default();
+        for e in old {
+            world.despawn(e);
+        }
+        for (index, name) in names.into_iter().enumerate().take(units) {
+            world.spawn((
+                crate::neural::NeuronOf { layer: network, index },
+                crate::neural::Activity(0.0),
+                crate::neural::Input(0.0),
+                crate::neural::NeuronName(name),
+            ));
+        }
+    }
+    let mut pm_net = world.get_mut::<DramaNetwork>(pm_e).expect("PM network");
+    pm_net.connections = restored.premotor_connections;
+    pm_net.params = params.premotor();
+    pm_net.learning_gate = false;
+    world.entity_mut(pm_e).insert(restored.premotor);
+    let mut cb_net = world.get_mut::<DramaNetwork>(cb_e).expect("cerebellum network");
+    cb_net.connections = restored.cerebellum_connections;
+    cb_net.params = params.cerebellum();
+    cb_net.learning_gate = false;
+    world.entity_mut(cb_e).insert(restored.cerebellum);
+}
+
+/// "Forget what was learned": PM back to its innate wiring, an empty cerebellum.
+pub fn forget(world: &mut World) {
+    let model = world.resource::<BodyModel>().clone();
+    let params = world.resource::<Params>().clone();
+    let pm = premotor::innate_wiring(&model.skeleton);
+    let units = pm.kinds.len();
+    let cb = cerebellum::Cerebellum { pm: crate::drama::Projection::new(0, units), ..Default::default() };
+    install_networks(
+        world,
+        crate::persist::Restored {
+            premotor: pm,
+            premotor_connections: crate::drama::Connections::new(units),
+            cerebellum: cb,
+            cerebellum_connections: crate::drama::Connections::new(0),
+        },
+        &params,
+    );
+}
+
+/// A snapshot of what the imitator learned, for a save file.
+pub fn snapshot_networks(world: &mut World, scene: Option<crate::persist::SceneOrigin>) -> Option<crate::persist::SaveFile> {
+    let tick = world.resource::<crate::schedule::SimClock>().tick;
+    let params = world.resource::<Params>().clone();
+    let mut pm_q = world.query::<(&DramaNetwork, &premotor::Premotor)>();
+    let (pm_net, pm) = pm_q.iter(world).next()?;
+    let (pm_net, pm) = (pm_net.clone(), pm.clone());
+    let mut cb_q = world.query::<(&DramaNetwork, &cerebellum::Cerebellum)>();
+    let (cb_net, cb) = cb_q.iter(world).next()?;
+    Some(crate::persist::snapshot(&pm_net, &pm, cb_net, cb, &params, scene, tick))
+}

@@ -63,24 +63,25 @@ pub fn single_threaded(app: &mut App) {
     }
 }
 
-/// Run until the plan is finished (or `max_ticks`), calling `progress` now and then.
+/// Run until the plan is finished (or `max_ticks` ticks have run), calling `progress` with the ticks run.
 pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
     app.update();
+    let start = app.world().resource::<SimClock>().tick.saturating_sub(1);
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(TICKS_PER_UPDATE));
     loop {
-        let tick = app.world().resource::<SimClock>().tick;
+        let ran = app.world().resource::<SimClock>().tick - start;
         let drive = app.world().resource::<Drive>();
-        if drive.finished || tick >= max_ticks {
+        if drive.finished || ran >= max_ticks {
             break;
         }
         // Step exactly to the end: the last update may be shorter.
-        let remaining = plan_ticks(app).saturating_sub(tick);
+        let remaining = plan_ticks(app).saturating_sub(ran);
         if remaining > 0 && remaining < TICKS_PER_UPDATE as u64 {
             app.insert_resource(TimeUpdateStrategy::FixedTimesteps(remaining as u32));
         }
         app.update();
-        progress(app.world().resource::<SimClock>().tick);
+        progress(app.world().resource::<SimClock>().tick - start);
     }
 }
 
@@ -181,13 +182,106 @@ pub struct RunOptions {
     pub set: Vec<String>,
     pub timing: bool,
     pub progress: bool,
+    /// Save the networks when observation ends.
+    pub save: Option<PathBuf>,
+    /// Skip observing: reproduce from a saved network.
+    pub load: Option<PathBuf>,
+}
+
+/// Save the learned networks to `path` each time observation ends.
+#[derive(Resource, Debug, Clone)]
+pub struct SaveAfterObservation {
+    pub path: PathBuf,
+    pub origin: Option<crate::persist::SceneOrigin>,
+    pub last_phase: crate::brain::drive::Phase,
+    pub saved: u32,
+    pub error: Option<String>,
+}
+
+fn save_after_observation(world: &mut World) {
+    let phase = world.resource::<Drive>().phase;
+    let Some(mut request) = world.get_resource::<SaveAfterObservation>().cloned() else { return };
+    if request.last_phase == crate::brain::drive::Phase::Observe && phase != crate::brain::drive::Phase::Observe {
+        match crate::brain::snapshot_networks(world, request.origin.clone()) {
+            Some(file) => match crate::persist::save(&request.path, &file) {
+                Ok(()) => request.saved += 1,
+                Err(e) => request.error = Some(e.to_string()),
+            },
+            None => request.error = Some("no network to save".into()),
+        }
+    }
+    request.last_phase = phase;
+    world.insert_resource(request);
+}
+
+/// A saved network to install before the first tick, and the tick it was saved at.
+#[derive(Resource)]
+struct PendingLoad(Option<crate::persist::Restored>, u64);
+
+fn install_pending_load(world: &mut World) {
+    let Some(mut pending) = world.remove_resource::<PendingLoad>() else { return };
+    let params = world.resource::<Params>().clone();
+    if let Some(restored) = pending.0.take() {
+        crate::brain::install_networks(world, restored, &params);
+    }
+    world.resource_mut::<SimClock>().tick = pending.1.saturating_sub(1);
+}
+
+/// The scene's demonstration alone for one repetition: the window the measures compare against.
+pub fn demonstration_window(scene: &Scene, file: &str, overrides: &[String]) -> Result<Window, SceneError> {
+    let mut only = scene.clone();
+    only.phases = vec![PhaseStep::Observe { repetitions: 1 }];
+    let mut app = build_app(&only, file, overrides)?;
+    let total = plan_ticks(&app);
+    run_plan(&mut app, total + 10, |_| {});
+    Ok(std::mem::take(&mut app.world_mut().resource_mut::<Recorder>().demonstration))
+}
+
+/// The app for reproducing from a saved network: the saved parameters (then `--set`), the scene's plan
+/// without its observe phases, the clock at the tick the network was saved.
+pub fn build_app_from_save(scene: &Scene, file: &str, save: &crate::persist::SaveFile, overrides: &[String]) -> Result<App, SceneError> {
+    let mut scene = scene.clone();
+    scene.phases.retain(|p| !matches!(p, PhaseStep::Observe { .. }));
+    if scene.phases.is_empty() {
+        scene.phases.push(PhaseStep::Reproduce { cycles: 1 });
+    }
+    scene.parameters.clear();
+    let mut app = build_app(&scene, file, overrides)?;
+    let mut params = save.parameters.clone();
+    for o in overrides {
+        params.apply_assignment(o).map_err(|e| SceneError { file: "--set".into(), location: String::new(), message: e.to_string() })?;
+    }
+    app.insert_resource(params)
+        .insert_resource(PendingLoad(Some(crate::persist::restore(save)), save.saved_at_tick))
+        .add_systems(PostStartup, install_pending_load);
+    single_threaded(&mut app);
+    Ok(app)
 }
 
 /// `mimesis run SCENE`.
 pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, String> {
     let file = scene_path.display().to_string();
     let scene = Scene::load(scene_path).map_err(|e| e.to_string())?;
-    let mut app = build_app(&scene, &file, &options.set).map_err(|e| e.to_string())?;
+    let loaded = match &options.load {
+        Some(path) => Some(crate::persist::load(path).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    let mut app = match &loaded {
+        Some(save) => build_app_from_save(&scene, &file, save, &options.set).map_err(|e| e.to_string())?,
+        None => build_app(&scene, &file, &options.set).map_err(|e| e.to_string())?,
+    };
+    if let Some(path) = &options.save {
+        let text = std::fs::read_to_string(scene_path).unwrap_or_default();
+        app.insert_resource(SaveAfterObservation {
+            path: path.clone(),
+            origin: Some(crate::persist::SceneOrigin { name: scene.name.clone(), path: file.clone(), seed: scene.seed, text }),
+            last_phase: Default::default(),
+            saved: 0,
+            error: None,
+        })
+        .add_systems(FixedUpdate, save_after_observation.in_set(crate::schedule::TickSystems::End));
+        single_threaded(&mut app);
+    }
     if let Some(dir) = &options.out {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
         let streams = Streams::create(dir, app.world().resource::<BodyModel>()).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -211,6 +305,18 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     let wall = start.elapsed().as_secs_f64();
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let Some(request) = app.world().get_resource::<SaveAfterObservation>() {
+        if let Some(e) = &request.error {
+            return Err(e.clone());
+        }
+        if request.saved == 0 {
+            return Err(format!("{}: the plan has no observe phase to save after", file));
+        }
+    }
+    if loaded.is_some() {
+        let window = demonstration_window(&scene, &file, &options.set).map_err(|e| e.to_string())?;
+        app.world_mut().resource_mut::<Recorder>().demonstration = window;
     }
     let name = scene_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let (metrics, measures) = measure(&mut app, &name, scene.seed);

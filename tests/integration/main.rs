@@ -5,4 +5,5 @@ mod body;
 mod drama_cli;
 mod drama_ecs;
 mod imitation;
+mod persistence;
 mod run_cli;

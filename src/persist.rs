@@ -1,0 +1,596 @@
+//! Saved networks: versioned RON documents holding everything the imitator learned and everything needed
+//! to reproduce with it — both DRAMA networks (units, τ, w, decay, floor), the M1–PM and cerebellum–PM
+//! projections, PM's node table, the parameters, the skeleton's identity and the scene it came from
+//! (name, path, seed and its full text). Writes are atomic ([`crate::fsutil`]): an interrupted save
+//! leaves the previous file as it was. Loading never panics: every problem is an error naming the file,
+//! the line and column, and what was expected; every size the file declares is checked against the
+//! model's bounds before anything is built from it.
+//!
+//! ```ron
+//! (
+//!     format_version: 1,
+//!     skeleton: "mimesis-humanoid-65dof-v1",
+//!     scene: (name: "Sequence 1", path: "scenes/sequence1.ron", seed: 1, text: "…"),
+//!     saved_at_tick: 1801,
+//!     parameters: (epsilon: 0.1, theta: 2.0, …),
+//!     premotor: (decay: 0.0, floor: 0.01, units: 17, nodes: [Innate("walk"), …, Learned],
+//!                links: [], m1_up: [(from: 12, to: 12, tau: 0.44, weight: 3.0), …], m1_down: [...],
+//!                triggers: [...]),
+//!     cerebellum: (decay: 0.96, floor: 1e-9, units: 5, links: [(from: 0, to: 1, tau: 0.02, weight: 3.0), …],
+//!                  pm_up: [...], pm_down: [...]),
+//! )
+//! ```
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::skeleton::SKELETON_ID;
+use crate::brain::premotor::{self, NodeKind};
+use crate::brain::spinal_cord::PRIMITIVES;
+use crate::brain::{cerebellum, premotor::Premotor};
+use crate::drama::kernel::{Connections, Projection};
+use crate::fsutil::{AtomicFile, fmt_f64};
+use crate::params::Params;
+
+/// The save format this build writes.
+pub const FORMAT_VERSION: u32 = 1;
+/// Largest save file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 512 * 1024 * 1024;
+/// Number of M1 cells the projections connect (two per DOF).
+pub const M1_CELLS: usize = 130;
+
+/// One learned link.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedLink {
+    pub from: usize,
+    pub to: usize,
+    pub tau: f64,
+    pub weight: f64,
+}
+
+/// Where the network came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneOrigin {
+    pub name: String,
+    pub path: String,
+    pub seed: u64,
+    /// The scene file's text as it was when the network learned.
+    pub text: String,
+}
+
+/// A PM node's kind, by name.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SavedNode {
+    Innate(String),
+    Learned,
+}
+
+/// The premotor network and its projections.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedPremotor {
+    pub decay: f64,
+    pub floor: f64,
+    pub units: usize,
+    pub nodes: Vec<SavedNode>,
+    /// PM ↔ PM links (none unless `premotor_decay` > 0).
+    pub links: Vec<SavedLink>,
+    /// M1 cell → PM node.
+    pub m1_up: Vec<SavedLink>,
+    /// PM node → M1 cell.
+    pub m1_down: Vec<SavedLink>,
+    /// PM node → M1 trigger neuron.
+    pub triggers: Vec<SavedLink>,
+}
+
+/// The cerebellum and its projection with PM.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedCerebellum {
+    pub decay: f64,
+    pub floor: f64,
+    pub units: usize,
+    pub links: Vec<SavedLink>,
+    /// Cerebellar unit → PM node.
+    pub pm_up: Vec<SavedLink>,
+    /// PM node → cerebellar unit.
+    pub pm_down: Vec<SavedLink>,
+}
+
+/// A save file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SaveFile {
+    pub format_version: u32,
+    pub skeleton: String,
+    pub scene: Option<SceneOrigin>,
+    /// The tick at the end of observation, when the network was saved.
+    pub saved_at_tick: u64,
+    pub parameters: Params,
+    pub premotor: SavedPremotor,
+    pub cerebellum: SavedCerebellum,
+}
+
+/// A located problem with a save file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}{location}: {message}")]
+pub struct SaveError {
+    pub file: String,
+    pub location: String,
+    pub message: String,
+}
+
+fn links_of(c: &Connections) -> Vec<SavedLink> {
+    c.sorted()
+        .into_iter()
+        .map(|(from, to, l)| SavedLink { from, to, tau: l.tau, weight: l.weight })
+        .collect()
+}
+
+/// Everything the imitator learned, as a save file.
+pub fn snapshot(
+    pm_network: &crate::drama::DramaNetwork,
+    pm: &Premotor,
+    cb_network: &crate::drama::DramaNetwork,
+    cb: &cerebellum::Cerebellum,
+    params: &Params,
+    scene: Option<SceneOrigin>,
+    tick: u64,
+) -> SaveFile {
+    SaveFile {
+        format_version: FORMAT_VERSION,
+        skeleton: SKELETON_ID.to_string(),
+        scene,
+        saved_at_tick: tick,
+        parameters: params.clone(),
+        premotor: SavedPremotor {
+            decay: pm_network.params.decay,
+            floor: pm_network.params.floor,
+            units: pm.kinds.len(),
+            nodes: pm
+                .kinds
+                .iter()
+                .map(|k| match k {
+                    NodeKind::Innate(i) => SavedNode::Innate(PRIMITIVES[*i].to_string()),
+                    NodeKind::Learned => SavedNode::Learned,
+                })
+                .collect(),
+            links: links_of(&pm_network.connections),
+            m1_up: links_of(&pm.m1.up),
+            m1_down: links_of(&pm.m1.down),
+            triggers: links_of(&pm.triggers),
+        },
+        cerebellum: SavedCerebellum {
+            decay: cb_network.params.decay,
+            floor: cb_network.params.floor,
+            units: cb_network.connections.units(),
+            links: links_of(&cb_network.connections),
+            pm_up: links_of(&cb.pm.up),
+            pm_down: links_of(&cb.pm.down),
+        },
+    }
+}
+
+/// Write a save file atomically (the previous file survives any failure).
+pub fn save(path: &Path, file: &SaveFile) -> Result<(), SaveError> {
+    let err = |e: String| SaveError { file: path.display().to_string(), location: String::new(), message: e };
+    let mut out = AtomicFile::create(path).map_err(|e| err(format!("cannot write: {e}")))?;
+    write_ron(out.writer(), file).map_err(|e| err(format!("cannot write: {e}")))?;
+    out.commit().map_err(|e| err(format!("cannot write: {e}")))
+}
+
+/// Stream the document (links one per line, numbers in shortest round-trip form).
+fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
+    let pretty = ron::ser::PrettyConfig::default();
+    let value = |v: &dyn erased::Ser| -> std::io::Result<String> { v.ron(&pretty) };
+    writeln!(w, "// Mimesis saved network (see README: Save files)")?;
+    writeln!(w, "(")?;
+    writeln!(w, "    format_version: {},", f.format_version)?;
+    writeln!(w, "    skeleton: {},", value(&f.skeleton)?)?;
+    writeln!(w, "    scene: {},", value(&f.scene)?.replace('\n', "\n    "))?;
+    writeln!(w, "    saved_at_tick: {},", f.saved_at_tick)?;
+    writeln!(w, "    parameters: {},", value(&f.parameters)?.replace('\n', "\n    "))?;
+    let links = |w: &mut dyn Write, name: &str, list: &[SavedLink]| -> std::io::Result<()> {
+        writeln!(w, "        {name}: [")?;
+        for l in list {
+            writeln!(w, "            (from: {}, to: {}, tau: {}, weight: {}),", l.from, l.to, fmt_f64(l.tau), fmt_f64(l.weight))?;
+        }
+        writeln!(w, "        ],")
+    };
+    let p = &f.premotor;
+    writeln!(w, "    premotor: (")?;
+    writeln!(w, "        decay: {},\n        floor: {},\n        units: {},", fmt_f64(p.decay), fmt_f64(p.floor), p.units)?;
+    writeln!(w, "        nodes: {},", value(&p.nodes)?.replace('\n', " "))?;
+    links(w, "links", &p.links)?;
+    links(w, "m1_up", &p.m1_up)?;
+    links(w, "m1_down", &p.m1_down)?;
+    links(w, "triggers", &p.triggers)?;
+    writeln!(w, "    ),")?;
+    let c = &f.cerebellum;
+    writeln!(w, "    cerebellum: (")?;
+    writeln!(w, "        decay: {},\n        floor: {},\n        units: {},", fmt_f64(c.decay), fmt_f64(c.floor), c.units)?;
+    links(w, "links", &c.links)?;
+    links(w, "pm_up", &c.pm_up)?;
+    links(w, "pm_down", &c.pm_down)?;
+    writeln!(w, "    ),")?;
+    writeln!(w, ")")
+}
+
+mod erased {
+    /// Serialise any serde value to RON text.
+    pub trait Ser {
+        fn ron(&self, pretty: &ron::ser::PrettyConfig) -> std::io::Result<String>;
+    }
+    impl<T: serde::Serialize> Ser for T {
+        fn ron(&self, pretty: &ron::ser::PrettyConfig) -> std::io::Result<String> {
+            ron::ser::to_string_pretty(self, pretty.clone()).map_err(std::io::Error::other)
+        }
+    }
+}
+
+/// Read and check a save file.
+pub fn load(path: &Path) -> Result<SaveFile, SaveError> {
+    let file = path.display().to_string();
+    let err = |location: String, message: String| SaveError { file: file.clone(), location, message };
+    let meta = std::fs::metadata(path).map_err(|e| err(String::new(), format!("cannot read: {e}")))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(err(String::new(), format!("{} bytes is larger than any save ({MAX_FILE_BYTES} bytes at most)", meta.len())));
+    }
+    let bytes = std::fs::read(path).map_err(|e| err(String::new(), format!("cannot read: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| err(String::new(), format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+    parse(&file, &text)
+}
+
+/// Parse and check save-file text; `file` names it in errors.
+pub fn parse(file: &str, text: &str) -> Result<SaveFile, SaveError> {
+    let err = |location: String, message: String| SaveError { file: file.to_string(), location, message };
+    // The version first, so that a newer or older file is refused for what it is.
+    if let Some(version) = declared_version(text) {
+        let at = locate(text, "format_version");
+        if version > FORMAT_VERSION {
+            return Err(err(at, format!(
+                "format_version {version} was written by a newer mimesis; this build reads format {FORMAT_VERSION}"
+            )));
+        }
+        if version < FORMAT_VERSION {
+            return Err(err(at, format!(
+                "format_version {version} is older than any format this build reads ({FORMAT_VERSION}): the first save format is 1"
+            )));
+        }
+    }
+    let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let save: SaveFile = options.from_str(text).map_err(|e| {
+        err(format!(":{}:{}", e.span.start.line, e.span.start.col), format!("{}", e.code))
+    })?;
+    check(&save).map_err(|(place, message)| err(locate(text, &place), message))?;
+    Ok(save)
+}
+
+/// The `format_version` a document declares, if it can be read without parsing the rest.
+fn declared_version(text: &str) -> Option<u32> {
+    let k = text.find("format_version")?;
+    let rest = text[k + "format_version".len()..].trim_start().strip_prefix(':')?.trim_start();
+    let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+    digits.parse().ok()
+}
+
+/// `:line:column (place)` for a place named like `premotor.m1_up[3]`: the position of the section in
+/// the text when it can be found.
+fn locate(text: &str, place: &str) -> String {
+    let mut key = place.split('.').next_back().unwrap_or(place).to_string();
+    let mut index = None;
+    if let Some((k, rest)) = key.clone().split_once('[') {
+        key = k.to_string();
+        index = rest.trim_end_matches(']').parse::<usize>().ok();
+    }
+    let section = if place.contains('.') { place.split('.').next().unwrap_or("") } else { "" };
+    let start = if section.is_empty() { 0 } else { text.find(&format!("{section}:")).unwrap_or(0) };
+    let mut at = text[start..].find(&format!("{key}:")).map(|k| start + k);
+    if let (Some(a), Some(i)) = (at, index) {
+        // the i-th entry after the key: count opening parentheses of entries
+        let body = &text[a..];
+        if let Some(open) = body.find('[') {
+            let mut depth = 0;
+            let mut seen = 0;
+            for (off, ch) in body[open + 1..].char_indices() {
+                match ch {
+                    '(' if depth == 0 => {
+                        if seen == i {
+                            at = Some(a + open + 1 + off);
+                            break;
+                        }
+                        seen += 1;
+                        depth += 1;
+                    }
+                    '(' => depth += 1,
+                    ')' => depth -= 1,
+                    ']' if depth == 0 => break,
+                    _ => {}
+                }
+            }
+        }
+    }
+    match at {
+        Some(offset) => {
+            let line = text[..offset].matches('\n').count() + 1;
+            let col = offset - text[..offset].rfind('\n').map(|k| k + 1).unwrap_or(0) + 1;
+            format!(":{line}:{col} ({place})")
+        }
+        None => format!(":1:1 ({place})"),
+    }
+}
+
+/// The largest network the bounds allow: every PM node and cerebellar unit linked to every other and to
+/// every M1 cell. For tests and benchmarks of saving and loading.
+pub fn largest_network() -> SaveFile {
+    let pm_units = premotor::CAPACITY;
+    let cb_units = cerebellum::CAPACITY;
+    let all = |from_n: usize, to_n: usize, same: bool| -> Vec<SavedLink> {
+        let mut v = Vec::with_capacity(from_n * to_n);
+        for from in 0..from_n {
+            for to in 0..to_n {
+                if !(same && from == to) {
+                    v.push(SavedLink { from, to, tau: 0.5 + (from * 7 + to) as f64 * 1e-6, weight: 1.0 + (to % 5) as f64 });
+                }
+            }
+        }
+        v
+    };
+    SaveFile {
+        format_version: FORMAT_VERSION,
+        skeleton: SKELETON_ID.to_string(),
+        scene: None,
+        saved_at_tick: 0,
+        parameters: Params::default(),
+        premotor: SavedPremotor {
+            decay: 0.0,
+            floor: 0.01,
+            units: pm_units,
+            nodes: (0..pm_units)
+                .map(|k| PRIMITIVES.get(k).map(|p| SavedNode::Innate(p.to_string())).unwrap_or(SavedNode::Learned))
+                .collect(),
+            links: all(pm_units, pm_units, true),
+            m1_up: all(M1_CELLS, pm_units, false),
+            m1_down: all(pm_units, M1_CELLS, false),
+            triggers: all(pm_units, PRIMITIVES.len(), false),
+        },
+        cerebellum: SavedCerebellum {
+            decay: 0.96,
+            floor: 1e-9,
+            units: cb_units,
+            links: all(cb_units, cb_units, true),
+            pm_up: all(cb_units, pm_units, false),
+            pm_down: all(pm_units, cb_units, false),
+        },
+    }
+}
+
+type Problem = (String, String);
+
+fn check_links(place: &str, list: &[SavedLink], from_n: usize, to_n: usize, same: bool) -> Result<(), Problem> {
+    for (k, l) in list.iter().enumerate() {
+        let at = || format!("{place}[{k}]");
+        if k > 0 && (list[k - 1].from, list[k - 1].to) >= (l.from, l.to) {
+            return Err((at(), "links must be sorted by `from` then `to`, each pair once".into()));
+        }
+        if l.from >= from_n {
+            return Err((at(), format!("from = {} is not a unit (expected < {from_n})", l.from)));
+        }
+        if l.to >= to_n {
+            return Err((at(), format!("to = {} is not a unit (expected < {to_n})", l.to)));
+        }
+        if same && l.from == l.to {
+            return Err((at(), "a unit cannot link to itself (its decay is its self-connection)".into()));
+        }
+        if !(l.tau.is_finite() && l.tau > 0.0) {
+            return Err((at(), format!("tau = {} must be finite and > 0", l.tau)));
+        }
+        if !(l.weight.is_finite() && l.weight > 0.0) {
+            return Err((at(), format!("weight = {} must be finite and > 0", l.weight)));
+        }
+    }
+    Ok(())
+}
+
+/// Everything a loaded file must satisfy before it is built into networks.
+pub fn check(s: &SaveFile) -> Result<(), Problem> {
+    if s.skeleton != SKELETON_ID {
+        return Err(("skeleton".into(), format!("this network was learned by skeleton `{}`; this build's is `{SKELETON_ID}`", s.skeleton)));
+    }
+    s.parameters.validate().map_err(|e| ("parameters".to_string(), e.to_string()))?;
+    let p = &s.premotor;
+    if p.units > premotor::CAPACITY {
+        return Err(("premotor.units".into(), format!("{} units; PM holds at most {}", p.units, premotor::CAPACITY)));
+    }
+    if p.units < PRIMITIVES.len() {
+        return Err(("premotor.units".into(), format!("{} units; PM has at least its {} innate nodes", p.units, PRIMITIVES.len())));
+    }
+    if p.nodes.len() != p.units {
+        return Err(("premotor.nodes".into(), format!("{} nodes listed for {} units", p.nodes.len(), p.units)));
+    }
+    for (k, n) in p.nodes.iter().enumerate() {
+        let expected = PRIMITIVES.get(k).map(|p| SavedNode::Innate(p.to_string())).unwrap_or(SavedNode::Learned);
+        if *n != expected {
+            return Err((format!("premotor.nodes[{k}]"), format!("expected {expected:?}, found {n:?}")));
+        }
+    }
+    for (name, v, lo, hi) in [("premotor.decay", p.decay, 0.0, 1.0), ("premotor.floor", p.floor, 0.0, 0.999)] {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err((name.into(), format!("{v} is out of range [{lo}, {hi}]")));
+        }
+    }
+    check_links("premotor.links", &p.links, p.units, p.units, true)?;
+    check_links("premotor.m1_up", &p.m1_up, M1_CELLS, p.units, false)?;
+    check_links("premotor.m1_down", &p.m1_down, p.units, M1_CELLS, false)?;
+    check_links("premotor.triggers", &p.triggers, p.units, PRIMITIVES.len(), false)?;
+    let c = &s.cerebellum;
+    if c.units > cerebellum::CAPACITY {
+        return Err(("cerebellum.units".into(), format!("{} units; the cerebellum holds at most {}", c.units, cerebellum::CAPACITY)));
+    }
+    for (name, v, lo, hi) in [("cerebellum.decay", c.decay, 0.0, 1.0), ("cerebellum.floor", c.floor, 0.0, 0.999)] {
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err((name.into(), format!("{v} is out of range [{lo}, {hi}]")));
+        }
+    }
+    check_links("cerebellum.links", &c.links, c.units, c.units, true)?;
+    check_links("cerebellum.pm_up", &c.pm_up, c.units, p.units, false)?;
+    check_links("cerebellum.pm_down", &c.pm_down, p.units, c.units, false)?;
+    Ok(())
+}
+
+fn connections(units: usize, links: &[SavedLink]) -> Connections {
+    let mut c = Connections::new(units);
+    let pairs: Vec<(usize, usize, f64)> = links.iter().map(|l| (l.from, l.to, l.tau)).collect();
+    // Build in one merge, then set the exact weights.
+    c.reinforce(&pairs, 1.0);
+    for l in links {
+        c.set(l.from, l.to, l.tau, l.weight);
+    }
+    c
+}
+
+/// The networks of a checked save file.
+pub struct Restored {
+    pub premotor: Premotor,
+    pub premotor_connections: Connections,
+    pub cerebellum: cerebellum::Cerebellum,
+    pub cerebellum_connections: Connections,
+}
+
+/// Build the networks from a checked file.
+pub fn restore(s: &SaveFile) -> Restored {
+    let p = &s.premotor;
+    let c = &s.cerebellum;
+    let kinds = p
+        .nodes
+        .iter()
+        .map(|n| match n {
+            SavedNode::Innate(name) => NodeKind::Innate(crate::brain::spinal_cord::primitive_index(name).unwrap_or(0)),
+            SavedNode::Learned => NodeKind::Learned,
+        })
+        .collect();
+    let premotor = Premotor {
+        m1: Projection { up: connections(p.units, &p.m1_up), down: connections(M1_CELLS, &p.m1_down) },
+        triggers: connections(PRIMITIVES.len(), &p.triggers),
+        kinds,
+        posture_event: None,
+    };
+    let cerebellum = cerebellum::Cerebellum {
+        pm: Projection { up: connections(p.units, &c.pm_up), down: connections(c.units, &c.pm_down) },
+        previous: vec![0.0; c.units],
+        ..Default::default()
+    };
+    Restored {
+        premotor,
+        premotor_connections: connections(p.units, &p.links),
+        cerebellum,
+        cerebellum_connections: connections(c.units, &c.links),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn versions_are_read_first() {
+        assert_eq!(declared_version("(\n format_version: 7,"), Some(7));
+        let e = parse("f.ron", "(format_version: 9, skeleton: \"x\")").unwrap_err();
+        assert!(e.message.contains("newer"), "{e}");
+        let e = parse("f.ron", "(format_version: 0)").unwrap_err();
+        assert!(e.message.contains("older"), "{e}");
+    }
+
+    fn valid_text() -> String {
+        let mut f = largest_network();
+        f.premotor.units = 14;
+        f.premotor.nodes.truncate(14);
+        f.premotor.links = vec![SavedLink { from: 12, to: 13, tau: 0.3, weight: 2.0 }];
+        f.premotor.m1_up = vec![SavedLink { from: 4, to: 12, tau: 0.4, weight: 3.0 }, SavedLink { from: 9, to: 13, tau: 0.2, weight: 1.0 }];
+        f.premotor.m1_down = vec![SavedLink { from: 12, to: 4, tau: 2.5, weight: 3.0 }];
+        f.premotor.triggers = vec![SavedLink { from: 0, to: 0, tau: 1.0, weight: 1.0 }];
+        f.cerebellum.units = 2;
+        f.cerebellum.links = vec![SavedLink { from: 0, to: 1, tau: 0.02, weight: 3.0 }];
+        f.cerebellum.pm_up = vec![SavedLink { from: 0, to: 12, tau: 0.24, weight: 3.0 }];
+        f.cerebellum.pm_down = vec![SavedLink { from: 12, to: 0, tau: 4.1, weight: 3.0 }];
+        f.scene = Some(SceneOrigin { name: "s".into(), path: "scenes/s.ron".into(), seed: 4, text: "(\"quoted\")\n".into() });
+        let mut out = Vec::new();
+        write_ron(&mut out, &f).unwrap();
+        String::from_utf8(out).unwrap()
+    }
+
+    #[test]
+    fn a_written_file_reads_back_identically() {
+        let text = valid_text();
+        let f = parse("f.ron", &text).unwrap();
+        let mut again = Vec::new();
+        write_ron(&mut again, &f).unwrap();
+        assert_eq!(String::from_utf8(again).unwrap(), text);
+        let r = restore(&f);
+        assert_eq!(r.premotor.m1.up.get(4, 12).unwrap().tau, 0.4);
+        assert_eq!(r.cerebellum_connections.get(0, 1).unwrap().weight, 3.0);
+    }
+
+    #[test]
+    fn semantic_errors_are_located() {
+        let text = valid_text().replace("(from: 9, to: 13,", "(from: 9, to: 99,");
+        let e = parse("f.ron", &text).unwrap_err();
+        assert!(e.to_string().starts_with("f.ron:") && e.to_string().contains("premotor.m1_up[1]"), "{e}");
+        assert!(e.message.contains("expected < 14"), "{e}");
+        let line = text.lines().position(|l| l.contains("to: 99")).unwrap() + 1;
+        assert!(e.location.starts_with(&format!(":{line}:")), "{e} (line {line})");
+        let e = parse("f.ron", &valid_text().replace("units: 14", "units: 100000000")).unwrap_err();
+        assert!(e.message.contains("at most 256"), "{e}");
+        let e = parse("f.ron", &valid_text().replace("tau: 0.3,", "tau: -0.3,")).unwrap_err();
+        assert!(e.message.contains("tau = -0.3"), "{e}");
+        let e = parse("f.ron", &valid_text().replace("epsilon: 0.1", "epsilon: -1.0")).unwrap_err();
+        assert!(e.message.contains("epsilon"), "{e}");
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+        #[test]
+        fn garbage_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+            let text = String::from_utf8_lossy(&bytes);
+            let e = parse("g.ron", &text).unwrap_err();
+            prop_assert!(e.to_string().starts_with("g.ron:"), "{}", e);
+        }
+
+        #[test]
+        fn truncations_are_refused_with_a_position(cut in 0usize..4000) {
+            let text = valid_text();
+            let cut = cut.min(text.len() - 2); // at least the closing parenthesis is cut
+            if let Some(prefix) = text.get(..cut) {
+                let e = parse("t.ron", prefix).unwrap_err();
+                let shown = e.to_string();
+                prop_assert!(shown.starts_with("t.ron:") && shown[6..].chars().next().is_some_and(|c| c.is_ascii_digit()), "{}", shown);
+            }
+        }
+
+        #[test]
+        fn mutations_never_panic(pos in 0usize..4000, byte in any::<u8>(), delete in any::<bool>()) {
+            let mut bytes = valid_text().into_bytes();
+            let pos = pos % bytes.len();
+            if delete { bytes.remove(pos); } else { bytes[pos] = byte; }
+            let text = String::from_utf8_lossy(&bytes);
+            match parse("m.ron", &text) {
+                Ok(f) => { prop_assert!(check(&f).is_ok()); let _ = restore(&f); }
+                Err(e) => prop_assert!(e.to_string().starts_with("m.ron:"), "{}", e),
+            }
+        }
+    }
+
+    #[test]
+    fn places_are_located() {
+        let text = "(\n    premotor: (\n        m1_up: [\n            (from: 1),\n            (from: 2),\n        ],\n    ),\n)";
+        assert_eq!(locate(text, "premotor.m1_up[1]"), ":5:13 (premotor.m1_up[1])");
+        assert_eq!(locate(text, "premotor.m1_up"), ":3:9 (premotor.m1_up)");
+    }
+}
