@@ -65,9 +65,10 @@ pub fn single_threaded(app: &mut App) {
 
 /// Run until the plan is finished (or `max_ticks` ticks have run), calling `progress` with the ticks run.
 pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
+    // The first update runs the startup schedules (a loaded network may move the clock there).
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
     app.update();
-    let start = app.world().resource::<SimClock>().tick.saturating_sub(1);
+    let start = app.world().resource::<SimClock>().tick;
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(TICKS_PER_UPDATE));
     loop {
         let ran = app.world().resource::<SimClock>().tick - start;
@@ -85,7 +86,7 @@ pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
     }
 }
 
-/// Total ticks of the scene's plan.
+/// Total ticks of the scene's plan (its first tick applies the plan's request).
 pub fn plan_ticks(app: &App) -> u64 {
     let d = app.world().resource::<Drive>();
     1 + d
