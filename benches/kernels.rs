@@ -28,7 +28,9 @@ fn network(n: usize, per_unit: usize) -> (Connections, Vec<f64>) {
             }
         }
     }
-    let y: Vec<f64> = (0..n).map(|_| if next() % 2 == 0 { 0.5 } else { 0.2 }).collect();
+    let y: Vec<f64> = (0..n)
+        .map(|_| if next() % 2 == 0 { 0.5 } else { 0.2 })
+        .collect();
     (c, y)
 }
 
@@ -42,7 +44,14 @@ fn drama_retrieval(cr: &mut Criterion) {
         group.throughput(Throughput::Elements(conn.count() as u64));
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {
-                retrieve(&conn, black_box(&previous), &input, |_| params.decay, &params, &mut next);
+                retrieve(
+                    &conn,
+                    black_box(&previous),
+                    &input,
+                    |_| params.decay,
+                    &params,
+                    &mut next,
+                );
                 black_box(&next);
             })
         });
@@ -56,12 +65,23 @@ fn drama_retrieval(cr: &mut Criterion) {
         let mut next = vec![0.0; 10_000];
         let params = DramaParams::default();
         group.throughput(Throughput::Elements(conn.count() as u64));
-        group.bench_with_input(BenchmarkId::new("links_per_unit", per_unit), &per_unit, |b, _| {
-            b.iter(|| {
-                retrieve(&conn, black_box(&previous), &input, |_| params.decay, &params, &mut next);
-                black_box(&next);
-            })
-        });
+        group.bench_with_input(
+            BenchmarkId::new("links_per_unit", per_unit),
+            &per_unit,
+            |b, _| {
+                b.iter(|| {
+                    retrieve(
+                        &conn,
+                        black_box(&previous),
+                        &input,
+                        |_| params.decay,
+                        &params,
+                        &mut next,
+                    );
+                    black_box(&next);
+                })
+            },
+        );
     }
     group.finish();
 }
@@ -70,14 +90,27 @@ fn body_substep(cr: &mut Criterion) {
     let skeleton = Skeleton::humanoid();
     let scales = DofScale::for_skeleton(&skeleton);
     let p = MuscleParams::default();
-    let drives: Vec<_> = (0..65).map(|d| muscles::drive(&scales[d], &p, 0.4, 0.2)).collect();
+    let drives: Vec<_> = (0..65)
+        .map(|d| muscles::drive(&scales[d], &p, 0.4, 0.2))
+        .collect();
     let mut q = vec![0.1; 65];
     let mut w = vec![0.0; 65];
     let mut scratch = BodyScratch::default();
     let placement = Placement::default();
     cr.bench_function("body_tick_65dof_10_substeps", |b| {
         b.iter(|| {
-            muscles::step_body(&skeleton, &scales, &p, &placement, &drives, &mut q, &mut w, 0.001, 10, &mut scratch);
+            muscles::step_body(
+                &skeleton,
+                &scales,
+                &p,
+                &placement,
+                &drives,
+                &mut q,
+                &mut w,
+                0.001,
+                10,
+                &mut scratch,
+            );
             black_box(&q);
         })
     });

@@ -17,6 +17,17 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Open the interactive lab (the default command).
+    Lab {
+        /// Scene file (or a name in scenes/); default: scenes/sequence1.ron.
+        scene: Option<String>,
+        /// Render, write a PNG screenshot of the window to FILE and exit.
+        #[arg(long, value_name = "FILE")]
+        screenshot: Option<PathBuf>,
+        /// Frames to render before the screenshot.
+        #[arg(long, default_value_t = 60)]
+        frames: u32,
+    },
     /// Run the DRAMA network alone on a time series (CSV in, CSV out).
     Drama(DramaArgs),
     /// Run a scene headless: observe, reproduce, measure; write metrics, traces and figures.
@@ -56,9 +67,7 @@ pub enum Command {
         set: Vec<String>,
     },
     /// Check a scene without running it.
-    Check {
-        scene: String,
-    },
+    Check { scene: String },
     /// Write the largest network the bounds allow to FILE (for testing saves).
     #[command(hide = true)]
     SaveLargest { file: PathBuf },
@@ -110,9 +119,21 @@ pub fn main() -> ExitCode {
                 floor: a.floor,
                 decay: a.decay,
             };
-            report(crate::drama::cli::drama_command(&a.input, &a.trace, &a.connections, params))
+            report(crate::drama::cli::drama_command(
+                &a.input,
+                &a.trace,
+                &a.connections,
+                params,
+            ))
         }
-        Some(Command::Run { scene, out, set, timing, save, load }) => {
+        Some(Command::Run {
+            scene,
+            out,
+            set,
+            timing,
+            save,
+            load,
+        }) => {
             let path = crate::scene::resolve(&scene);
             let options = crate::experiment::run::RunOptions {
                 out,
@@ -124,31 +145,54 @@ pub fn main() -> ExitCode {
             };
             report(crate::experiment::run::run_command(&path, &options))
         }
-        Some(Command::Sweep { scene, epsilon, noise, seeds, set }) => {
+        Some(Command::Sweep {
+            scene,
+            epsilon,
+            noise,
+            seeds,
+            set,
+        }) => {
             let path = crate::scene::resolve(&scene);
-            report(crate::experiment::run::sweep_command(&path, &epsilon, &noise, &seeds, &set))
+            report(crate::experiment::run::sweep_command(
+                &path, &epsilon, &noise, &seeds, &set,
+            ))
         }
         Some(Command::Check { scene }) => {
             let path = crate::scene::resolve(&scene);
-            report(crate::scene::Scene::load(&path).map(|s| format!("{}: ok ({} phases)", path.display(), s.phases.len())).map_err(|e| e.to_string()))
+            report(
+                crate::scene::Scene::load(&path)
+                    .map(|s| format!("{}: ok ({} phases)", path.display(), s.phases.len()))
+                    .map_err(|e| e.to_string()),
+            )
         }
-        Some(Command::SaveLargest { file }) => {
-            report(crate::persist::save(&file, &crate::persist::largest_network()).map(|_| String::new()).map_err(|e| e.to_string()))
-        }
+        Some(Command::SaveLargest { file }) => report(
+            crate::persist::save(&file, &crate::persist::largest_network())
+                .map(|_| String::new())
+                .map_err(|e| e.to_string()),
+        ),
         Some(Command::Skeleton { json }) => {
             let skeleton = crate::body::skeleton::Skeleton::humanoid();
             if json {
-                println!("{}", serde_json::to_string_pretty(&crate::body::skeleton_json(&skeleton)).expect("json"));
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&crate::body::skeleton_json(&skeleton))
+                        .expect("json")
+                );
             } else {
                 print!("{}", crate::body::skeleton_table(&skeleton));
             }
             ExitCode::SUCCESS
         }
-        None => {
-            use clap::CommandFactory;
-            let _ = Cli::command().print_help();
-            ExitCode::SUCCESS
-        }
+        Some(Command::Lab {
+            scene,
+            screenshot,
+            frames,
+        }) => crate::lab::run(crate::lab::LabOptions {
+            scene: scene.map(|s| crate::scene::resolve(&s)),
+            screenshot,
+            frames,
+        }),
+        None => crate::lab::run(crate::lab::LabOptions::default()),
     }
 }
 

@@ -48,7 +48,11 @@ impl AtomicFile {
         drop(file);
         fs::rename(&self.temporary, &self.target)?;
         if let Some(folder) = self.target.parent() {
-            let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
+            let folder = if folder.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                folder
+            };
             // Best effort: not every platform can open a directory for syncing.
             if let Ok(dir) = File::open(folder) {
                 let _ = dir.sync_all();
@@ -110,7 +114,15 @@ mod tests {
 
     #[test]
     fn floats_round_trip() {
-        for v in [0.1, 1.0 / 3.0, 1e-300, 0.9f64.powi(77), 1.0, 0.0, 123456789.123456789] {
+        for v in [
+            0.1,
+            1.0 / 3.0,
+            1e-300,
+            0.9f64.powi(77),
+            1.0,
+            0.0,
+            123456789.123456789,
+        ] {
             assert_eq!(fmt_f64(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
         }
     }

@@ -8,10 +8,12 @@
 pub mod body;
 pub mod brain;
 pub mod cli;
+pub mod control;
 pub mod demonstration;
 pub mod drama;
 pub mod experiment;
 pub mod fsutil;
+pub mod lab;
 pub mod neural;
 pub mod params;
 pub mod persist;

@@ -24,7 +24,7 @@ pub struct NeuronOf {
 
 /// The neurons of a layer, in spawn order (which is index order).
 #[derive(Component, Debug, Default)]
-#[relationship_target(relationship = NeuronOf)]
+#[relationship_target(relationship = NeuronOf, linked_spawn)]
 pub struct LayerNeurons(Vec<Entity>);
 
 impl LayerNeurons {
@@ -46,10 +46,23 @@ pub struct Input(pub f64);
 pub struct NeuronName(pub String);
 
 /// Spawn a layer with `names.len()` neurons; returns the layer entity.
-pub fn spawn_layer(commands: &mut Commands, name: &str, names: impl IntoIterator<Item = String>) -> Entity {
-    let layer = commands.spawn(Layer { name: name.to_string() }).id();
+pub fn spawn_layer(
+    commands: &mut Commands,
+    name: &str,
+    names: impl IntoIterator<Item = String>,
+) -> Entity {
+    let layer = commands
+        .spawn(Layer {
+            name: name.to_string(),
+        })
+        .id();
     for (index, neuron) in names.into_iter().enumerate() {
-        commands.spawn((NeuronOf { layer, index }, Activity(0.0), Input(0.0), NeuronName(neuron)));
+        commands.spawn((
+            NeuronOf { layer, index },
+            Activity(0.0),
+            Input(0.0),
+            NeuronName(neuron),
+        ));
     }
     layer
 }
@@ -71,7 +84,11 @@ impl Layers<'_, '_> {
     pub fn activities(&self, layer: Entity, out: &mut Vec<f64>) {
         out.clear();
         if let Ok(list) = self.layers.get(layer) {
-            out.extend(list.0.iter().map(|&e| self.neurons.get(e).map(|(a, _)| a.0).unwrap_or(0.0)));
+            out.extend(
+                list.0
+                    .iter()
+                    .map(|&e| self.neurons.get(e).map(|(a, _)| a.0).unwrap_or(0.0)),
+            );
         }
     }
 
@@ -108,7 +125,45 @@ impl Layers<'_, '_> {
     pub fn inputs(&self, layer: Entity, out: &mut Vec<f64>) {
         out.clear();
         if let Ok(list) = self.layers.get(layer) {
-            out.extend(list.0.iter().map(|&e| self.neurons.get(e).map(|(_, x)| x.0).unwrap_or(0.0)));
+            out.extend(
+                list.0
+                    .iter()
+                    .map(|&e| self.neurons.get(e).map(|(_, x)| x.0).unwrap_or(0.0)),
+            );
         }
+    }
+}
+
+/// Read-only access to layers (for displays).
+#[derive(SystemParam)]
+pub struct LayersRead<'w, 's> {
+    layers: Query<'w, 's, &'static LayerNeurons>,
+    activity: Query<'w, 's, &'static Activity>,
+    names: Query<'w, 's, &'static NeuronName>,
+}
+
+impl LayersRead<'_, '_> {
+    /// The activities of `layer`.
+    pub fn activities(&self, layer: Entity) -> Vec<f64> {
+        self.layers
+            .get(layer)
+            .map(|l| {
+                l.0.iter()
+                    .map(|&e| self.activity.get(e).map(|a| a.0).unwrap_or(0.0))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// The names of `layer`'s neurons.
+    pub fn names(&self, layer: Entity) -> Vec<String> {
+        self.layers
+            .get(layer)
+            .map(|l| {
+                l.0.iter()
+                    .map(|&e| self.names.get(e).map(|n| n.0.clone()).unwrap_or_default())
+                    .collect()
+            })
+            .unwrap_or_default()
     }
 }

@@ -105,7 +105,13 @@ pub enum ParamError {
     #[error("unknown parameter `{name}`; valid names: {valid}")]
     Unknown { name: String, valid: String },
     #[error("{name} = {value} is out of range: valid range [{min}, {max}]{unit}")]
-    OutOfRange { name: String, value: f64, min: f64, max: f64, unit: String },
+    OutOfRange {
+        name: String,
+        value: f64,
+        min: f64,
+        max: f64,
+        unit: String,
+    },
     #[error("`{text}` is not `name=value` with a number")]
     Malformed { text: String },
 }
@@ -116,20 +122,31 @@ pub fn spec(name: &str) -> Option<&'static ParamSpec> {
 }
 
 fn valid_names() -> String {
-    PARAMETERS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+    PARAMETERS
+        .iter()
+        .map(|p| p.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 impl Params {
     /// Set a parameter, refusing unknown names and values outside the valid range.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
-        let spec = spec(name).ok_or_else(|| ParamError::Unknown { name: name.to_string(), valid: valid_names() })?;
+        let spec = spec(name).ok_or_else(|| ParamError::Unknown {
+            name: name.to_string(),
+            valid: valid_names(),
+        })?;
         if !value.is_finite() || value < spec.min || value > spec.max {
             return Err(ParamError::OutOfRange {
                 name: name.to_string(),
                 value,
                 min: spec.min,
                 max: spec.max,
-                unit: if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) },
+                unit: if spec.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", spec.unit)
+                },
             });
         }
         *self.get_mut(name).expect("spec and struct agree") = value;
@@ -138,8 +155,12 @@ impl Params {
 
     /// Apply `name=value`.
     pub fn apply_assignment(&mut self, text: &str) -> Result<(), ParamError> {
-        let (name, value) = text.split_once('=').ok_or_else(|| ParamError::Malformed { text: text.to_string() })?;
-        let value: f64 = value.trim().parse().map_err(|_| ParamError::Malformed { text: text.to_string() })?;
+        let (name, value) = text.split_once('=').ok_or_else(|| ParamError::Malformed {
+            text: text.to_string(),
+        })?;
+        let value: f64 = value.trim().parse().map_err(|_| ParamError::Malformed {
+            text: text.to_string(),
+        })?;
         self.set(name.trim(), value)
     }
 

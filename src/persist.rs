@@ -127,7 +127,12 @@ pub struct SaveError {
 fn links_of(c: &Connections) -> Vec<SavedLink> {
     c.sorted()
         .into_iter()
-        .map(|(from, to, l)| SavedLink { from, to, tau: l.tau, weight: l.weight })
+        .map(|(from, to, l)| SavedLink {
+            from,
+            to,
+            tau: l.tau,
+            weight: l.weight,
+        })
         .collect()
 }
 
@@ -177,7 +182,11 @@ pub fn snapshot(
 
 /// Write a save file atomically (the previous file survives any failure).
 pub fn save(path: &Path, file: &SaveFile) -> Result<(), SaveError> {
-    let err = |e: String| SaveError { file: path.display().to_string(), location: String::new(), message: e };
+    let err = |e: String| SaveError {
+        file: path.display().to_string(),
+        location: String::new(),
+        message: e,
+    };
     let mut out = AtomicFile::create(path).map_err(|e| err(format!("cannot write: {e}")))?;
     write_ron(out.writer(), file).map_err(|e| err(format!("cannot write: {e}")))?;
     out.commit().map_err(|e| err(format!("cannot write: {e}")))
@@ -191,19 +200,40 @@ fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
     writeln!(w, "(")?;
     writeln!(w, "    format_version: {},", f.format_version)?;
     writeln!(w, "    skeleton: {},", value(&f.skeleton)?)?;
-    writeln!(w, "    scene: {},", value(&f.scene)?.replace('\n', "\n    "))?;
+    writeln!(
+        w,
+        "    scene: {},",
+        value(&f.scene)?.replace('\n', "\n    ")
+    )?;
     writeln!(w, "    saved_at_tick: {},", f.saved_at_tick)?;
-    writeln!(w, "    parameters: {},", value(&f.parameters)?.replace('\n', "\n    "))?;
+    writeln!(
+        w,
+        "    parameters: {},",
+        value(&f.parameters)?.replace('\n', "\n    ")
+    )?;
     let links = |w: &mut dyn Write, name: &str, list: &[SavedLink]| -> std::io::Result<()> {
         writeln!(w, "        {name}: [")?;
         for l in list {
-            writeln!(w, "            (from: {}, to: {}, tau: {}, weight: {}),", l.from, l.to, fmt_f64(l.tau), fmt_f64(l.weight))?;
+            writeln!(
+                w,
+                "            (from: {}, to: {}, tau: {}, weight: {}),",
+                l.from,
+                l.to,
+                fmt_f64(l.tau),
+                fmt_f64(l.weight)
+            )?;
         }
         writeln!(w, "        ],")
     };
     let p = &f.premotor;
     writeln!(w, "    premotor: (")?;
-    writeln!(w, "        decay: {},\n        floor: {},\n        units: {},", fmt_f64(p.decay), fmt_f64(p.floor), p.units)?;
+    writeln!(
+        w,
+        "        decay: {},\n        floor: {},\n        units: {},",
+        fmt_f64(p.decay),
+        fmt_f64(p.floor),
+        p.units
+    )?;
     writeln!(w, "        nodes: {},", value(&p.nodes)?.replace('\n', " "))?;
     links(w, "links", &p.links)?;
     links(w, "m1_up", &p.m1_up)?;
@@ -212,7 +242,13 @@ fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
     writeln!(w, "    ),")?;
     let c = &f.cerebellum;
     writeln!(w, "    cerebellum: (")?;
-    writeln!(w, "        decay: {},\n        floor: {},\n        units: {},", fmt_f64(c.decay), fmt_f64(c.floor), c.units)?;
+    writeln!(
+        w,
+        "        decay: {},\n        floor: {},\n        units: {},",
+        fmt_f64(c.decay),
+        fmt_f64(c.floor),
+        c.units
+    )?;
     links(w, "links", &c.links)?;
     links(w, "pm_up", &c.pm_up)?;
     links(w, "pm_down", &c.pm_down)?;
@@ -235,36 +271,66 @@ mod erased {
 /// Read and check a save file.
 pub fn load(path: &Path) -> Result<SaveFile, SaveError> {
     let file = path.display().to_string();
-    let err = |location: String, message: String| SaveError { file: file.clone(), location, message };
-    let meta = std::fs::metadata(path).map_err(|e| err(String::new(), format!("cannot read: {e}")))?;
+    let err = |location: String, message: String| SaveError {
+        file: file.clone(),
+        location,
+        message,
+    };
+    let meta =
+        std::fs::metadata(path).map_err(|e| err(String::new(), format!("cannot read: {e}")))?;
     if meta.len() > MAX_FILE_BYTES {
-        return Err(err(String::new(), format!("{} bytes is larger than any save ({MAX_FILE_BYTES} bytes at most)", meta.len())));
+        return Err(err(
+            String::new(),
+            format!(
+                "{} bytes is larger than any save ({MAX_FILE_BYTES} bytes at most)",
+                meta.len()
+            ),
+        ));
     }
     let bytes = std::fs::read(path).map_err(|e| err(String::new(), format!("cannot read: {e}")))?;
-    let text = String::from_utf8(bytes).map_err(|e| err(String::new(), format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        err(
+            String::new(),
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
+    })?;
     parse(&file, &text)
 }
 
 /// Parse and check save-file text; `file` names it in errors.
 pub fn parse(file: &str, text: &str) -> Result<SaveFile, SaveError> {
-    let err = |location: String, message: String| SaveError { file: file.to_string(), location, message };
+    let err = |location: String, message: String| SaveError {
+        file: file.to_string(),
+        location,
+        message,
+    };
     // The version first, so that a newer or older file is refused for what it is.
     if let Some(version) = declared_version(text) {
         let at = locate(text, "format_version");
         if version > FORMAT_VERSION {
-            return Err(err(at, format!(
-                "format_version {version} was written by a newer mimesis; this build reads format {FORMAT_VERSION}"
-            )));
+            return Err(err(
+                at,
+                format!(
+                    "format_version {version} was written by a newer mimesis; this build reads format {FORMAT_VERSION}"
+                ),
+            ));
         }
         if version < FORMAT_VERSION {
-            return Err(err(at, format!(
-                "format_version {version} is older than any format this build reads ({FORMAT_VERSION}): the first save format is 1"
-            )));
+            return Err(err(
+                at,
+                format!(
+                    "format_version {version} is older than any format this build reads ({FORMAT_VERSION}): the first save format is 1"
+                ),
+            ));
         }
     }
-    let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     let save: SaveFile = options.from_str(text).map_err(|e| {
-        err(format!(":{}:{}", e.span.start.line, e.span.start.col), format!("{}", e.code))
+        err(
+            format!(":{}:{}", e.span.start.line, e.span.start.col),
+            format!("{}", e.code),
+        )
     })?;
     check(&save).map_err(|(place, message)| err(locate(text, &place), message))?;
     Ok(save)
@@ -273,7 +339,10 @@ pub fn parse(file: &str, text: &str) -> Result<SaveFile, SaveError> {
 /// The `format_version` a document declares, if it can be read without parsing the rest.
 fn declared_version(text: &str) -> Option<u32> {
     let k = text.find("format_version")?;
-    let rest = text[k + "format_version".len()..].trim_start().strip_prefix(':')?.trim_start();
+    let rest = text[k + "format_version".len()..]
+        .trim_start()
+        .strip_prefix(':')?
+        .trim_start();
     let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
     digits.parse().ok()
 }
@@ -287,8 +356,16 @@ fn locate(text: &str, place: &str) -> String {
         key = k.to_string();
         index = rest.trim_end_matches(']').parse::<usize>().ok();
     }
-    let section = if place.contains('.') { place.split('.').next().unwrap_or("") } else { "" };
-    let start = if section.is_empty() { 0 } else { text.find(&format!("{section}:")).unwrap_or(0) };
+    let section = if place.contains('.') {
+        place.split('.').next().unwrap_or("")
+    } else {
+        ""
+    };
+    let start = if section.is_empty() {
+        0
+    } else {
+        text.find(&format!("{section}:")).unwrap_or(0)
+    };
     let mut at = text[start..].find(&format!("{key}:")).map(|k| start + k);
     if let (Some(a), Some(i)) = (at, index) {
         // the i-th entry after the key: count opening parentheses of entries
@@ -334,7 +411,12 @@ pub fn largest_network() -> SaveFile {
         for from in 0..from_n {
             for to in 0..to_n {
                 if !(same && from == to) {
-                    v.push(SavedLink { from, to, tau: 0.5 + (from * 7 + to) as f64 * 1e-6, weight: 1.0 + (to % 5) as f64 });
+                    v.push(SavedLink {
+                        from,
+                        to,
+                        tau: 0.5 + (from * 7 + to) as f64 * 1e-6,
+                        weight: 1.0 + (to % 5) as f64,
+                    });
                 }
             }
         }
@@ -351,7 +433,12 @@ pub fn largest_network() -> SaveFile {
             floor: 0.01,
             units: pm_units,
             nodes: (0..pm_units)
-                .map(|k| PRIMITIVES.get(k).map(|p| SavedNode::Innate(p.to_string())).unwrap_or(SavedNode::Learned))
+                .map(|k| {
+                    PRIMITIVES
+                        .get(k)
+                        .map(|p| SavedNode::Innate(p.to_string()))
+                        .unwrap_or(SavedNode::Learned)
+                })
                 .collect(),
             links: all(pm_units, pm_units, true),
             m1_up: all(M1_CELLS, pm_units, false),
@@ -371,26 +458,47 @@ pub fn largest_network() -> SaveFile {
 
 type Problem = (String, String);
 
-fn check_links(place: &str, list: &[SavedLink], from_n: usize, to_n: usize, same: bool) -> Result<(), Problem> {
+fn check_links(
+    place: &str,
+    list: &[SavedLink],
+    from_n: usize,
+    to_n: usize,
+    same: bool,
+) -> Result<(), Problem> {
     for (k, l) in list.iter().enumerate() {
         let at = || format!("{place}[{k}]");
         if k > 0 && (list[k - 1].from, list[k - 1].to) >= (l.from, l.to) {
-            return Err((at(), "links must be sorted by `from` then `to`, each pair once".into()));
+            return Err((
+                at(),
+                "links must be sorted by `from` then `to`, each pair once".into(),
+            ));
         }
         if l.from >= from_n {
-            return Err((at(), format!("from = {} is not a unit (expected < {from_n})", l.from)));
+            return Err((
+                at(),
+                format!("from = {} is not a unit (expected < {from_n})", l.from),
+            ));
         }
         if l.to >= to_n {
-            return Err((at(), format!("to = {} is not a unit (expected < {to_n})", l.to)));
+            return Err((
+                at(),
+                format!("to = {} is not a unit (expected < {to_n})", l.to),
+            ));
         }
         if same && l.from == l.to {
-            return Err((at(), "a unit cannot link to itself (its decay is its self-connection)".into()));
+            return Err((
+                at(),
+                "a unit cannot link to itself (its decay is its self-connection)".into(),
+            ));
         }
         if !(l.tau.is_finite() && l.tau > 0.0) {
             return Err((at(), format!("tau = {} must be finite and > 0", l.tau)));
         }
         if !(l.weight.is_finite() && l.weight > 0.0) {
-            return Err((at(), format!("weight = {} must be finite and > 0", l.weight)));
+            return Err((
+                at(),
+                format!("weight = {} must be finite and > 0", l.weight),
+            ));
         }
     }
     Ok(())
@@ -399,26 +507,56 @@ fn check_links(place: &str, list: &[SavedLink], from_n: usize, to_n: usize, same
 /// Everything a loaded file must satisfy before it is built into networks.
 pub fn check(s: &SaveFile) -> Result<(), Problem> {
     if s.skeleton != SKELETON_ID {
-        return Err(("skeleton".into(), format!("this network was learned by skeleton `{}`; this build's is `{SKELETON_ID}`", s.skeleton)));
+        return Err((
+            "skeleton".into(),
+            format!(
+                "this network was learned by skeleton `{}`; this build's is `{SKELETON_ID}`",
+                s.skeleton
+            ),
+        ));
     }
-    s.parameters.validate().map_err(|e| ("parameters".to_string(), e.to_string()))?;
+    s.parameters
+        .validate()
+        .map_err(|e| ("parameters".to_string(), e.to_string()))?;
     let p = &s.premotor;
     if p.units > premotor::CAPACITY {
-        return Err(("premotor.units".into(), format!("{} units; PM holds at most {}", p.units, premotor::CAPACITY)));
+        return Err((
+            "premotor.units".into(),
+            format!("{} units; PM holds at most {}", p.units, premotor::CAPACITY),
+        ));
     }
     if p.units < PRIMITIVES.len() {
-        return Err(("premotor.units".into(), format!("{} units; PM has at least its {} innate nodes", p.units, PRIMITIVES.len())));
+        return Err((
+            "premotor.units".into(),
+            format!(
+                "{} units; PM has at least its {} innate nodes",
+                p.units,
+                PRIMITIVES.len()
+            ),
+        ));
     }
     if p.nodes.len() != p.units {
-        return Err(("premotor.nodes".into(), format!("{} nodes listed for {} units", p.nodes.len(), p.units)));
+        return Err((
+            "premotor.nodes".into(),
+            format!("{} nodes listed for {} units", p.nodes.len(), p.units),
+        ));
     }
     for (k, n) in p.nodes.iter().enumerate() {
-        let expected = PRIMITIVES.get(k).map(|p| SavedNode::Innate(p.to_string())).unwrap_or(SavedNode::Learned);
+        let expected = PRIMITIVES
+            .get(k)
+            .map(|p| SavedNode::Innate(p.to_string()))
+            .unwrap_or(SavedNode::Learned);
         if *n != expected {
-            return Err((format!("premotor.nodes[{k}]"), format!("expected {expected:?}, found {n:?}")));
+            return Err((
+                format!("premotor.nodes[{k}]"),
+                format!("expected {expected:?}, found {n:?}"),
+            ));
         }
     }
-    for (name, v, lo, hi) in [("premotor.decay", p.decay, 0.0, 1.0), ("premotor.floor", p.floor, 0.0, 0.999)] {
+    for (name, v, lo, hi) in [
+        ("premotor.decay", p.decay, 0.0, 1.0),
+        ("premotor.floor", p.floor, 0.0, 0.999),
+    ] {
         if !(v.is_finite() && (lo..=hi).contains(&v)) {
             return Err((name.into(), format!("{v} is out of range [{lo}, {hi}]")));
         }
@@ -426,12 +564,28 @@ pub fn check(s: &SaveFile) -> Result<(), Problem> {
     check_links("premotor.links", &p.links, p.units, p.units, true)?;
     check_links("premotor.m1_up", &p.m1_up, M1_CELLS, p.units, false)?;
     check_links("premotor.m1_down", &p.m1_down, p.units, M1_CELLS, false)?;
-    check_links("premotor.triggers", &p.triggers, p.units, PRIMITIVES.len(), false)?;
+    check_links(
+        "premotor.triggers",
+        &p.triggers,
+        p.units,
+        PRIMITIVES.len(),
+        false,
+    )?;
     let c = &s.cerebellum;
     if c.units > cerebellum::CAPACITY {
-        return Err(("cerebellum.units".into(), format!("{} units; the cerebellum holds at most {}", c.units, cerebellum::CAPACITY)));
+        return Err((
+            "cerebellum.units".into(),
+            format!(
+                "{} units; the cerebellum holds at most {}",
+                c.units,
+                cerebellum::CAPACITY
+            ),
+        ));
     }
-    for (name, v, lo, hi) in [("cerebellum.decay", c.decay, 0.0, 1.0), ("cerebellum.floor", c.floor, 0.0, 0.999)] {
+    for (name, v, lo, hi) in [
+        ("cerebellum.decay", c.decay, 0.0, 1.0),
+        ("cerebellum.floor", c.floor, 0.0, 0.999),
+    ] {
         if !(v.is_finite() && (lo..=hi).contains(&v)) {
             return Err((name.into(), format!("{v} is out of range [{lo}, {hi}]")));
         }
@@ -469,18 +623,26 @@ pub fn restore(s: &SaveFile) -> Restored {
         .nodes
         .iter()
         .map(|n| match n {
-            SavedNode::Innate(name) => NodeKind::Innate(crate::brain::spinal_cord::primitive_index(name).unwrap_or(0)),
+            SavedNode::Innate(name) => {
+                NodeKind::Innate(crate::brain::spinal_cord::primitive_index(name).unwrap_or(0))
+            }
             SavedNode::Learned => NodeKind::Learned,
         })
         .collect();
     let premotor = Premotor {
-        m1: Projection { up: connections(p.units, &p.m1_up), down: connections(M1_CELLS, &p.m1_down) },
+        m1: Projection {
+            up: connections(p.units, &p.m1_up),
+            down: connections(M1_CELLS, &p.m1_down),
+        },
         triggers: connections(PRIMITIVES.len(), &p.triggers),
         kinds,
         posture_event: None,
     };
     let cerebellum = cerebellum::Cerebellum {
-        pm: Projection { up: connections(p.units, &c.pm_up), down: connections(c.units, &c.pm_down) },
+        pm: Projection {
+            up: connections(p.units, &c.pm_up),
+            down: connections(c.units, &c.pm_down),
+        },
         previous: vec![0.0; c.units],
         ..Default::default()
     };
@@ -509,15 +671,63 @@ mod tests {
         let mut f = largest_network();
         f.premotor.units = 14;
         f.premotor.nodes.truncate(14);
-        f.premotor.links = vec![SavedLink { from: 12, to: 13, tau: 0.3, weight: 2.0 }];
-        f.premotor.m1_up = vec![SavedLink { from: 4, to: 12, tau: 0.4, weight: 3.0 }, SavedLink { from: 9, to: 13, tau: 0.2, weight: 1.0 }];
-        f.premotor.m1_down = vec![SavedLink { from: 12, to: 4, tau: 2.5, weight: 3.0 }];
-        f.premotor.triggers = vec![SavedLink { from: 0, to: 0, tau: 1.0, weight: 1.0 }];
+        f.premotor.links = vec![SavedLink {
+            from: 12,
+            to: 13,
+            tau: 0.3,
+            weight: 2.0,
+        }];
+        f.premotor.m1_up = vec![
+            SavedLink {
+                from: 4,
+                to: 12,
+                tau: 0.4,
+                weight: 3.0,
+            },
+            SavedLink {
+                from: 9,
+                to: 13,
+                tau: 0.2,
+                weight: 1.0,
+            },
+        ];
+        f.premotor.m1_down = vec![SavedLink {
+            from: 12,
+            to: 4,
+            tau: 2.5,
+            weight: 3.0,
+        }];
+        f.premotor.triggers = vec![SavedLink {
+            from: 0,
+            to: 0,
+            tau: 1.0,
+            weight: 1.0,
+        }];
         f.cerebellum.units = 2;
-        f.cerebellum.links = vec![SavedLink { from: 0, to: 1, tau: 0.02, weight: 3.0 }];
-        f.cerebellum.pm_up = vec![SavedLink { from: 0, to: 12, tau: 0.24, weight: 3.0 }];
-        f.cerebellum.pm_down = vec![SavedLink { from: 12, to: 0, tau: 4.1, weight: 3.0 }];
-        f.scene = Some(SceneOrigin { name: "s".into(), path: "scenes/s.ron".into(), seed: 4, text: "(\"quoted\")\n".into() });
+        f.cerebellum.links = vec![SavedLink {
+            from: 0,
+            to: 1,
+            tau: 0.02,
+            weight: 3.0,
+        }];
+        f.cerebellum.pm_up = vec![SavedLink {
+            from: 0,
+            to: 12,
+            tau: 0.24,
+            weight: 3.0,
+        }];
+        f.cerebellum.pm_down = vec![SavedLink {
+            from: 12,
+            to: 0,
+            tau: 4.1,
+            weight: 3.0,
+        }];
+        f.scene = Some(SceneOrigin {
+            name: "s".into(),
+            path: "scenes/s.ron".into(),
+            seed: 4,
+            text: "(\"quoted\")\n".into(),
+        });
         let mut out = Vec::new();
         write_ron(&mut out, &f).unwrap();
         String::from_utf8(out).unwrap()
@@ -539,15 +749,29 @@ mod tests {
     fn semantic_errors_are_located() {
         let text = valid_text().replace("(from: 9, to: 13,", "(from: 9, to: 99,");
         let e = parse("f.ron", &text).unwrap_err();
-        assert!(e.to_string().starts_with("f.ron:") && e.to_string().contains("premotor.m1_up[1]"), "{e}");
+        assert!(
+            e.to_string().starts_with("f.ron:") && e.to_string().contains("premotor.m1_up[1]"),
+            "{e}"
+        );
         assert!(e.message.contains("expected < 14"), "{e}");
         let line = text.lines().position(|l| l.contains("to: 99")).unwrap() + 1;
-        assert!(e.location.starts_with(&format!(":{line}:")), "{e} (line {line})");
-        let e = parse("f.ron", &valid_text().replace("units: 14", "units: 100000000")).unwrap_err();
+        assert!(
+            e.location.starts_with(&format!(":{line}:")),
+            "{e} (line {line})"
+        );
+        let e = parse(
+            "f.ron",
+            &valid_text().replace("units: 14", "units: 100000000"),
+        )
+        .unwrap_err();
         assert!(e.message.contains("at most 256"), "{e}");
         let e = parse("f.ron", &valid_text().replace("tau: 0.3,", "tau: -0.3,")).unwrap_err();
         assert!(e.message.contains("tau = -0.3"), "{e}");
-        let e = parse("f.ron", &valid_text().replace("epsilon: 0.1", "epsilon: -1.0")).unwrap_err();
+        let e = parse(
+            "f.ron",
+            &valid_text().replace("epsilon: 0.1", "epsilon: -1.0"),
+        )
+        .unwrap_err();
         assert!(e.message.contains("epsilon"), "{e}");
     }
 
@@ -590,7 +814,10 @@ mod tests {
     #[test]
     fn places_are_located() {
         let text = "(\n    premotor: (\n        m1_up: [\n            (from: 1),\n            (from: 2),\n        ],\n    ),\n)";
-        assert_eq!(locate(text, "premotor.m1_up[1]"), ":5:13 (premotor.m1_up[1])");
+        assert_eq!(
+            locate(text, "premotor.m1_up[1]"),
+            ":5:13 (premotor.m1_up[1])"
+        );
         assert_eq!(locate(text, "premotor.m1_up"), ":3:9 (premotor.m1_up)");
     }
 }

@@ -119,7 +119,8 @@ pub struct MotorProgram {
 impl Scene {
     /// Parse and validate a scene from text; `file` names it in errors.
     pub fn parse(file: &str, text: &str) -> Result<Scene, SceneError> {
-        let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let options = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
         let scene: Scene = options.from_str(text).map_err(|e| SceneError {
             file: file.to_string(),
             location: format!(":{}:{}", e.span.start.line, e.span.start.col),
@@ -132,28 +133,52 @@ impl Scene {
     /// Read a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let file = path.display().to_string();
-        let meta = std::fs::metadata(path).map_err(|e| SceneError { file: file.clone(), location: String::new(), message: format!("cannot read: {e}") })?;
+        let meta = std::fs::metadata(path).map_err(|e| SceneError {
+            file: file.clone(),
+            location: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
         if meta.len() > 64 * 1024 * 1024 {
-            return Err(SceneError { file, location: String::new(), message: "larger than 64 MiB; not a scene".into() });
+            return Err(SceneError {
+                file,
+                location: String::new(),
+                message: "larger than 64 MiB; not a scene".into(),
+            });
         }
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError { file: file.clone(), location: String::new(), message: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file.clone(),
+            location: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
         Scene::parse(&file, &text)
     }
 
     fn err(file: &str, location: impl Into<String>, message: impl Into<String>) -> SceneError {
-        SceneError { file: file.to_string(), location: location.into(), message: message.into() }
+        SceneError {
+            file: file.to_string(),
+            location: location.into(),
+            message: message.into(),
+        }
     }
 
     /// Check everything a run needs.
     pub fn validate(&self, file: &str) -> Result<(), SceneError> {
         if self.format_version > SCENE_FORMAT_VERSION {
-            return Err(Self::err(file, "", format!(
-                "format_version {} is newer than this build understands ({SCENE_FORMAT_VERSION}); update mimesis",
-                self.format_version
-            )));
+            return Err(Self::err(
+                file,
+                "",
+                format!(
+                    "format_version {} is newer than this build understands ({SCENE_FORMAT_VERSION}); update mimesis",
+                    self.format_version
+                ),
+            ));
         }
         if self.format_version == 0 {
-            return Err(Self::err(file, "", "format_version 0 is not a scene version (the first is 1)"));
+            return Err(Self::err(
+                file,
+                "",
+                "format_version 0 is not a scene version (the first is 1)",
+            ));
         }
         self.params(file)?;
         if self.phases.is_empty() {
@@ -161,9 +186,13 @@ impl Scene {
         }
         for (k, p) in self.phases.iter().enumerate() {
             let bad = match *p {
-                PhaseStep::Observe { repetitions } => (repetitions == 0 || repetitions > 10_000).then_some("repetitions must be 1 to 10000"),
-                PhaseStep::Rest { seconds } => (!(0.0..=3600.0).contains(&seconds)).then_some("rest seconds must be in [0, 3600]"),
-                PhaseStep::Reproduce { cycles } => (cycles == 0 || cycles > 10_000).then_some("cycles must be 1 to 10000"),
+                PhaseStep::Observe { repetitions } => (repetitions == 0 || repetitions > 10_000)
+                    .then_some("repetitions must be 1 to 10000"),
+                PhaseStep::Rest { seconds } => (!(0.0..=3600.0).contains(&seconds))
+                    .then_some("rest seconds must be in [0, 3600]"),
+                PhaseStep::Reproduce { cycles } => {
+                    (cycles == 0 || cycles > 10_000).then_some("cycles must be 1 to 10000")
+                }
             };
             if let Some(msg) = bad {
                 return Err(Self::err(file, format!(" (phases[{k}])"), msg));
@@ -176,7 +205,8 @@ impl Scene {
     pub fn params(&self, file: &str) -> Result<Params, SceneError> {
         let mut p = Params::default();
         for (name, &value) in &self.parameters {
-            p.set(name, value).map_err(|e| Self::err(file, format!(" (parameters.{name})"), e.to_string()))?;
+            p.set(name, value)
+                .map_err(|e| Self::err(file, format!(" (parameters.{name})"), e.to_string()))?;
         }
         Ok(p)
     }
@@ -185,26 +215,55 @@ impl Scene {
     pub fn program(&self, file: &str, skeleton: &Skeleton) -> Result<MotorProgram, SceneError> {
         let DemonstrationSpec::Program(spec) = &self.demonstration;
         if spec.steps.is_empty() {
-            return Err(Self::err(file, " (demonstration)", "the program has no step"));
+            return Err(Self::err(
+                file,
+                " (demonstration)",
+                "the program has no step",
+            ));
         }
         let mut posture = vec![0.0; skeleton.dof_count()];
         let mut steps = Vec::new();
         let mut last_at = f64::NEG_INFINITY;
         for (k, step) in spec.steps.iter().enumerate() {
-            let place = format!(" (demonstration step {k}{})", if step.label.is_empty() { String::new() } else { format!(", `{}`", step.label) });
+            let place = format!(
+                " (demonstration step {k}{})",
+                if step.label.is_empty() {
+                    String::new()
+                } else {
+                    format!(", `{}`", step.label)
+                }
+            );
             if !step.at.is_finite() || step.at < 0.0 || step.at > 3600.0 {
-                return Err(Self::err(file, place, format!("at = {} must be in [0, 3600] s", step.at)));
+                return Err(Self::err(
+                    file,
+                    place,
+                    format!("at = {} must be in [0, 3600] s", step.at),
+                ));
             }
             if step.at <= last_at {
-                return Err(Self::err(file, place, format!("at = {} is not after the previous step ({last_at})", step.at)));
+                return Err(Self::err(
+                    file,
+                    place,
+                    format!(
+                        "at = {} is not after the previous step ({last_at})",
+                        step.at
+                    ),
+                ));
             }
             last_at = step.at;
             let before = posture.clone();
             let mut prims = Vec::new();
             for name in &step.primitives {
-                let index = primitive_index(name).ok_or_else(|| Self::err(file, place.clone(), format!(
-                    "unknown primitive `{name}`; valid: {}", PRIMITIVES.join(", ")
-                )))?;
+                let index = primitive_index(name).ok_or_else(|| {
+                    Self::err(
+                        file,
+                        place.clone(),
+                        format!(
+                            "unknown primitive `{name}`; valid: {}",
+                            PRIMITIVES.join(", ")
+                        ),
+                    )
+                })?;
                 for (dof, deg) in synergy(name) {
                     let d = skeleton.dof_index(&dof).expect("synergies name real DOF");
                     posture[d] = deg.to_radians();
@@ -212,28 +271,56 @@ impl Scene {
                 prims.push(index);
             }
             for (name, &deg) in &step.targets {
-                let d = skeleton.dof_index(name).ok_or_else(|| Self::err(file, place.clone(), format!(
-                    "unknown DOF `{name}` (see `mimesis skeleton` for the names)"
-                )))?;
+                let d = skeleton.dof_index(name).ok_or_else(|| {
+                    Self::err(
+                        file,
+                        place.clone(),
+                        format!("unknown DOF `{name}` (see `mimesis skeleton` for the names)"),
+                    )
+                })?;
                 let dof = &skeleton.dofs[d];
                 let r = deg.to_radians();
                 if !deg.is_finite() || r < dof.min - 1e-9 || r > dof.max + 1e-9 {
-                    return Err(Self::err(file, place.clone(), format!(
-                        "{name} = {deg}° is outside its range [{:.0}, {:.0}]°", dof.min.to_degrees(), dof.max.to_degrees()
-                    )));
+                    return Err(Self::err(
+                        file,
+                        place.clone(),
+                        format!(
+                            "{name} = {deg}° is outside its range [{:.0}, {:.0}]°",
+                            dof.min.to_degrees(),
+                            dof.max.to_degrees()
+                        ),
+                    ));
                 }
                 posture[d] = r;
             }
-            let moves = (0..posture.len()).filter(|&d| (posture[d] - before[d]).abs() > 1e-12).collect();
-            steps.push(ProgramStep { at: step.at, label: step.label.clone(), posture: posture.clone(), primitives: prims, moves });
+            let moves = (0..posture.len())
+                .filter(|&d| (posture[d] - before[d]).abs() > 1e-12)
+                .collect();
+            steps.push(ProgramStep {
+                at: step.at,
+                label: step.label.clone(),
+                posture: posture.clone(),
+                primitives: prims,
+                moves,
+            });
         }
         let repetition_seconds = spec.repetition_seconds.unwrap_or(last_at + 1.0);
-        if !repetition_seconds.is_finite() || repetition_seconds <= last_at || repetition_seconds > 3600.0 {
-            return Err(Self::err(file, " (demonstration.repetition_seconds)", format!(
-                "{repetition_seconds} s must be longer than the last step's time ({last_at} s)"
-            )));
+        if !repetition_seconds.is_finite()
+            || repetition_seconds <= last_at
+            || repetition_seconds > 3600.0
+        {
+            return Err(Self::err(
+                file,
+                " (demonstration.repetition_seconds)",
+                format!(
+                    "{repetition_seconds} s must be longer than the last step's time ({last_at} s)"
+                ),
+            ));
         }
-        Ok(MotorProgram { repetition_seconds, steps })
+        Ok(MotorProgram {
+            repetition_seconds,
+            steps,
+        })
     }
 }
 
@@ -260,7 +347,8 @@ mod tests {
     use proptest::prelude::*;
 
     fn valid() -> String {
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/sequence1.ron")).unwrap()
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/sequence1.ron"))
+            .unwrap()
     }
 
     #[test]
@@ -274,11 +362,29 @@ mod tests {
 
     #[test]
     fn versions_and_parameters_are_checked() {
-        let e = Scene::parse("s.ron", &valid().replace("format_version: 1", "format_version: 2")).unwrap_err();
+        let e = Scene::parse(
+            "s.ron",
+            &valid().replace("format_version: 1", "format_version: 2"),
+        )
+        .unwrap_err();
         assert!(e.message.contains("newer"), "{e}");
-        let e = Scene::parse("s.ron", &valid().replace("parameters: {}", "parameters: {\"theta\": 0.2}")).unwrap_err();
-        assert!(e.to_string().contains("parameters.theta") && e.message.contains("[1, 10]"), "{e}");
-        let e = Scene::parse("s.ron", &valid().replace("\"left_elbow.flexion\": 90.0", "\"left_elbow.flexion\": 190.0")).unwrap_err();
+        let e = Scene::parse(
+            "s.ron",
+            &valid().replace("parameters: {}", "parameters: {\"theta\": 0.2}"),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("parameters.theta") && e.message.contains("[1, 10]"),
+            "{e}"
+        );
+        let e = Scene::parse(
+            "s.ron",
+            &valid().replace(
+                "\"left_elbow.flexion\": 90.0",
+                "\"left_elbow.flexion\": 190.0",
+            ),
+        )
+        .unwrap_err();
         assert!(e.message.contains("outside its range"), "{e}");
         let e = Scene::parse("s.ron", &valid().replace("at: 1.5,", "at: 0.2,")).unwrap_err();
         assert!(e.message.contains("not after the previous step"), "{e}");

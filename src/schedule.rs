@@ -104,8 +104,21 @@ impl Plugin for TickSchedulePlugin {
             .configure_sets(
                 FixedUpdate,
                 (
-                    Clock, Drive, Demonstrate, Observe, Attend, Recognize, Associate, Drama, Command, Spinal,
-                    Muscles, Body, Kinematics, Record, End,
+                    Clock,
+                    Drive,
+                    Demonstrate,
+                    Observe,
+                    Attend,
+                    Recognize,
+                    Associate,
+                    Drama,
+                    Command,
+                    Spinal,
+                    Muscles,
+                    Body,
+                    Kinematics,
+                    Record,
+                    End,
                 )
                     .chain()
                     .run_if(simulation_running),

@@ -47,7 +47,8 @@ pub struct Pose {
 /// Rotation about a unit axis by `angle` (rad). Joint axes are signed principal axes, for which the
 /// matrix is written directly (the general Rodrigues form is the fallback).
 pub fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let principal = |k: usize| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0;
+    let principal =
+        |k: usize| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0;
     let (s, c) = angle.sin_cos();
     if principal(0) {
         let s = s * axis.x;
@@ -137,7 +138,12 @@ impl Pose {
     pub fn observed_points_into(&self, skeleton: &Skeleton, out: &mut Vec<Vector3<f64>>) {
         out.clear();
         out.extend(self.origin.iter().copied());
-        out.extend(skeleton.markers.iter().map(|m| self.point(m.segment, &m.local)));
+        out.extend(
+            skeleton
+                .markers
+                .iter()
+                .map(|m| self.point(m.segment, &m.local)),
+        );
     }
 }
 
@@ -161,13 +167,26 @@ mod tests {
         let pose = forward(&s, &Placement::at_x(0.0), &vec![0.0; 65]);
         // waist 0.10 above the pelvis, shoulder 0.40 above the waist and 0.19 to the left
         let shoulder = at(&s, &pose, "left_shoulder");
-        assert_relative_eq!(shoulder, Vector3::new(0.19, 0.93 + 0.10 + 0.40, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            shoulder,
+            Vector3::new(0.19, 0.93 + 0.10 + 0.40, 0.0),
+            epsilon = 1e-12
+        );
         let elbow = at(&s, &pose, "left_elbow");
-        assert_relative_eq!(elbow, shoulder + Vector3::new(0.0, -0.186 * 1.75, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            elbow,
+            shoulder + Vector3::new(0.0, -0.186 * 1.75, 0.0),
+            epsilon = 1e-12
+        );
         let knee = at(&s, &pose, "right_knee");
-        assert_relative_eq!(knee, Vector3::new(-0.09, 0.93 - 0.245 * 1.75, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            knee,
+            Vector3::new(-0.09, 0.93 - 0.245 * 1.75, 0.0),
+            epsilon = 1e-12
+        );
         // feet near the ground
-        let toe = pose.observed_points(&s)[s.segments.len() + s.markers.iter().position(|m| m.name == "left_toe").unwrap()];
+        let toe = pose.observed_points(&s)
+            [s.segments.len() + s.markers.iter().position(|m| m.name == "left_toe").unwrap()];
         assert!(toe.y.abs() < 0.01, "toe height {}", toe.y);
     }
 
@@ -188,8 +207,13 @@ mod tests {
             let mut q = vec![0.0; 65];
             q[s.dof_index(&format!("{side}_shoulder.abduction")).unwrap()] = FRAC_PI_2;
             let pose = forward(&s, &Placement::default(), &q);
-            let d = at(&s, &pose, &format!("{side}_elbow")) - at(&s, &pose, &format!("{side}_shoulder"));
-            assert_relative_eq!(d, Vector3::new(sign * 0.186 * 1.75, 0.0, 0.0), epsilon = 1e-12);
+            let d = at(&s, &pose, &format!("{side}_elbow"))
+                - at(&s, &pose, &format!("{side}_shoulder"));
+            assert_relative_eq!(
+                d,
+                Vector3::new(sign * 0.186 * 1.75, 0.0, 0.0),
+                epsilon = 1e-12
+            );
         }
     }
 
@@ -203,7 +227,11 @@ mod tests {
         let fore = at(&s, &pose, "right_wrist") - at(&s, &pose, "right_elbow");
         assert_relative_eq!(fore, Vector3::new(0.0, 0.0, 0.146 * 1.75), epsilon = 1e-12);
         let shank = at(&s, &pose, "left_ankle") - at(&s, &pose, "left_knee");
-        assert_relative_eq!(shank, Vector3::new(0.0, 0.0, -0.246 * 1.75), epsilon = 1e-12);
+        assert_relative_eq!(
+            shank,
+            Vector3::new(0.0, 0.0, -0.246 * 1.75),
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -216,11 +244,19 @@ mod tests {
         q[s.dof_index("left_elbow.flexion").unwrap()] = FRAC_PI_2;
         let pose = forward(&s, &Placement::default(), &q);
         let fore = at(&s, &pose, "left_wrist") - at(&s, &pose, "left_elbow");
-        assert_relative_eq!(fore.normalize(), Vector3::new(0.0, 1.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            fore.normalize(),
+            Vector3::new(0.0, 1.0, 0.0),
+            epsilon = 1e-12
+        );
         q[s.dof_index("left_shoulder.rotation").unwrap()] = FRAC_PI_2;
         let pose = forward(&s, &Placement::default(), &q);
         let fore = at(&s, &pose, "left_wrist") - at(&s, &pose, "left_elbow");
-        assert_relative_eq!(fore.normalize(), Vector3::new(-1.0, 0.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            fore.normalize(),
+            Vector3::new(-1.0, 0.0, 0.0),
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -231,17 +267,26 @@ mod tests {
             let mut q = vec![0.0; 65];
             q[s.dof_index(&format!("{side}_index_1.flexion")).unwrap()] = FRAC_PI_2;
             let pose = forward(&s, &Placement::default(), &q);
-            let d = at(&s, &pose, &format!("{side}_index_2")) - at(&s, &pose, &format!("{side}_index_1"));
+            let d = at(&s, &pose, &format!("{side}_index_2"))
+                - at(&s, &pose, &format!("{side}_index_1"));
             assert_relative_eq!(d, Vector3::new(sign * 0.045, 0.0, 0.0), epsilon = 1e-12);
         }
     }
 
     #[test]
     fn principal_rotations_match_rodrigues() {
-        for axis in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y(), Vector3::z(), -Vector3::z()] {
+        for axis in [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+        ] {
             for angle in [0.3, -1.2, 2.9] {
                 let fast = axis_rotation(&axis, angle);
-                let general = Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angle).into_inner();
+                let general =
+                    Rotation3::from_axis_angle(&Unit::new_unchecked(axis), angle).into_inner();
                 assert_relative_eq!(fast, general, epsilon = 1e-15);
             }
         }

@@ -102,7 +102,7 @@ pub struct SegmentPose {
 }
 
 /// Distance of each avatar's pelvis from the world origin along x (the imitatee at −x, the imitator at +x).
-pub const AVATAR_SPACING: f64 = 0.6;
+pub const AVATAR_SPACING: f64 = 0.9;
 
 /// The two avatars' root entities.
 #[derive(Resource, Debug, Clone, Copy)]
@@ -129,13 +129,20 @@ impl Plugin for BodyPlugin {
         app.init_resource::<BodyModel>()
             .init_resource::<Params>()
             .add_systems(PreStartup, spawn_avatars)
-            .add_systems(FixedUpdate, update_muscle_drives.in_set(TickSystems::Muscles))
+            .add_systems(
+                FixedUpdate,
+                update_muscle_drives.in_set(TickSystems::Muscles),
+            )
             .add_systems(FixedUpdate, integrate_dynamics.in_set(TickSystems::Body))
-            .add_systems(FixedUpdate, update_kinematics.in_set(TickSystems::Kinematics));
+            .add_systems(
+                FixedUpdate,
+                update_kinematics.in_set(TickSystems::Kinematics),
+            );
     }
 }
 
-fn spawn_avatars(world: &mut World) {
+/// Spawn the imitatee and the imitator side by side.
+pub fn spawn_avatars(world: &mut World) {
     let imitatee = spawn_avatar(world, Role::Imitatee, Placement::at_x(-AVATAR_SPACING));
     let imitator = spawn_avatar(world, Role::Imitator, Placement::at_x(AVATAR_SPACING));
     world.insert_resource(Avatars { imitatee, imitator });
@@ -149,7 +156,11 @@ pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Enti
     let root = world
         .spawn((
             Name::new(role.name()),
-            Transform::from_xyz(placement.origin.x as f32, placement.origin.y as f32, placement.origin.z as f32),
+            Transform::from_xyz(
+                placement.origin.x as f32,
+                placement.origin.y as f32,
+                placement.origin.z as f32,
+            ),
         ))
         .id();
     let mut segments: Vec<Entity> = Vec::with_capacity(skeleton.segments.len());
@@ -158,7 +169,10 @@ pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Enti
         let e = world
             .spawn((
                 Name::new(format!("{}.{}", role.name(), seg.name)),
-                Segment { avatar: root, index },
+                Segment {
+                    avatar: root,
+                    index,
+                },
                 JointState::default(),
                 MotorNeurons::default(),
                 MuscleDrives::default(),
@@ -180,7 +194,12 @@ pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Enti
 }
 
 /// Gather an avatar's joint angles (and velocities) in DOF order.
-pub fn gather_angles(skeleton: &Skeleton, avatar: &Avatar, joints: &Query<&JointState>, angles: &mut Vec<f64>) {
+pub fn gather_angles(
+    skeleton: &Skeleton,
+    avatar: &Avatar,
+    joints: &Query<&JointState>,
+    angles: &mut Vec<f64>,
+) {
     angles.clear();
     angles.resize(skeleton.dof_count(), 0.0);
     for (s, seg) in skeleton.segments.iter().enumerate() {
@@ -202,7 +221,8 @@ pub fn update_muscle_drives(
     for (segment, mn, mut drives) in &mut segments {
         let seg = &model.skeleton.segments[segment.index];
         for (slot, &d) in seg.dofs.iter().enumerate() {
-            drives.0[slot] = muscles::drive(&model.scales[d], &p, mn.flexor[slot], mn.extensor[slot]);
+            drives.0[slot] =
+                muscles::drive(&model.scales[d], &p, mn.flexor[slot], mn.extensor[slot]);
         }
     }
 }
@@ -241,7 +261,18 @@ fn integrate_dynamics(
                 }
             }
         }
-        muscles::step_body(sk, &model.scales, &p, &avatar.placement, &s.drives, &mut s.angles, &mut s.velocities, h, SUBSTEPS, &mut s.body);
+        muscles::step_body(
+            sk,
+            &model.scales,
+            &p,
+            &avatar.placement,
+            &s.drives,
+            &mut s.angles,
+            &mut s.velocities,
+            h,
+            SUBSTEPS,
+            &mut s.body,
+        );
         for (i, seg) in sk.segments.iter().enumerate() {
             if let Ok((mut j, _)) = segments.get_mut(avatar.segments[i]) {
                 for (slot, &d) in seg.dofs.iter().enumerate() {
@@ -283,14 +314,22 @@ pub fn update_kinematics(
 
 /// The world positions an observer sees on an avatar (joint centres, then markers), from its segment
 /// poses.
-pub fn observed_points(skeleton: &Skeleton, avatar: &Avatar, poses: &Query<&SegmentPose>, out: &mut Vec<Vector3<f64>>) {
+pub fn observed_points(
+    skeleton: &Skeleton,
+    avatar: &Avatar,
+    poses: &Query<&SegmentPose>,
+    out: &mut Vec<Vector3<f64>>,
+) {
     out.clear();
     for &e in &avatar.segments {
         out.push(poses.get(e).map(|p| p.origin).unwrap_or_default());
     }
     for m in &skeleton.markers {
         let p = poses.get(avatar.segments[m.segment]).ok();
-        out.push(p.map(|p| p.origin + p.rotation * m.local).unwrap_or_default());
+        out.push(
+            p.map(|p| p.origin + p.rotation * m.local)
+                .unwrap_or_default(),
+        );
     }
 }
 
@@ -302,14 +341,21 @@ pub fn skeleton_table(skeleton: &Skeleton) -> String {
         "joint", "parent", "dof", "axes: motion [min, max] deg", "length_m", "mass_kg"
     ));
     for seg in skeleton.segments.iter().skip(1) {
-        let parent = seg.parent.map(|p| skeleton.segments[p].name.as_str()).unwrap_or("-");
+        let parent = seg
+            .parent
+            .map(|p| skeleton.segments[p].name.as_str())
+            .unwrap_or("-");
         let axes: Vec<String> = seg
             .dofs
             .iter()
             .map(|&d| {
                 let dof = &skeleton.dofs[d];
                 let motion = dof.name.split('.').nth(1).unwrap_or("");
-                format!("{motion} [{:.0}, {:.0}]", dof.min.to_degrees(), dof.max.to_degrees())
+                format!(
+                    "{motion} [{:.0}, {:.0}]",
+                    dof.min.to_degrees(),
+                    dof.max.to_degrees()
+                )
             })
             .collect();
         out.push_str(&format!(
@@ -356,7 +402,12 @@ pub fn skeleton_json(skeleton: &Skeleton) -> serde_json::Value {
             let limits: Vec<[f64; 2]> = seg
                 .dofs
                 .iter()
-                .map(|&d| [skeleton.dofs[d].min.to_degrees(), skeleton.dofs[d].max.to_degrees()])
+                .map(|&d| {
+                    [
+                        skeleton.dofs[d].min.to_degrees(),
+                        skeleton.dofs[d].max.to_degrees(),
+                    ]
+                })
                 .collect();
             serde_json::json!({
                 "name": seg.name,

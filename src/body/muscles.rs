@@ -112,7 +112,11 @@ pub struct DofScale {
 impl DofScale {
     /// Scales for every DOF of the skeleton.
     pub fn for_skeleton(skeleton: &Skeleton) -> Vec<DofScale> {
-        let rest = super::kinematics::forward(skeleton, &Default::default(), &vec![0.0; skeleton.dof_count()]);
+        let rest = super::kinematics::forward(
+            skeleton,
+            &Default::default(),
+            &vec![0.0; skeleton.dof_count()],
+        );
         skeleton
             .dofs
             .iter()
@@ -128,9 +132,14 @@ impl DofScale {
                     let c = rest.com(skeleton, i);
                     let r = c - origin;
                     let r_perp = r - axis * r.dot(&axis);
-                    let u = if seg.length > 0.0 { rest.rotation[i] * seg.end / seg.length } else { axis };
+                    let u = if seg.length > 0.0 {
+                        rest.rotation[i] * seg.end / seg.length
+                    } else {
+                        axis
+                    };
                     let along = axis.dot(&u).powi(2);
-                    let own = seg.mass * (seg.gyration.powi(2) * (1.0 - along) + 0.5 * seg.radius.powi(2) * along);
+                    let own = seg.mass
+                        * (seg.gyration.powi(2) * (1.0 - along) + 0.5 * seg.radius.powi(2) * along);
                     inertia += seg.mass * r_perp.norm_squared() + own;
                     moment += r * seg.mass;
                 }
@@ -169,7 +178,10 @@ pub fn drive(scale: &DofScale, p: &MuscleParams, flexor: f64, extensor: f64) -> 
     let e = extensor.clamp(0.0, 1.0);
     let pull = p.k_f * f + p.k_e * e;
     let (stiffness, equilibrium) = if pull > 0.0 {
-        (p.alpha * scale.stiffness * pull, scale.anchor * (p.k_f * f - p.k_e * e) / pull)
+        (
+            p.alpha * scale.stiffness * pull,
+            scale.anchor * (p.k_f * f - p.k_e * e) / pull,
+        )
     } else {
         (0.0, 0.0)
     };
@@ -186,17 +198,30 @@ pub fn activations_for(scale: &DofScale, p: &MuscleParams, target: f64, tone: f6
     let r = (target / scale.anchor).clamp(-1.0, 1.0);
     let wf = p.k_e * (1.0 + r);
     let we = p.k_f * (1.0 - r);
-    let f = if wf + we > 0.0 { tone * wf / (wf + we) } else { 0.5 * tone };
+    let f = if wf + we > 0.0 {
+        tone * wf / (wf + we)
+    } else {
+        0.5 * tone
+    };
     (f.clamp(0.0, 1.0), (tone - f).clamp(0.0, 1.0))
 }
 
 /// Gravity torque on every DOF at `pose` (N·m), with the mass scale and g of `p`.
-pub fn gravity_torques(skeleton: &Skeleton, pose: &Pose, p: &MuscleParams, out: &mut Vec<f64>, scratch: &mut Vec<(f64, Vector3<f64>)>) {
+pub fn gravity_torques(
+    skeleton: &Skeleton,
+    pose: &Pose,
+    p: &MuscleParams,
+    out: &mut Vec<f64>,
+    scratch: &mut Vec<(f64, Vector3<f64>)>,
+) {
     let n = skeleton.segments.len();
     scratch.clear();
-    scratch.extend(
-        (0..n).map(|i| (skeleton.segments[i].mass, pose.com(skeleton, i) * skeleton.segments[i].mass)),
-    );
+    scratch.extend((0..n).map(|i| {
+        (
+            skeleton.segments[i].mass,
+            pose.com(skeleton, i) * skeleton.segments[i].mass,
+        )
+    }));
     for i in (1..n).rev() {
         if let Some(parent) = skeleton.segments[i].parent {
             let (m, w) = scratch[i];
@@ -215,10 +240,20 @@ pub fn gravity_torques(skeleton: &Skeleton, pose: &Pose, p: &MuscleParams, out: 
 
 /// One semi-implicit step of one DOF; returns (θ', ω').
 #[allow(clippy::too_many_arguments)]
-pub fn integrate(theta: f64, omega: f64, drive: &Drive, gravity: f64, inertia: f64, min: f64, max: f64, h: f64) -> (f64, f64) {
+pub fn integrate(
+    theta: f64,
+    omega: f64,
+    drive: &Drive,
+    gravity: f64,
+    inertia: f64,
+    min: f64,
+    max: f64,
+    h: f64,
+) -> (f64, f64) {
     let k = drive.stiffness;
     let b = drive.damping;
-    let mut w = (omega + h / inertia * (gravity + k * (drive.equilibrium - theta))) / (1.0 + h * b / inertia + h * h * k / inertia);
+    let mut w = (omega + h / inertia * (gravity + k * (drive.equilibrium - theta)))
+        / (1.0 + h * b / inertia + h * h * k / inertia);
     let mut q = theta + h * w;
     if q > max {
         q = max;
@@ -254,14 +289,31 @@ pub fn step_body(
     substeps: u32,
     scratch: &mut BodyScratch,
 ) {
-    let pose = scratch.pose.get_or_insert_with(|| super::kinematics::forward(skeleton, placement, angles));
+    let pose = scratch
+        .pose
+        .get_or_insert_with(|| super::kinematics::forward(skeleton, placement, angles));
     super::kinematics::forward_into(skeleton, placement, angles, pose);
-    gravity_torques(skeleton, pose, p, &mut scratch.gravity, &mut scratch.subtree);
+    gravity_torques(
+        skeleton,
+        pose,
+        p,
+        &mut scratch.gravity,
+        &mut scratch.subtree,
+    );
     for (d, dof) in skeleton.dofs.iter().enumerate() {
         let inertia = scales[d].inertia * p.mass_scale;
         let (mut q, mut w) = (angles[d], velocities[d]);
         for _ in 0..substeps {
-            (q, w) = integrate(q, w, &drives[d], scratch.gravity[d], inertia, dof.min, dof.max, h);
+            (q, w) = integrate(
+                q,
+                w,
+                &drives[d],
+                scratch.gravity[d],
+                inertia,
+                dof.min,
+                dof.max,
+                h,
+            );
         }
         angles[d] = q;
         velocities[d] = w;
@@ -284,14 +336,23 @@ mod tests {
     fn shoulder_load_is_about_ten_newton_metres() {
         let (s, scales) = setup();
         let d = s.dof_index("left_shoulder.flexion").unwrap();
-        assert!((9.0..12.0).contains(&scales[d].load), "load {}", scales[d].load);
+        assert!(
+            (9.0..12.0).contains(&scales[d].load),
+            "load {}",
+            scales[d].load
+        );
         // horizontal arm: gravity torque at 90° flexion ≈ −load (pulls the arm down: negative flexion)
         let mut q = vec![0.0; 65];
         q[d] = std::f64::consts::FRAC_PI_2;
         let pose = forward(&s, &Placement::default(), &q);
         let mut g = Vec::new();
         gravity_torques(&s, &pose, &MuscleParams::default(), &mut g, &mut Vec::new());
-        assert!((g[d] + scales[d].load).abs() < 1e-3 * scales[d].load, "{} vs {}", g[d], scales[d].load);
+        assert!(
+            (g[d] + scales[d].load).abs() < 1e-3 * scales[d].load,
+            "{} vs {}",
+            g[d],
+            scales[d].load
+        );
         // at rest the hanging arm feels almost no torque (only the thumb sits in front of the line)
         let pose = forward(&s, &Placement::default(), &vec![0.0; 65]);
         gravity_torques(&s, &pose, &MuscleParams::default(), &mut g, &mut Vec::new());
@@ -315,10 +376,17 @@ mod tests {
             let (f, e) = activations_for(&scales[d], &p, target, 0.6);
             assert!((f + e - 0.6).abs() < 1e-12);
             let t = drive(&scales[d], &p, f, e).equilibrium;
-            assert!((t - target.clamp(-scales[d].anchor, scales[d].anchor)).abs() < 1e-12, "{t} vs {target}");
+            assert!(
+                (t - target.clamp(-scales[d].anchor, scales[d].anchor)).abs() < 1e-12,
+                "{t} vs {target}"
+            );
         }
         // with unequal spring constants the inverse still hits the target
-        let q = MuscleParams { k_e: 0.5, k_f: 0.2, ..p };
+        let q = MuscleParams {
+            k_e: 0.5,
+            k_f: 0.2,
+            ..p
+        };
         let (f, e) = activations_for(&scales[d], &q, 0.7, 0.6);
         assert!((drive(&scales[d], &q, f, e).equilibrium - 0.7).abs() < 1e-12);
     }
@@ -329,7 +397,8 @@ mod tests {
         let p = MuscleParams::default();
         for sc in &scales {
             let dr = drive(sc, &p, 0.3, 0.3);
-            let zeta = (dr.damping - sc.passive_damping) / (2.0 * (dr.stiffness * sc.inertia).sqrt());
+            let zeta =
+                (dr.damping - sc.passive_damping) / (2.0 * (dr.stiffness * sc.inertia).sqrt());
             assert!((zeta - 1.0).abs() < 1e-9);
         }
     }

@@ -208,12 +208,26 @@ impl Skeleton {
         let y = v(0.0, 1.0, 0.0);
         let z = v(0.0, 0.0, 1.0);
         // Pelvis: supported, fixed in the world. Its "end" points up to the waist.
-        b.segment("pelvis", None, v(0.0, 0.0, 0.0), &[], v(0.0, 0.10, 0.0), 0.142 * m, 0.5, 0.3, 0.13);
+        b.segment(
+            "pelvis",
+            None,
+            v(0.0, 0.0, 0.0),
+            &[],
+            v(0.0, 0.10, 0.0),
+            0.142 * m,
+            0.5,
+            0.3,
+            0.13,
+        );
         b.segment(
             "waist",
             Some("pelvis"),
             v(0.0, 0.10, 0.0),
-            &[("flexion", x, -30.0, 70.0), ("rotation", y, -40.0, 40.0), ("lateral", -z, -35.0, 35.0)],
+            &[
+                ("flexion", x, -30.0, 70.0),
+                ("rotation", y, -40.0, 40.0),
+                ("lateral", -z, -35.0, 35.0),
+            ],
             v(0.0, 0.43, 0.0),
             0.355 * m,
             0.5,
@@ -224,7 +238,11 @@ impl Skeleton {
             "neck",
             Some("waist"),
             v(0.0, 0.43, 0.0),
-            &[("flexion", x, -40.0, 50.0), ("rotation", y, -60.0, 60.0), ("lateral", -z, -35.0, 35.0)],
+            &[
+                ("flexion", x, -40.0, 50.0),
+                ("rotation", y, -60.0, 60.0),
+                ("lateral", -z, -35.0, 35.0),
+            ],
             v(0.0, 0.115, 0.0),
             0.012 * m,
             0.5,
@@ -235,7 +253,11 @@ impl Skeleton {
             "head",
             Some("neck"),
             v(0.0, 0.115, 0.0),
-            &[("flexion", x, -30.0, 30.0), ("rotation", y, -25.0, 25.0), ("lateral", -z, -15.0, 15.0)],
+            &[
+                ("flexion", x, -30.0, 30.0),
+                ("rotation", y, -25.0, 25.0),
+                ("lateral", -z, -15.0, 15.0),
+            ],
             v(0.0, 0.175, 0.0),
             0.069 * m,
             0.40,
@@ -282,7 +304,11 @@ impl Skeleton {
                 &n("wrist"),
                 Some(&n("elbow")),
                 v(0.0, -0.146 * h, 0.0),
-                &[("pronation", -y * sx, -80.0, 80.0), ("flexion", -z * sx, -70.0, 80.0), ("deviation", -x, -30.0, 20.0)],
+                &[
+                    ("pronation", -y * sx, -80.0, 80.0),
+                    ("flexion", -z * sx, -70.0, 80.0),
+                    ("deviation", -x, -30.0, 20.0),
+                ],
                 v(0.0, -0.095, 0.0),
                 0.006 * m * 0.6,
                 0.5,
@@ -290,8 +316,8 @@ impl Skeleton {
                 0.035,
             );
             let finger_mass_total = 0.006 * m * 0.4;
-            let total_length: f64 =
-                FINGERS.iter().map(|f| f.1.iter().sum::<f64>()).sum::<f64>() + THUMB.iter().sum::<f64>();
+            let total_length: f64 = FINGERS.iter().map(|f| f.1.iter().sum::<f64>()).sum::<f64>()
+                + THUMB.iter().sum::<f64>();
             for (k, (finger, phalanges, fz)) in FINGERS.iter().enumerate() {
                 let mut parent = n("wrist");
                 for (j, len) in phalanges.iter().enumerate() {
@@ -315,7 +341,11 @@ impl Skeleton {
                     );
                     parent = name;
                 }
-                b.marker(&n(&format!("{finger}_tip")), &parent, v(0.0, -phalanges[2], 0.0));
+                b.marker(
+                    &n(&format!("{finger}_tip")),
+                    &parent,
+                    v(0.0, -phalanges[2], 0.0),
+                );
             }
             // Thumb: on the palm's front edge, pointing down and forward; flexes across the palm.
             let thumb_dir = v(0.0, -0.8, 0.6).normalize();
@@ -342,7 +372,11 @@ impl Skeleton {
                 parent = name;
             }
             b.marker(&n("thumb_tip"), &parent, thumb_dir * THUMB[1]);
-            b.marker(&n("elbow_lateral"), &n("shoulder"), v(0.035 * sx, -0.186 * h, 0.0));
+            b.marker(
+                &n("elbow_lateral"),
+                &n("shoulder"),
+                v(0.035 * sx, -0.186 * h, 0.0),
+            );
         }
         for (side, sx) in [("left", 1.0), ("right", -1.0)] {
             let n = |part: &str| format!("{side}_{part}");
@@ -376,7 +410,11 @@ impl Skeleton {
                 &n("ankle"),
                 Some(&n("knee")),
                 v(0.0, -0.246 * h, 0.0),
-                &[("dorsiflexion", -x, -50.0, 20.0), ("rotation", y * sx, -30.0, 30.0), ("inversion", -z * sx, -20.0, 30.0)],
+                &[
+                    ("dorsiflexion", -x, -50.0, 20.0),
+                    ("rotation", y * sx, -30.0, 30.0),
+                    ("inversion", -z * sx, -20.0, 30.0),
+                ],
                 v(0.0, -0.04, 0.152 * h - 0.05),
                 0.0145 * m,
                 0.5,
@@ -457,11 +495,20 @@ mod tests {
         assert_eq!(s.muscle_names().len(), 130);
         assert_eq!(s.segments.len(), 44);
         let count = |pred: &dyn Fn(&Segment) -> bool| s.segments.iter().filter(|g| pred(g)).count();
-        assert_eq!(count(&|g| g.dofs.len() == 3), 11, "waist, neck, head, 2 shoulders, 2 wrists, 2 hips, 2 ankles");
+        assert_eq!(
+            count(&|g| g.dofs.len() == 3),
+            11,
+            "waist, neck, head, 2 shoulders, 2 wrists, 2 hips, 2 ankles"
+        );
         let fingers = ["thumb", "index", "middle", "ring", "little"];
         let finger_joints = count(&|g| fingers.iter().any(|f| g.name.contains(f)));
         assert_eq!(finger_joints, 28);
-        assert!(s.segments.iter().filter(|g| g.name.contains("thumb")).all(|g| g.dofs.len() == 1));
+        assert!(
+            s.segments
+                .iter()
+                .filter(|g| g.name.contains("thumb"))
+                .all(|g| g.dofs.len() == 1)
+        );
     }
 
     #[test]
@@ -482,7 +529,11 @@ mod tests {
                 let dof = &s.dofs[d];
                 assert!(dof.min <= 0.0 && dof.max >= 0.0, "{}", dof.name);
                 if g.dofs.len() == 3 && slot == 1 {
-                    assert!(dof.min > -89f64.to_radians() && dof.max < 89f64.to_radians(), "{}", dof.name);
+                    assert!(
+                        dof.min > -89f64.to_radians() && dof.max < 89f64.to_radians(),
+                        "{}",
+                        dof.name
+                    );
                 }
             }
         }

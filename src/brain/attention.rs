@@ -58,7 +58,11 @@ pub fn starting(speed: f64, previous_speed: f64, threshold: f64) -> bool {
 }
 
 /// One tick of the gate: returns whether it is open and the event, if any.
-pub fn step_gate(gate: &mut Gate, starting: bool, window_ticks: u32) -> (bool, Option<AttentionEvent>) {
+pub fn step_gate(
+    gate: &mut Gate,
+    starting: bool,
+    window_ticks: u32,
+) -> (bool, Option<AttentionEvent>) {
     match *gate {
         Gate::Closed | Gate::Confirming(_) => {
             let run = match *gate {
@@ -70,7 +74,11 @@ pub fn step_gate(gate: &mut Gate, starting: bool, window_ticks: u32) -> (bool, O
                 *gate = Gate::Open(window_ticks.max(1));
                 (true, Some(AttentionEvent::Onset))
             } else {
-                *gate = if run > 0 { Gate::Confirming(run) } else { Gate::Closed };
+                *gate = if run > 0 {
+                    Gate::Confirming(run)
+                } else {
+                    Gate::Closed
+                };
                 (false, None)
             }
         }
@@ -87,7 +95,11 @@ pub fn step_gate(gate: &mut Gate, starting: bool, window_ticks: u32) -> (bool, O
 }
 
 /// The largest mean speed (m/s) of any observed point between two samples `ticks` apart.
-pub fn max_speed(previous: &[nalgebra::Vector3<f64>], current: &[nalgebra::Vector3<f64>], ticks: usize) -> f64 {
+pub fn max_speed(
+    previous: &[nalgebra::Vector3<f64>],
+    current: &[nalgebra::Vector3<f64>],
+    ticks: usize,
+) -> f64 {
     previous
         .iter()
         .zip(current)
@@ -120,7 +132,10 @@ pub struct Attention {
 impl Attention {
     pub fn reset(&mut self) {
         let recent = std::mem::take(&mut self.recent);
-        *self = Self { recent, ..Self::default() };
+        *self = Self {
+            recent,
+            ..Self::default()
+        };
     }
 }
 
@@ -159,7 +174,9 @@ fn attend(params: Res<Params>, vision: Query<&Vision>, mut attention: Query<&mut
         a.recent.pop_front();
     }
     a.recent.push_back(speed);
-    a.threshold = params.attention_threshold.max(BACKGROUND_FACTOR * background(&a.recent));
+    a.threshold = params
+        .attention_threshold
+        .max(BACKGROUND_FACTOR * background(&a.recent));
     let start = starting(speed, a.speed, a.threshold);
     let (open, event) = step_gate(&mut a.gate, start, window_ticks(&params));
     a.open = open;
@@ -173,7 +190,10 @@ mod tests {
 
     fn run(pattern: &[bool], window: u32) -> Vec<(bool, Option<AttentionEvent>)> {
         let mut g = Gate::Closed;
-        pattern.iter().map(|&s| step_gate(&mut g, s, window)).collect()
+        pattern
+            .iter()
+            .map(|&s| step_gate(&mut g, s, window))
+            .collect()
     }
 
     #[test]
@@ -195,7 +215,8 @@ mod tests {
 
     #[test]
     fn the_threshold_adapts_to_the_background() {
-        let mut recent: std::collections::VecDeque<f64> = (0..100).map(|k| 0.01 + 0.0001 * (k % 7) as f64).collect();
+        let mut recent: std::collections::VecDeque<f64> =
+            (0..100).map(|k| 0.01 + 0.0001 * (k % 7) as f64).collect();
         recent.extend([1.0; 20]);
         let b = background(&recent);
         assert!((0.01..0.0107).contains(&b), "{b}");
@@ -206,8 +227,14 @@ mod tests {
     fn only_growing_significant_changes_start_a_movement() {
         // speed profile of one movement: up, peak, slow tail above the threshold
         let speeds = [0.0, 0.1, 0.5, 0.9, 0.7, 0.4, 0.2, 0.1, 0.06, 0.04];
-        let starts: Vec<bool> = speeds.windows(2).map(|w| starting(w[1], w[0], 0.05)).collect();
-        assert_eq!(starts, vec![true, true, true, false, false, false, false, false, false]);
+        let starts: Vec<bool> = speeds
+            .windows(2)
+            .map(|w| starting(w[1], w[0], 0.05))
+            .collect();
+        assert_eq!(
+            starts,
+            vec![true, true, true, false, false, false, false, false, false]
+        );
         // a second movement beginning during the tail is growing again
         assert!(starting(0.15, 0.1, 0.05));
     }

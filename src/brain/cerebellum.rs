@@ -65,13 +65,21 @@ pub struct Cerebellum {
 /// only the unit of the latest onset (`pulsed` this tick, else `current`) stays active, and units its
 /// links recall are inhibited. While replaying (`recall = true`) a unit its links fire (its activity
 /// rises to 1) becomes the winner. Every other unit is inhibited. Returns the unit kept.
-pub fn competition(activity: &mut [f64], previous: &[f64], pulsed: Option<usize>, current: Option<usize>, recall: bool) -> Option<usize> {
+pub fn competition(
+    activity: &mut [f64],
+    previous: &[f64],
+    pulsed: Option<usize>,
+    current: Option<usize>,
+    recall: bool,
+) -> Option<usize> {
     let risen = || {
         (0..activity.len())
             .rev()
             .find(|&u| activity[u] >= 1.0 && previous.get(u).copied().unwrap_or(0.0) < 1.0)
     };
-    let keep = pulsed.or_else(|| if recall { risen() } else { None }).or(current);
+    let keep = pulsed
+        .or_else(|| if recall { risen() } else { None })
+        .or(current);
     for (u, y) in activity.iter_mut().enumerate() {
         if Some(u) != keep {
             *y = 0.0;
@@ -131,7 +139,13 @@ mod tests {
             let prev = net.activity().to_vec();
             net.step(&x, false);
             let mut y = net.activity().to_vec();
-            let kept = competition(&mut y, &prev, if t == 0 { Some(0) } else { None }, current, true);
+            let kept = competition(
+                &mut y,
+                &prev,
+                if t == 0 { Some(0) } else { None },
+                current,
+                true,
+            );
             if kept != current || t == 0 {
                 fired.push(t);
             }
@@ -143,7 +157,11 @@ mod tests {
 
     #[test]
     fn a_chain_replays_every_interval_slightly_early_and_ends() {
-        let p = DramaParams { decay: 0.96, floor: 1e-9, ..Default::default() };
+        let p = DramaParams {
+            decay: 0.96,
+            floor: 1e-9,
+            ..Default::default()
+        };
         let intervals = [50usize, 120, 300, 80];
         let mut net = teach(&intervals, 3, p);
         // only the chain k → k+1 is learned
@@ -154,7 +172,10 @@ mod tests {
         for (k, w) in fired.windows(2).enumerate() {
             let replayed = (w[1] - w[0]) as i64;
             let learned = intervals[k] as i64 + 1; // retrieval reads the previous tick
-            assert!(replayed <= learned && learned - replayed <= bound, "interval {k}: {replayed} vs {learned}");
+            assert!(
+                replayed <= learned && learned - replayed <= bound,
+                "interval {k}: {replayed} vs {learned}"
+            );
         }
         // activity ends: nothing fires after the last unit, and it decays to the floor
         assert!(net.activity().iter().all(|&y| y < 1.0));
@@ -167,7 +188,11 @@ mod tests {
 
     #[test]
     fn five_seconds_is_still_learnable() {
-        let p = DramaParams { decay: 0.96, floor: 1e-9, ..Default::default() };
+        let p = DramaParams {
+            decay: 0.96,
+            floor: 1e-9,
+            ..Default::default()
+        };
         let mut net = teach(&[490], 1, p);
         assert_eq!(net.connections.count(), 1);
         let fired = replay(&mut net, 600);
@@ -181,8 +206,14 @@ pub struct CerebellumPlugin;
 
 impl Plugin for CerebellumPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, cerebellum_inputs.in_set(super::AssociateSystems::Cerebellum))
-            .add_systems(FixedUpdate, cerebellum_competition.in_set(super::CommandSystems::Cerebellum));
+        app.add_systems(
+            FixedUpdate,
+            cerebellum_inputs.in_set(super::AssociateSystems::Cerebellum),
+        )
+        .add_systems(
+            FixedUpdate,
+            cerebellum_competition.in_set(super::CommandSystems::Cerebellum),
+        );
     }
 }
 
@@ -193,8 +224,12 @@ fn cerebellum_inputs(
     mut cb_q: Query<(Entity, &mut crate::drama::DramaNetwork, &mut Cerebellum)>,
     mut layers: crate::neural::Layers,
 ) {
-    let Ok((entity, mut network, mut cb)) = cb_q.single_mut() else { return };
-    let Ok(attention) = attention.single() else { return };
+    let Ok((entity, mut network, mut cb)) = cb_q.single_mut() else {
+        return;
+    };
+    let Ok(attention) = attention.single() else {
+        return;
+    };
     let cb = &mut *cb;
     layers.activities(entity, &mut cb.previous);
     let mut x = vec![0.0; network.connections.units()];
@@ -206,7 +241,8 @@ fn cerebellum_inputs(
             let k = cb.occurrence.min(CAPACITY - 1);
             cb.occurrence += 1;
             if k >= network.connections.units() {
-                let e = crate::drama::add_unit(&mut commands, entity, &mut network, format!("cb_{k}"));
+                let e =
+                    crate::drama::add_unit(&mut commands, entity, &mut network, format!("cb_{k}"));
                 commands.entity(e).insert(crate::neural::Input(1.0));
                 cb.pm.add_lower();
                 cb.previous.push(0.0);
@@ -230,9 +266,17 @@ fn cerebellum_competition(
     mut cb_q: Query<(Entity, &mut Cerebellum)>,
     mut layers: crate::neural::Layers,
 ) {
-    let Ok((entity, mut cb)) = cb_q.single_mut() else { return };
+    let Ok((entity, mut cb)) = cb_q.single_mut() else {
+        return;
+    };
     let mut y = layers.activity_vec(entity);
     let cb = &mut *cb;
-    cb.current = competition(&mut y, &cb.previous, cb.onset_unit, cb.current, drive.motor_output());
+    cb.current = competition(
+        &mut y,
+        &cb.previous,
+        cb.onset_unit,
+        cb.current,
+        drive.motor_output(),
+    );
     layers.set_activities(entity, &y);
 }

@@ -54,9 +54,15 @@ pub enum PhaseStep {
 /// A command to the drive.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DriveRequest {
-    Observe { repetitions: u32 },
-    Reproduce { cycles: u32 },
-    Rest { seconds: f64 },
+    Observe {
+        repetitions: u32,
+    },
+    Reproduce {
+        cycles: u32,
+    },
+    Rest {
+        seconds: f64,
+    },
     Stop,
     /// Run the scene's plan from its first step.
     RunPlan,
@@ -127,7 +133,9 @@ impl Drive {
 
     fn start_step(&mut self, step: PhaseStep, tick: u64) {
         match step {
-            PhaseStep::Observe { repetitions } => self.enter(Phase::Observe, repetitions.max(1), tick),
+            PhaseStep::Observe { repetitions } => {
+                self.enter(Phase::Observe, repetitions.max(1), tick)
+            }
             PhaseStep::Rest { seconds } => {
                 self.rest_ticks = (seconds / TICK_SECONDS).round() as u64;
                 self.enter(Phase::Rest, 1, tick);
@@ -202,7 +210,10 @@ impl Drive {
             Phase::Reproduce => {
                 if elapsed >= self.reproduce_ticks(self.count) {
                     self.advance_plan(tick);
-                } else if elapsed > 0 && elapsed.is_multiple_of(self.repetition_ticks) && self.repetition + 1 < self.count {
+                } else if elapsed > 0
+                    && elapsed.is_multiple_of(self.repetition_ticks)
+                    && self.repetition + 1 < self.count
+                {
                     self.repetition += 1;
                     self.replay_pulse = true;
                 }
@@ -240,7 +251,8 @@ impl Plugin for DrivePlugin {
         app.init_resource::<Drive>()
             .add_systems(FixedUpdate, apply_rules.in_set(TickSystems::Drive));
         if app.is_plugin_added::<bevy::state::app::StatesPlugin>() {
-            app.init_state::<PhaseState>().add_systems(Update, mirror_phase);
+            app.init_state::<PhaseState>()
+                .add_systems(Update, mirror_phase);
         }
     }
 }
@@ -249,7 +261,11 @@ fn apply_rules(clock: Res<SimClock>, mut drive: ResMut<Drive>) {
     drive.rules(clock.tick);
 }
 
-fn mirror_phase(drive: Res<Drive>, state: Res<State<PhaseState>>, mut next: ResMut<NextState<PhaseState>>) {
+fn mirror_phase(
+    drive: Res<Drive>,
+    state: Res<State<PhaseState>>,
+    mut next: ResMut<NextState<PhaseState>>,
+) {
     let want = match drive.phase {
         Phase::Idle => PhaseState::Idle,
         Phase::Observe => PhaseState::Observe,
@@ -269,7 +285,11 @@ mod tests {
     fn the_plan_runs_on_exact_ticks() {
         let mut d = Drive::new(
             1.0,
-            vec![PhaseStep::Observe { repetitions: 2 }, PhaseStep::Rest { seconds: 0.5 }, PhaseStep::Reproduce { cycles: 1 }],
+            vec![
+                PhaseStep::Observe { repetitions: 2 },
+                PhaseStep::Rest { seconds: 0.5 },
+                PhaseStep::Reproduce { cycles: 1 },
+            ],
         );
         d.request = Some(DriveRequest::RunPlan);
         let mut log = Vec::new();
@@ -279,7 +299,11 @@ mod tests {
         }
         let at = |t: u64| log[(t - 1) as usize];
         assert_eq!(at(1), (1, Phase::Observe, true, false));
-        assert_eq!(at(101), (101, Phase::Observe, true, false), "second repetition, a new trial");
+        assert_eq!(
+            at(101),
+            (101, Phase::Observe, true, false),
+            "second repetition, a new trial"
+        );
         assert_eq!(at(201).1, Phase::Rest);
         assert_eq!(at(251), (251, Phase::Reproduce, true, true));
         assert_eq!(at(251 + 120).1, Phase::Idle, "one cycle + 20 %");

@@ -50,13 +50,22 @@ impl Plugin for BrainPlugin {
         app.init_resource::<crate::rng::SimRng>()
             .configure_sets(
                 FixedUpdate,
-                (AssociateSystems::Reset, AssociateSystems::Cerebellum, AssociateSystems::Premotor)
+                (
+                    AssociateSystems::Reset,
+                    AssociateSystems::Cerebellum,
+                    AssociateSystems::Premotor,
+                )
                     .chain()
                     .in_set(TickSystems::Associate),
             )
             .configure_sets(
                 FixedUpdate,
-                (CommandSystems::Cerebellum, CommandSystems::Premotor, CommandSystems::Readout, CommandSystems::MotorCortex)
+                (
+                    CommandSystems::Cerebellum,
+                    CommandSystems::Premotor,
+                    CommandSystems::Readout,
+                    CommandSystems::MotorCortex,
+                )
                     .chain()
                     .in_set(TickSystems::Command),
             )
@@ -71,16 +80,30 @@ impl Plugin for BrainPlugin {
                 spinal_cord::SpinalCordPlugin,
             ))
             .add_systems(Startup, spawn_brain)
-            .add_systems(FixedUpdate, (new_trial, sync_parameters).chain().in_set(AssociateSystems::Reset));
+            .add_systems(
+                FixedUpdate,
+                (new_trial, sync_parameters)
+                    .chain()
+                    .in_set(AssociateSystems::Reset),
+            );
     }
 }
 
 /// Spawn every module's layers.
-pub fn spawn_brain(mut commands: Commands, model: Res<BodyModel>, params: Res<Params>, avatars: Option<Res<Avatars>>) {
+pub fn spawn_brain(
+    mut commands: Commands,
+    model: Res<BodyModel>,
+    params: Res<Params>,
+    avatars: Option<Res<Avatars>>,
+) {
     let sk = &model.skeleton;
     commands.spawn((Name::new("vision"), vision::Vision::new()));
     commands.spawn((Name::new("attention"), attention::Attention::default()));
-    let tc = spawn_layer(&mut commands, "temporal_cortex", temporal_cortex::cell_names(sk));
+    let tc = spawn_layer(
+        &mut commands,
+        "temporal_cortex",
+        temporal_cortex::cell_names(sk),
+    );
     commands.entity(tc).insert(temporal_cortex::TemporalCortex {
         frames: temporal_cortex::frame_points(sk),
         perceived: vec![0.0; sk.dof_count()],
@@ -90,14 +113,24 @@ pub fn spawn_brain(mut commands: Commands, model: Res<BodyModel>, params: Res<Pa
     let triggers = spawn_layer(
         &mut commands,
         "m1_triggers",
-        spinal_cord::PRIMITIVES.iter().map(|p| format!("trigger_{p}")),
+        spinal_cord::PRIMITIVES
+            .iter()
+            .map(|p| format!("trigger_{p}")),
     );
     commands.spawn((
         Name::new("primary_motor_cortex"),
-        motor_cortex::MotorCortex { layer1, layer2, triggers, commanding: false },
+        motor_cortex::MotorCortex {
+            layer1,
+            layer2,
+            triggers,
+            commanding: false,
+        },
     ));
     let pm = premotor::spawn_premotor(&mut commands, sk, params.premotor());
-    let cb = crate::drama::spawn_network(&mut commands, "cerebellum", params.cerebellum(), 0, |k| format!("cb_{k}"));
+    let cb =
+        crate::drama::spawn_network(&mut commands, "cerebellum", params.cerebellum(), 0, |k| {
+            format!("cb_{k}")
+        });
     let mut cerebellum = cerebellum::Cerebellum::default();
     cerebellum.pm = crate::drama::Projection::new(0, spinal_cord::PRIMITIVES.len());
     commands.entity(cb).insert(cerebellum);
@@ -107,12 +140,16 @@ pub fn spawn_brain(mut commands: Commands, model: Res<BodyModel>, params: Res<Pa
             let posture = spawn_layer(
                 &mut commands,
                 "spinal_posture",
-                sk.dofs.iter().flat_map(|d| [format!("{}+", d.name), format!("{}-", d.name)]),
+                sk.dofs
+                    .iter()
+                    .flat_map(|d| [format!("{}+", d.name), format!("{}-", d.name)]),
             );
             let primitives = spawn_layer(
                 &mut commands,
                 "spinal_commands",
-                spinal_cord::PRIMITIVES.iter().map(|p| format!("command_{p}")),
+                spinal_cord::PRIMITIVES
+                    .iter()
+                    .map(|p| format!("command_{p}")),
             );
             commands.entity(avatar).insert(spinal_cord::SpinalCord {
                 posture,
@@ -140,7 +177,11 @@ fn new_trial(
     mut cb: Query<&mut cerebellum::Cerebellum>,
     mut attention: Query<&mut attention::Attention>,
     mut cords: Query<(&Avatar, &mut spinal_cord::SpinalCord)>,
-    mut segments: Query<(&crate::body::Segment, &mut crate::body::JointState, &mut crate::body::MotorNeurons)>,
+    mut segments: Query<(
+        &crate::body::Segment,
+        &mut crate::body::JointState,
+        &mut crate::body::MotorNeurons,
+    )>,
     rest: Option<Res<spinal_cord::RestState>>,
     mut layers: Layers,
 ) {
@@ -198,10 +239,24 @@ fn sync_parameters(
 pub fn install_networks(world: &mut World, restored: crate::persist::Restored, params: &Params) {
     let mut pm_q = world.query_filtered::<Entity, With<premotor::Premotor>>();
     let mut cb_q = world.query_filtered::<Entity, With<cerebellum::Cerebellum>>();
-    let (Some(pm_e), Some(cb_e)) = (pm_q.iter(world).next(), cb_q.iter(world).next()) else { return };
+    let (Some(pm_e), Some(cb_e)) = (pm_q.iter(world).next(), cb_q.iter(world).next()) else {
+        return;
+    };
     for (network, units, names) in [
-        (pm_e, restored.premotor.kinds.len(), (0..restored.premotor.kinds.len()).map(|k| premotor::node_label(&restored.premotor, k)).collect::<Vec<_>>()),
-        (cb_e, restored.cerebellum_connections.units(), (0..restored.cerebellum_connections.units()).map(|k| format!("cb_{k}")).collect()),
+        (
+            pm_e,
+            restored.premotor.kinds.len(),
+            (0..restored.premotor.kinds.len())
+                .map(|k| premotor::node_label(&restored.premotor, k))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            cb_e,
+            restored.cerebellum_connections.units(),
+            (0..restored.cerebellum_connections.units())
+                .map(|k| format!("cb_{k}"))
+                .collect(),
+        ),
     ] {
         let old: Vec<Entity> = world
             .get::<crate::neural::LayerNeurons>(network)
@@ -212,7 +267,10 @@ pub fn install_networks(world: &mut World, restored: crate::persist::Restored, p
         }
         for (index, name) in names.into_iter().enumerate().take(units) {
             world.spawn((
-                crate::neural::NeuronOf { layer: network, index },
+                crate::neural::NeuronOf {
+                    layer: network,
+                    index,
+                },
                 crate::neural::Activity(0.0),
                 crate::neural::Input(0.0),
                 crate::neural::NeuronName(name),
@@ -224,7 +282,9 @@ pub fn install_networks(world: &mut World, restored: crate::persist::Restored, p
     pm_net.params = params.premotor();
     pm_net.learning_gate = false;
     world.entity_mut(pm_e).insert(restored.premotor);
-    let mut cb_net = world.get_mut::<DramaNetwork>(cb_e).expect("cerebellum network");
+    let mut cb_net = world
+        .get_mut::<DramaNetwork>(cb_e)
+        .expect("cerebellum network");
     cb_net.connections = restored.cerebellum_connections;
     cb_net.params = params.cerebellum();
     cb_net.learning_gate = false;
@@ -237,7 +297,10 @@ pub fn forget(world: &mut World) {
     let params = world.resource::<Params>().clone();
     let pm = premotor::innate_wiring(&model.skeleton);
     let units = pm.kinds.len();
-    let cb = cerebellum::Cerebellum { pm: crate::drama::Projection::new(0, units), ..Default::default() };
+    let cb = cerebellum::Cerebellum {
+        pm: crate::drama::Projection::new(0, units),
+        ..Default::default()
+    };
     install_networks(
         world,
         crate::persist::Restored {
@@ -251,7 +314,10 @@ pub fn forget(world: &mut World) {
 }
 
 /// A snapshot of what the imitator learned, for a save file.
-pub fn snapshot_networks(world: &mut World, scene: Option<crate::persist::SceneOrigin>) -> Option<crate::persist::SaveFile> {
+pub fn snapshot_networks(
+    world: &mut World,
+    scene: Option<crate::persist::SceneOrigin>,
+) -> Option<crate::persist::SaveFile> {
     let tick = world.resource::<crate::schedule::SimClock>().tick;
     let params = world.resource::<Params>().clone();
     let mut pm_q = world.query::<(&DramaNetwork, &premotor::Premotor)>();
@@ -259,5 +325,7 @@ pub fn snapshot_networks(world: &mut World, scene: Option<crate::persist::SceneO
     let (pm_net, pm) = (pm_net.clone(), pm.clone());
     let mut cb_q = world.query::<(&DramaNetwork, &cerebellum::Cerebellum)>();
     let (cb_net, cb) = cb_q.iter(world).next()?;
-    Some(crate::persist::snapshot(&pm_net, &pm, cb_net, cb, &params, scene, tick))
+    Some(crate::persist::snapshot(
+        &pm_net, &pm, cb_net, cb, &params, scene, tick,
+    ))
 }

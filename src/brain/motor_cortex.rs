@@ -35,7 +35,11 @@ pub const FIRING_THRESHOLD: f64 = 0.01;
 pub fn reciprocal(flexion: f64, extension: f64) -> [f64; 3] {
     let inhibition = flexion.min(extension).max(0.0);
     let fire = |v: f64| if v >= FIRING_THRESHOLD { v } else { 0.0 };
-    [fire(flexion - inhibition), fire(extension - inhibition), inhibition]
+    [
+        fire(flexion - inhibition),
+        fire(extension - inhibition),
+        inhibition,
+    ]
 }
 
 /// Neuron names of one layer: `left_elbow.flexion/flexion`, `…/extension`, `…/inhibitory`.
@@ -82,14 +86,21 @@ pub struct MotorCortexPlugin;
 
 impl Plugin for MotorCortexPlugin {
     fn build(&self, app: &mut App) {
-        app.configure_sets(FixedUpdate, RecognizeSystems::TemporalCortex.before(RecognizeSystems::MotorCortex))
-            .add_systems(
-                FixedUpdate,
-                (
-                    recognize_layer1.in_set(TickSystems::Recognize).in_set(RecognizeSystems::MotorCortex),
-                    command_layer2.in_set(TickSystems::Command).in_set(super::CommandSystems::MotorCortex),
-                ),
-            );
+        app.configure_sets(
+            FixedUpdate,
+            RecognizeSystems::TemporalCortex.before(RecognizeSystems::MotorCortex),
+        )
+        .add_systems(
+            FixedUpdate,
+            (
+                recognize_layer1
+                    .in_set(TickSystems::Recognize)
+                    .in_set(RecognizeSystems::MotorCortex),
+                command_layer2
+                    .in_set(TickSystems::Command)
+                    .in_set(super::CommandSystems::MotorCortex),
+            ),
+        );
     }
 }
 
@@ -99,7 +110,9 @@ fn recognize_layer1(
     mut layers: Layers,
     mut scratch: Local<(Vec<f64>, Vec<f64>)>,
 ) {
-    let (Ok(tc), Ok(m1)) = (tc.single(), m1.single()) else { return };
+    let (Ok(tc), Ok(m1)) = (tc.single(), m1.single()) else {
+        return;
+    };
     let (cells, layer) = &mut *scratch;
     layers.activities(tc, cells);
     run_layer(cells, layer);
@@ -128,7 +141,9 @@ fn command_layer2(
     layers.set_activities(m1.layer2, layer);
     layers.inputs(m1.triggers, triggers);
     layers.set_activities(m1.triggers, triggers);
-    let Some(cord) = avatars.and_then(|a| cords.get(a.imitator).ok()) else { return };
+    let Some(cord) = avatars.and_then(|a| cords.get(a.imitator).ok()) else {
+        return;
+    };
     if m1.commanding {
         principal(layer, cells);
         layers.set_activities(cord.posture, cells);

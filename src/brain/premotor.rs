@@ -162,7 +162,11 @@ pub fn nearest(pm: &Premotor, cells: &[f64]) -> Option<usize> {
         for l in pm.m1.up.incoming(node) {
             stored[l.from] = l.tau;
         }
-        let d: f64 = stored.iter().zip(cells).map(|(a, b)| (a - b) * (a - b)).sum();
+        let d: f64 = stored
+            .iter()
+            .zip(cells)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
         if best.is_none_or(|(_, bd)| d < bd) {
             best = Some((node, d));
         }
@@ -176,7 +180,9 @@ pub fn nearest(pm: &Premotor, cells: &[f64]) -> Option<usize> {
 pub fn commands_posture(pm: &Premotor, node: usize) -> bool {
     match pm.kinds.get(node) {
         Some(NodeKind::Learned) => true,
-        Some(NodeKind::Innate(_)) => (0..pm.m1.down.units()).any(|m| pm.m1.down.get(node, m).is_some()),
+        Some(NodeKind::Innate(_)) => {
+            (0..pm.m1.down.units()).any(|m| pm.m1.down.get(node, m).is_some())
+        }
         None => false,
     }
 }
@@ -188,7 +194,10 @@ pub fn readout(pm: &Premotor, pm_activity: &[f64], theta: f64, amplitudes: &mut 
     let cells_n = pm.m1.down.units();
     amplitudes.clear();
     amplitudes.resize(cells_n, 0.0);
-    let commanding = pm_activity.iter().enumerate().any(|(n, &y)| y > 0.0 && commands_posture(pm, n));
+    let commanding = pm_activity
+        .iter()
+        .enumerate()
+        .any(|(n, &y)| y > 0.0 && commands_posture(pm, n));
     if !commanding {
         return false;
     }
@@ -239,7 +248,12 @@ pub fn winner_take_all(activity: &mut [f64], input: &[f64]) -> Option<usize> {
         }
         best = match best {
             None => Some(n),
-            Some(b) if activity[n] > activity[b] || (activity[n] == activity[b] && input[n] > input[b]) => Some(n),
+            Some(b)
+                if activity[n] > activity[b]
+                    || (activity[n] == activity[b] && input[n] > input[b]) =>
+            {
+                Some(n)
+            }
             keep => keep,
         };
     }
@@ -279,7 +293,11 @@ pub fn recruit(
 }
 
 /// Spawn PM with its innate nodes; returns the network entity.
-pub fn spawn_premotor(commands: &mut Commands, skeleton: &Skeleton, params: crate::drama::DramaParams) -> Entity {
+pub fn spawn_premotor(
+    commands: &mut Commands,
+    skeleton: &Skeleton,
+    params: crate::drama::DramaParams,
+) -> Entity {
     let pm = innate_wiring(skeleton);
     let network = crate::drama::spawn_network(commands, "premotor", params, pm.kinds.len(), |k| {
         format!("pm_{}", PRIMITIVES[k])
@@ -342,8 +360,18 @@ mod tests {
     #[test]
     fn innate_nodes_recognise_their_primitive_posture() {
         let (s, pm) = setup();
-        let reach = posture(&s, &[("right_shoulder.flexion", 88.0), ("right_shoulder.abduction", 30.5)]);
-        assert_eq!(recognize(&pm, &reach, 0.1, 2.0), Some(5), "reach_outward_right");
+        let reach = posture(
+            &s,
+            &[
+                ("right_shoulder.flexion", 88.0),
+                ("right_shoulder.abduction", 30.5),
+            ],
+        );
+        assert_eq!(
+            recognize(&pm, &reach, 0.1, 2.0),
+            Some(5),
+            "reach_outward_right"
+        );
         // with ε = 0.01 a 2° sag is too far
         assert_eq!(recognize(&pm, &reach, 0.01, 2.0), None);
         // rest is not `stand`
@@ -353,9 +381,18 @@ mod tests {
     #[test]
     fn repeated_postures_share_a_node_and_distinct_ones_do_not() {
         let (s, mut pm) = setup();
-        let a = posture(&s, &[("left_elbow.flexion", 90.0), ("right_knee.flexion", 60.0)]);
-        let a2 = posture(&s, &[("left_elbow.flexion", 92.0), ("right_knee.flexion", 59.0)]);
-        let b = posture(&s, &[("left_elbow.flexion", 45.0), ("right_knee.flexion", 60.0)]);
+        let a = posture(
+            &s,
+            &[("left_elbow.flexion", 90.0), ("right_knee.flexion", 60.0)],
+        );
+        let a2 = posture(
+            &s,
+            &[("left_elbow.flexion", 92.0), ("right_knee.flexion", 59.0)],
+        );
+        let b = posture(
+            &s,
+            &[("left_elbow.flexion", 45.0), ("right_knee.flexion", 60.0)],
+        );
         let c = posture(&s, &[("left_elbow.flexion", 90.0)]);
         let na = learn(&mut pm, &a);
         assert_eq!(learn(&mut pm, &a2), na);
@@ -372,7 +409,10 @@ mod tests {
     #[test]
     fn readout_gives_back_the_amplitudes() {
         let (s, mut pm) = setup();
-        let a = posture(&s, &[("left_elbow.flexion", 90.0), ("waist.rotation", -20.0)]);
+        let a = posture(
+            &s,
+            &[("left_elbow.flexion", 90.0), ("waist.rotation", -20.0)],
+        );
         let node = learn(&mut pm, &a);
         let mut y = vec![0.0; pm.kinds.len()];
         y[node] = 1.0;
@@ -384,12 +424,20 @@ mod tests {
         // no active learned node: no command
         assert!(!readout(&pm, &vec![0.0; pm.kinds.len()], 2.0, &mut amp));
         // an innate node that learned a posture commands it
-        let retract = posture(&s, &[("right_shoulder.flexion", 20.0), ("right_elbow.flexion", 110.0)]);
+        let retract = posture(
+            &s,
+            &[
+                ("right_shoulder.flexion", 20.0),
+                ("right_elbow.flexion", 110.0),
+            ],
+        );
         assert_eq!(learn(&mut pm, &retract), 7);
         let mut y = vec![0.0; pm.kinds.len()];
         y[7] = 1.0;
         assert!(readout(&pm, &y, 2.0, &mut amp));
-        assert!((amp[2 * s.dof_index("right_elbow.flexion").unwrap()] - 110.0 / 180.0).abs() < 1e-9);
+        assert!(
+            (amp[2 * s.dof_index("right_elbow.flexion").unwrap()] - 110.0 / 180.0).abs() < 1e-9
+        );
     }
 
     #[test]
@@ -402,7 +450,10 @@ mod tests {
         assert_eq!(t.iter().filter(|&&v| v > 0.0).count(), 1);
         assert_eq!(t[9], 1.0);
         let mut amp = Vec::new();
-        assert!(!readout(&pm, &y, 2.0, &mut amp), "innate nodes command no posture");
+        assert!(
+            !readout(&pm, &y, 2.0, &mut amp),
+            "innate nodes command no posture"
+        );
     }
 
     #[test]
@@ -420,9 +471,18 @@ pub struct PremotorPlugin;
 
 impl Plugin for PremotorPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, premotor_inputs.in_set(super::AssociateSystems::Premotor))
-            .add_systems(FixedUpdate, premotor_learning.in_set(super::CommandSystems::Premotor))
-            .add_systems(FixedUpdate, premotor_readout.in_set(super::CommandSystems::Readout));
+        app.add_systems(
+            FixedUpdate,
+            premotor_inputs.in_set(super::AssociateSystems::Premotor),
+        )
+        .add_systems(
+            FixedUpdate,
+            premotor_learning.in_set(super::CommandSystems::Premotor),
+        )
+        .add_systems(
+            FixedUpdate,
+            premotor_readout.in_set(super::CommandSystems::Readout),
+        );
     }
 }
 
@@ -442,10 +502,14 @@ fn premotor_inputs(
     mut layers: crate::neural::Layers,
     mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
 ) {
-    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, mut cb))) = (pm_q.single_mut(), cb_q.single_mut()) else {
+    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, mut cb))) =
+        (pm_q.single_mut(), cb_q.single_mut())
+    else {
         return;
     };
-    let (Ok(attention), Ok(m1)) = (attention.single(), m1.single()) else { return };
+    let (Ok(attention), Ok(m1)) = (attention.single(), m1.single()) else {
+        return;
+    };
     let (layer1, cells_v, cb_y) = &mut *scratch;
     pm.posture_event = None;
     network.learning_gate = false;
@@ -453,8 +517,16 @@ fn premotor_inputs(
     if drive.observing() && attention.event == Some(super::attention::AttentionEvent::Posture) {
         layers.activities(m1.layer1, layer1);
         super::motor_cortex::principal(layer1, cells_v);
-        let (node, spawned) =
-            recruit(&mut commands, pm_e, &mut network, &mut pm, &mut cb, cells_v, params.epsilon, params.theta);
+        let (node, spawned) = recruit(
+            &mut commands,
+            pm_e,
+            &mut network,
+            &mut pm,
+            &mut cb,
+            cells_v,
+            params.epsilon,
+            params.theta,
+        );
         x.resize(pm.kinds.len(), 0.0);
         x[node] = 1.0;
         if let Some(e) = spawned {
@@ -465,7 +537,12 @@ fn premotor_inputs(
     } else if drive.motor_output() {
         layers.activities(cb_e, cb_y);
         for (p, xp) in x.iter_mut().enumerate() {
-            *xp = crate::drama::kernel::retrieval_sum(cb.pm.up.incoming(p), cb_y, params.epsilon, params.theta);
+            *xp = crate::drama::kernel::retrieval_sum(
+                cb.pm.up.incoming(p),
+                cb_y,
+                params.epsilon,
+                params.theta,
+            );
         }
     }
     layers.set_inputs(pm_e, &x);
@@ -507,7 +584,9 @@ fn premotor_readout(
     mut layers: crate::neural::Layers,
     mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
 ) {
-    let (Ok((pm_e, pm)), Ok(mut m1)) = (pm_q.single(), m1.single_mut()) else { return };
+    let (Ok((pm_e, pm)), Ok(mut m1)) = (pm_q.single(), m1.single_mut()) else {
+        return;
+    };
     let (y, amplitudes, layer2, triggers) = &mut *scratch;
     layers.activities(pm_e, y);
     let n3 = layers.len(m1.layer2);

@@ -61,7 +61,9 @@ pub fn synergy(primitive: &str) -> Vec<(String, f64)> {
         Some((k, s)) if s == "left" || s == "right" => (k, s),
         _ => (primitive, ""),
     };
-    let arm = |v: &[(&str, f64)]| -> Vec<(String, f64)> { v.iter().map(|(j, a)| (format!("{side}_{j}"), *a)).collect() };
+    let arm = |v: &[(&str, f64)]| -> Vec<(String, f64)> {
+        v.iter().map(|(j, a)| (format!("{side}_{j}"), *a)).collect()
+    };
     match kind {
         "reach_forward" => arm(&[
             ("shoulder.flexion", 90.0),
@@ -86,11 +88,20 @@ pub fn synergy(primitive: &str) -> Vec<(String, f64)> {
             let mut v = Vec::new();
             for finger in ["index", "middle", "ring", "little"] {
                 for (j, a) in [(1, 70.0), (2, 90.0), (3, 60.0)] {
-                    v.push((format!("{side}_{finger}_{j}.flexion"), if closed { a } else { 0.0 }));
+                    v.push((
+                        format!("{side}_{finger}_{j}.flexion"),
+                        if closed { a } else { 0.0 },
+                    ));
                 }
             }
-            v.push((format!("{side}_thumb_1.flexion"), if closed { 45.0 } else { 0.0 }));
-            v.push((format!("{side}_thumb_2.flexion"), if closed { 60.0 } else { 0.0 }));
+            v.push((
+                format!("{side}_thumb_1.flexion"),
+                if closed { 45.0 } else { 0.0 },
+            ));
+            v.push((
+                format!("{side}_thumb_2.flexion"),
+                if closed { 60.0 } else { 0.0 },
+            ));
             v
         }
         "stand" => ["left", "right"]
@@ -128,7 +139,10 @@ const CPG_AMPLITUDE: f64 = 0.35;
 impl HalfCentre {
     /// A started oscillator (slightly asymmetric so it leaves the symmetric fixed point).
     pub fn started() -> Self {
-        Self { u: [0.1, 0.0], v: [0.0, 0.0] }
+        Self {
+            u: [0.1, 0.0],
+            v: [0.0, 0.0],
+        }
     }
 
     /// Outputs y_0, y_1.
@@ -143,7 +157,8 @@ impl HalfCentre {
         for _ in 0..n {
             let y = self.outputs();
             for i in 0..2 {
-                let du = (-self.u[i] - CPG_BETA * self.v[i] - CPG_W * y[1 - i] + CPG_TONIC) / CPG_TAU_R;
+                let du =
+                    (-self.u[i] - CPG_BETA * self.v[i] - CPG_W * y[1 - i] + CPG_TONIC) / CPG_TAU_R;
                 let dv = (-self.v[i] + y[i]) / CPG_TAU_A;
                 self.u[i] += h * du;
                 self.v[i] += h * dv;
@@ -205,8 +220,11 @@ pub struct SpinalCordPlugin;
 
 impl Plugin for SpinalCordPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(Startup, (rest_motor_neurons, crate::body::update_kinematics).chain())
-            .add_systems(FixedUpdate, run_spinal_cords.in_set(TickSystems::Spinal));
+        app.add_systems(
+            Startup,
+            (rest_motor_neurons, crate::body::update_kinematics).chain(),
+        )
+        .add_systems(FixedUpdate, run_spinal_cords.in_set(TickSystems::Spinal));
     }
 }
 
@@ -242,7 +260,18 @@ impl RestState {
         let mut w = vec![0.0; sk.dof_count()];
         let mut scratch = muscles::BodyScratch::default();
         for _ in 0..200 {
-            muscles::step_body(sk, &model.scales, &p, &Default::default(), &drives, &mut q, &mut w, 0.001, 10, &mut scratch);
+            muscles::step_body(
+                sk,
+                &model.scales,
+                &p,
+                &Default::default(),
+                &drives,
+                &mut q,
+                &mut w,
+                0.001,
+                10,
+                &mut scratch,
+            );
         }
         Self { angles: q }
     }
@@ -262,7 +291,11 @@ pub fn rest_motor_neurons(
     mut commands: Commands,
     model: Res<BodyModel>,
     params: Res<Params>,
-    mut segments: Query<(&crate::body::Segment, &mut MotorNeurons, &mut crate::body::JointState)>,
+    mut segments: Query<(
+        &crate::body::Segment,
+        &mut MotorNeurons,
+        &mut crate::body::JointState,
+    )>,
 ) {
     let rest = RestState::settle(&model, &params);
     for (segment, mut mn, mut joint) in &mut segments {
@@ -336,10 +369,13 @@ fn run_spinal_cords(
 
         // Held posture, plus the CPG's swing while walking.
         s.targets.clear();
-        s.targets
-            .extend(sk.dofs.iter().enumerate().map(|(d, dof)| {
-                crate::brain::temporal_cortex::angle_of_cells(dof, s.posture[2 * d], s.posture[2 * d + 1])
-            }));
+        s.targets.extend(sk.dofs.iter().enumerate().map(|(d, dof)| {
+            crate::brain::temporal_cortex::angle_of_cells(
+                dof,
+                s.posture[2 * d],
+                s.posture[2 * d + 1],
+            )
+        }));
         if cord.walking {
             cord.cpg.step(TICK_SECONDS);
             for (dof, deg) in walking_offsets(cord.cpg.phase()) {
@@ -352,7 +388,9 @@ fn run_spinal_cords(
             if seg.dofs.is_empty() {
                 continue;
             }
-            let Ok(mut mn) = motor.get_mut(avatar.segments[i]) else { continue };
+            let Ok(mut mn) = motor.get_mut(avatar.segments[i]) else {
+                continue;
+            };
             for (slot, &d) in seg.dofs.iter().enumerate() {
                 let target = s.targets[d].clamp(sk.dofs[d].min, sk.dofs[d].max);
                 let (f, e) = muscles::activations_for(&model.scales[d], &p, target, params.tone);
@@ -376,7 +414,9 @@ mod tests {
             phases.push(cpg.phase());
         }
         // zero crossings upward after the transient
-        let ups: Vec<usize> = (201..600).filter(|&t| phases[t - 1] < 0.0 && phases[t] >= 0.0).collect();
+        let ups: Vec<usize> = (201..600)
+            .filter(|&t| phases[t - 1] < 0.0 && phases[t] >= 0.0)
+            .collect();
         assert!(ups.len() >= 3, "oscillates: {ups:?}");
         let period = (ups[ups.len() - 1] - ups[0]) as f64 / (ups.len() - 1) as f64 * TICK_SECONDS;
         assert!((0.6..1.6).contains(&period), "period {period} s");
@@ -402,10 +442,18 @@ mod tests {
     fn held_angles_round_trip_through_the_cells() {
         let s = Skeleton::humanoid();
         let mut posture = vec![0.0; 130];
-        for (name, deg) in [("left_elbow.flexion", 75.0), ("right_hip.flexion", -20.0), ("waist.rotation", 10.0)] {
+        for (name, deg) in [
+            ("left_elbow.flexion", 75.0),
+            ("right_hip.flexion", -20.0),
+            ("waist.rotation", 10.0),
+        ] {
             let d = s.dof_index(name).unwrap();
             hold_angle(&s, &mut posture, d, f64::to_radians(deg));
-            let back = crate::brain::temporal_cortex::angle_of_cells(&s.dofs[d], posture[2 * d], posture[2 * d + 1]);
+            let back = crate::brain::temporal_cortex::angle_of_cells(
+                &s.dofs[d],
+                posture[2 * d],
+                posture[2 * d + 1],
+            );
             assert!((back.to_degrees() - deg).abs() < 1e-9);
         }
     }

@@ -80,13 +80,16 @@ pub fn kabsch(pairs: &[(Vector3<f64>, Vector3<f64>)]) -> Matrix3<f64> {
     let (u, v_t) = (svd.u.expect("u"), svd.v_t.expect("v_t"));
     let v = v_t.transpose();
     let d = (v * u.transpose()).determinant().signum();
-    let correction = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, if d == 0.0 { 1.0 } else { d }));
+    let correction =
+        Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, if d == 0.0 { 1.0 } else { d }));
     v * correction * u.transpose()
 }
 
 /// Principal axis index (0, 1, 2) and sign of a signed principal axis.
 fn principal(axis: &Vector3<f64>) -> (usize, f64) {
-    let k = (0..3).max_by(|&a, &b| axis[a].abs().total_cmp(&axis[b].abs())).unwrap();
+    let k = (0..3)
+        .max_by(|&a, &b| axis[a].abs().total_cmp(&axis[b].abs()))
+        .unwrap();
     (k, axis[k].signum())
 }
 
@@ -127,7 +130,10 @@ pub fn recover_angles(
     scratch.rotation.resize(n, Matrix3::identity());
     for (s, seg) in skeleton.segments.iter().enumerate() {
         let origin = observed[s];
-        let parent_rot = seg.parent.map(|p| scratch.rotation[p]).unwrap_or_else(Matrix3::identity);
+        let parent_rot = seg
+            .parent
+            .map(|p| scratch.rotation[p])
+            .unwrap_or_else(Matrix3::identity);
         let frame = &frames[s];
         if seg.dofs.len() == 1 {
             // Least-squares angle about the joint axis (in the parent frame).
@@ -146,9 +152,12 @@ pub fn recover_angles(
             scratch.rotation[s] = parent_rot * kinematics::axis_rotation(&axis, q);
         } else if frame.points.len() >= 2 {
             scratch.pairs.clear();
-            scratch
-                .pairs
-                .extend(frame.points.iter().map(|(index, local)| (*local, observed[*index] - origin)));
+            scratch.pairs.extend(
+                frame
+                    .points
+                    .iter()
+                    .map(|(index, local)| (*local, observed[*index] - origin)),
+            );
             let r = kabsch(&scratch.pairs);
             scratch.rotation[s] = r;
             if seg.dofs.len() == 3 {
@@ -189,8 +198,16 @@ pub const CELL_SCALE: f64 = std::f64::consts::PI;
 pub fn cells(skeleton: &Skeleton, angles: &[f64], out: &mut Vec<f64>) {
     out.clear();
     for (dof, &q) in skeleton.dofs.iter().zip(angles) {
-        let plus = if dof.max > 0.0 { (q / CELL_SCALE).clamp(0.0, 1.0) } else { 0.0 };
-        let minus = if dof.min < 0.0 { (-q / CELL_SCALE).clamp(0.0, 1.0) } else { 0.0 };
+        let plus = if dof.max > 0.0 {
+            (q / CELL_SCALE).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let minus = if dof.min < 0.0 {
+            (-q / CELL_SCALE).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         out.push(plus);
         out.push(minus);
     }
@@ -214,7 +231,12 @@ pub struct TemporalCortexPlugin;
 
 impl Plugin for TemporalCortexPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, recognize_angles.in_set(TickSystems::Recognize).in_set(RecognizeSystems::TemporalCortex));
+        app.add_systems(
+            FixedUpdate,
+            recognize_angles
+                .in_set(TickSystems::Recognize)
+                .in_set(RecognizeSystems::TemporalCortex),
+        );
     }
 }
 
@@ -237,7 +259,13 @@ fn recognize_angles(
     };
     let (recovery, values) = &mut *scratch;
     let tc = &mut *tc;
-    recover_angles(&model.skeleton, &tc.frames, &vision.smoothed, &mut tc.perceived, recovery);
+    recover_angles(
+        &model.skeleton,
+        &tc.frames,
+        &vision.smoothed,
+        &mut tc.perceived,
+        recovery,
+    );
     cells(&model.skeleton, &tc.perceived, values);
     layers.set_activities(layer, values);
 }
@@ -262,9 +290,23 @@ mod tests {
         let x = Vector3::x();
         let y = Vector3::y();
         let z = Vector3::z();
-        let orders = [[x, y, z], [y, z, x], [z, x, y], [x, z, y], [z, y, x], [y, x, z], [-x, y, -z], [-y, -z, x]];
+        let orders = [
+            [x, y, z],
+            [y, z, x],
+            [z, x, y],
+            [x, z, y],
+            [z, y, x],
+            [y, x, z],
+            [-x, y, -z],
+            [-y, -z, x],
+        ];
         for axes in orders {
-            for q in [[0.3, -0.4, 1.2], [-2.0, 1.2, 0.1], [0.0, 0.0, 0.0], [3.0, -1.5, -3.0]] {
+            for q in [
+                [0.3, -0.4, 1.2],
+                [-2.0, 1.2, 0.1],
+                [0.0, 0.0, 0.0],
+                [3.0, -1.5, -3.0],
+            ] {
                 let r = kinematics::axis_rotation(&axes[0], q[0])
                     * kinematics::axis_rotation(&axes[1], q[1])
                     * kinematics::axis_rotation(&axes[2], q[2]);
@@ -279,7 +321,11 @@ mod tests {
     #[test]
     fn kabsch_recovers_a_rotation() {
         let r = kinematics::axis_rotation(&Vector3::new(1.0, 2.0, 3.0).normalize(), 0.7);
-        let locals = [Vector3::new(0.0, -0.3, 0.0), Vector3::new(0.04, -0.3, 0.0), Vector3::new(0.0, 0.0, 0.1)];
+        let locals = [
+            Vector3::new(0.0, -0.3, 0.0),
+            Vector3::new(0.04, -0.3, 0.0),
+            Vector3::new(0.0, 0.0, 0.1),
+        ];
         let pairs: Vec<_> = locals.iter().map(|l| (*l, r * l)).collect();
         assert!((kabsch(&pairs) - r).norm() < 1e-12);
     }
@@ -292,7 +338,9 @@ mod tests {
         let placement = Placement::default();
         let mut state = 12345u64;
         let mut rand = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 11) as f64) / ((1u64 << 53) as f64)
         };
         for trial in 0..6 {
@@ -349,8 +397,14 @@ mod tests {
         let mut c = Vec::new();
         cells(&s, &q, &mut c);
         assert_eq!(c.len(), 130);
-        assert_eq!((c[2 * elbow], c[2 * elbow + 1]), (q[elbow] / CELL_SCALE, 0.0));
-        assert_eq!((c[2 * abd], c[2 * abd + 1]), (0.0, -s.dofs[abd].min / CELL_SCALE));
+        assert_eq!(
+            (c[2 * elbow], c[2 * elbow + 1]),
+            (q[elbow] / CELL_SCALE, 0.0)
+        );
+        assert_eq!(
+            (c[2 * abd], c[2 * abd + 1]),
+            (0.0, -s.dofs[abd].min / CELL_SCALE)
+        );
         assert_eq!(c.iter().filter(|&&v| v > 0.0).count(), 2);
         assert!((angle_of_cells(&s.dofs[elbow], c[2 * elbow], 0.0) - q[elbow]).abs() < 1e-12);
         // a larger angle excites its cell more, on the same scale for every joint

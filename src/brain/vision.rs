@@ -33,7 +33,10 @@ pub struct Vision {
 
 impl Vision {
     pub fn new() -> Self {
-        Self { fresh: true, ..Default::default() }
+        Self {
+            fresh: true,
+            ..Default::default()
+        }
     }
 
     /// Forget the past (the next sample initialises the filter and shows no motion).
@@ -52,7 +55,11 @@ impl Vision {
 
 /// Smoothing factor of the visual filter for time constant `t` (s).
 pub fn smoothing_factor(t: f64) -> f64 {
-    if t <= 0.0 { 1.0 } else { 1.0 - (-TICK_SECONDS / t).exp() }
+    if t <= 0.0 {
+        1.0
+    } else {
+        1.0 - (-TICK_SECONDS / t).exp()
+    }
 }
 
 /// Samples the imitatee's joint positions every tick.
@@ -97,9 +104,18 @@ fn observe_imitatee(
         return;
     }
     let a = smoothing_factor(params.visual_smoothing);
-    let mut recycled = if v.past.len() >= BASELINE_TICKS { v.past.pop_front().unwrap_or_default() } else { Vec::new() };
+    let mut recycled = if v.past.len() >= BASELINE_TICKS {
+        v.past.pop_front().unwrap_or_default()
+    } else {
+        Vec::new()
+    };
     recycled.clear();
-    recycled.extend(v.smoothed.iter().zip(raw.iter()).map(|(s, r)| s + (r - s) * a));
+    recycled.extend(
+        v.smoothed
+            .iter()
+            .zip(raw.iter())
+            .map(|(s, r)| s + (r - s) * a),
+    );
     let previous = std::mem::replace(&mut v.smoothed, recycled);
     v.past.push_back(previous);
 }

@@ -22,7 +22,11 @@ pub struct Demonstration {
 impl Demonstration {
     /// Onset tick (within a repetition) of each step.
     pub fn onset_ticks(&self) -> Vec<u64> {
-        self.program.steps.iter().map(|s| (s.at / TICK_SECONDS).round() as u64).collect()
+        self.program
+            .steps
+            .iter()
+            .map(|s| (s.at / TICK_SECONDS).round() as u64)
+            .collect()
     }
 }
 
@@ -44,8 +48,12 @@ fn perform(
     cords: Query<&SpinalCord>,
     mut layers: Layers,
 ) {
-    let (Some(demo), Some(avatars)) = (demonstration, avatars) else { return };
-    let Ok(cord) = cords.get(avatars.imitatee) else { return };
+    let (Some(demo), Some(avatars)) = (demonstration, avatars) else {
+        return;
+    };
+    let Ok(cord) = cords.get(avatars.imitatee) else {
+        return;
+    };
     let sk = &model.skeleton;
     let set_posture = |layers: &mut Layers, angles: &[f64]| {
         let mut cells = vec![0.0; 2 * sk.dof_count()];

@@ -23,7 +23,14 @@ pub struct CsvError {
 
 impl fmt::Display for CsvError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}: {}", self.file.display(), self.line, self.column, self.message)
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file.display(),
+            self.line,
+            self.column,
+            self.message
+        )
     }
 }
 
@@ -47,12 +54,20 @@ pub fn parse_series(file: &Path, text: &str) -> Result<Series, CsvError> {
         message,
     };
     let mut lines = text.lines().enumerate();
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| err(1, 1, "empty file: expected a header line `gate,x0,x1,…`".into()))?;
+    let (_, header) = lines.next().ok_or_else(|| {
+        err(
+            1,
+            1,
+            "empty file: expected a header line `gate,x0,x1,…`".into(),
+        )
+    })?;
     let columns = header.split(',').count();
     if columns < 2 {
-        return Err(err(1, 1, format!("the header has {columns} column(s); expected the gate and at least one unit")));
+        return Err(err(
+            1,
+            1,
+            format!("the header has {columns} column(s); expected the gate and at least one unit"),
+        ));
     }
     let units = columns - 1;
     let mut gates = Vec::new();
@@ -80,7 +95,13 @@ pub fn parse_series(file: &Path, text: &str) -> Result<Series, CsvError> {
         match gate {
             "1" | "1.0" => gates.push(true),
             "0" | "0.0" => gates.push(false),
-            other => return Err(err(line, 1, format!("learning gate `{other}` must be 1 or 0"))),
+            other => {
+                return Err(err(
+                    line,
+                    1,
+                    format!("learning gate `{other}` must be 1 or 0"),
+                ));
+            }
         }
         for (c, field) in fields[1..].iter().enumerate() {
             let text = field.trim();
@@ -91,12 +112,20 @@ pub fn parse_series(file: &Path, text: &str) -> Result<Series, CsvError> {
                 return Err(err(line, c + 2, format!("input `{text}` is not finite")));
             }
             if v < 0.0 {
-                return Err(err(line, c + 2, format!("input {v} is negative; DRAMA inputs are ≥ 0")));
+                return Err(err(
+                    line,
+                    c + 2,
+                    format!("input {v} is negative; DRAMA inputs are ≥ 0"),
+                ));
             }
             inputs.push(v);
         }
     }
-    Ok(Series { units, gates, inputs })
+    Ok(Series {
+        units,
+        gates,
+        inputs,
+    })
 }
 
 /// Run a network over a series; returns the trace (row-major y(t)) and the final network.
@@ -112,9 +141,17 @@ pub fn run_series(series: &Series, params: DramaParams) -> (Vec<f64>, Network) {
 }
 
 /// Everything `mimesis drama` does; errors are messages for the terminal.
-pub fn drama_command(input: &Path, trace_path: &Path, conn_path: &Path, params: DramaParams) -> Result<String, String> {
-    params.validate().map_err(|e| format!("invalid parameter: {e}"))?;
-    let text = std::fs::read_to_string(input).map_err(|e| format!("{}: cannot read: {e}", input.display()))?;
+pub fn drama_command(
+    input: &Path,
+    trace_path: &Path,
+    conn_path: &Path,
+    params: DramaParams,
+) -> Result<String, String> {
+    params
+        .validate()
+        .map_err(|e| format!("invalid parameter: {e}"))?;
+    let text = std::fs::read_to_string(input)
+        .map_err(|e| format!("{}: cannot read: {e}", input.display()))?;
     let series = parse_series(input, &text).map_err(|e| e.to_string())?;
     let (trace, network) = run_series(&series, params);
 
@@ -142,7 +179,13 @@ pub fn drama_command(input: &Path, trace_path: &Path, conn_path: &Path, params: 
         let w = conn_file.writer();
         writeln!(w, "from,to,tau,weight").map_err(|e| io_err(conn_path, e))?;
         for (from, to, link) in &links {
-            writeln!(w, "{from},{to},{},{}", fmt_f64(link.tau), fmt_f64(link.weight)).map_err(|e| io_err(conn_path, e))?;
+            writeln!(
+                w,
+                "{from},{to},{},{}",
+                fmt_f64(link.tau),
+                fmt_f64(link.weight)
+            )
+            .map_err(|e| io_err(conn_path, e))?;
         }
     }
     trace_file.commit().map_err(|e| io_err(trace_path, e))?;

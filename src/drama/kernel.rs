@@ -210,9 +210,15 @@ impl Connections {
             let old = &self.links[self.offsets[to]..self.offsets[to + 1]];
             let mut o = 0;
             while o < old.len() || (f < fresh.len() && fresh[f].1 == to) {
-                let take_fresh = f < fresh.len() && fresh[f].1 == to && (o >= old.len() || fresh[f].0 < old[o].from);
+                let take_fresh = f < fresh.len()
+                    && fresh[f].1 == to
+                    && (o >= old.len() || fresh[f].0 < old[o].from);
                 if take_fresh {
-                    links.push(Link { from: fresh[f].0, tau: fresh[f].2, weight: increment });
+                    links.push(Link {
+                        from: fresh[f].0,
+                        tau: fresh[f].2,
+                        weight: increment,
+                    });
                     f += 1;
                 } else {
                     links.push(old[o]);
@@ -421,7 +427,12 @@ impl Network {
         );
         std::mem::swap(&mut self.activity, &mut self.scratch);
         if learn_gate {
-            learn(&mut self.connections, input, &self.activity, self.params.increment);
+            learn(
+                &mut self.connections,
+                input,
+                &self.activity,
+                self.params.increment,
+            );
         }
     }
 
@@ -455,14 +466,31 @@ impl DramaParams {
             if v.is_finite() && ok {
                 Ok(())
             } else {
-                Err(InvalidParams(format!("{name} = {v} is out of range: {range}")))
+                Err(InvalidParams(format!(
+                    "{name} = {v} is out of range: {range}"
+                )))
             }
         };
         check("epsilon", self.epsilon, self.epsilon > 0.0, "must be > 0")?;
         check("theta", self.theta, self.theta >= 1.0, "must be >= 1")?;
-        check("increment", self.increment, self.increment > 0.0, "must be > 0")?;
-        check("floor", self.floor, (0.0..1.0).contains(&self.floor), "must be in [0, 1)")?;
-        check("decay", self.decay, (0.0..=1.0).contains(&self.decay), "must be in [0, 1]")?;
+        check(
+            "increment",
+            self.increment,
+            self.increment > 0.0,
+            "must be > 0",
+        )?;
+        check(
+            "floor",
+            self.floor,
+            (0.0..1.0).contains(&self.floor),
+            "must be in [0, 1)",
+        )?;
+        check(
+            "decay",
+            self.decay,
+            (0.0..=1.0).contains(&self.decay),
+            "must be in [0, 1]",
+        )?;
         Ok(())
     }
 }
@@ -497,7 +525,13 @@ mod tests {
 
     #[test]
     fn floor_sets_small_activity_to_zero() {
-        let mut net = Network::new(1, DramaParams { floor: 0.5, ..params() });
+        let mut net = Network::new(
+            1,
+            DramaParams {
+                floor: 0.5,
+                ..params()
+            },
+        );
         net.step(&[0.6], false);
         assert_eq!(net.activity(), &[0.6]);
         net.step(&[0.0], false); // 0.57
@@ -514,8 +548,20 @@ mod tests {
     #[test]
     fn epsilon_window_is_strict_on_both_edges() {
         // τ = 0.5, ε = 0.25, ε·τ = 0.125 (all exact in binary): the window is (0.375, 0.625)
-        let p = DramaParams { decay: 0.0, floor: 0.0, epsilon: 0.25, ..params() };
-        for (y, fires) in [(0.5, true), (0.376, true), (0.624, true), (0.375, false), (0.625, false), (0.3, false)] {
+        let p = DramaParams {
+            decay: 0.0,
+            floor: 0.0,
+            epsilon: 0.25,
+            ..params()
+        };
+        for (y, fires) in [
+            (0.5, true),
+            (0.376, true),
+            (0.624, true),
+            (0.375, false),
+            (0.625, false),
+            (0.3, false),
+        ] {
             let mut net = linked(0.5, 1.0, p);
             net.step(&[y, 0.0], false);
             net.step(&[0.0, 0.0], false);
@@ -525,17 +571,29 @@ mod tests {
 
     #[test]
     fn retrieval_reads_the_previous_step() {
-        let p = DramaParams { decay: 0.0, floor: 0.0, ..params() };
+        let p = DramaParams {
+            decay: 0.0,
+            floor: 0.0,
+            ..params()
+        };
         let mut net = linked(0.5, 1.0, p);
         net.step(&[0.5, 0.0], false);
-        assert_eq!(net.activity(), &[0.5, 0.0], "same step: unit 1 has not seen unit 0 yet");
+        assert_eq!(
+            net.activity(),
+            &[0.5, 0.0],
+            "same step: unit 1 has not seen unit 0 yet"
+        );
         net.step(&[0.0, 0.0], false);
         assert_eq!(net.activity(), &[0.0, 1.0]);
     }
 
     #[test]
     fn theta_selects_among_competing_connections() {
-        let p = DramaParams { decay: 0.0, floor: 0.0, ..params() };
+        let p = DramaParams {
+            decay: 0.0,
+            floor: 0.0,
+            ..params()
+        };
         // three sources into unit 3 with weights 4, 2, 1: δ = 4/2 = 2 → the first two count
         let mut net = Network::new(4, p);
         net.connections.set(0, 3, 0.5, 4.0);
@@ -555,23 +613,62 @@ mod tests {
         small.params.theta = 2.0;
         assert_eq!(probe(&mut small, [0.9, 0.5, 0.5]), 1.0);
         // with a small input on unit 3 the count becomes visible below saturation
-        let mut counted = Network::new(4, DramaParams { decay: 0.0, floor: 0.0, theta: 2.0, ..params() });
+        let mut counted = Network::new(
+            4,
+            DramaParams {
+                decay: 0.0,
+                floor: 0.0,
+                theta: 2.0,
+                ..params()
+            },
+        );
         counted.connections.set(0, 3, 0.5, 4.0);
         counted.connections.set(1, 3, 0.5, 2.0);
         counted.connections.set(2, 3, 0.5, 1.0);
         let y = [0.5, 0.5, 0.5];
         counted.step(&[y[0], y[1], y[2], 0.0], false);
-        assert_eq!(retrieval_sum(counted.connections.incoming(3), counted.activity(), 0.1, 2.0), 2.0);
-        assert_eq!(retrieval_sum(counted.connections.incoming(3), counted.activity(), 0.1, 4.0), 3.0);
-        assert_eq!(retrieval_sum(counted.connections.incoming(3), counted.activity(), 0.1, 1.0), 1.0);
+        assert_eq!(
+            retrieval_sum(
+                counted.connections.incoming(3),
+                counted.activity(),
+                0.1,
+                2.0
+            ),
+            2.0
+        );
+        assert_eq!(
+            retrieval_sum(
+                counted.connections.incoming(3),
+                counted.activity(),
+                0.1,
+                4.0
+            ),
+            3.0
+        );
+        assert_eq!(
+            retrieval_sum(
+                counted.connections.incoming(3),
+                counted.activity(),
+                0.1,
+                1.0
+            ),
+            1.0
+        );
         // a non-matching strong link does not raise δ
         let prev = [0.2, 0.5, 0.5, 0.0];
-        assert_eq!(retrieval_sum(counted.connections.incoming(3), &prev, 0.1, 1.0), 1.0);
+        assert_eq!(
+            retrieval_sum(counted.connections.incoming(3), &prev, 0.1, 1.0),
+            1.0
+        );
     }
 
     #[test]
     fn retrieval_adds_to_input_and_decay_then_saturates() {
-        let p = DramaParams { decay: 0.5, floor: 0.0, ..params() };
+        let p = DramaParams {
+            decay: 0.5,
+            floor: 0.0,
+            ..params()
+        };
         let mut net = linked(0.5, 1.0, p);
         net.step(&[0.5, 0.2], false);
         net.step(&[0.0, 0.0], false);
@@ -581,13 +678,28 @@ mod tests {
 
     #[test]
     fn learning_needs_input_on_the_target_and_activity_on_both() {
-        let p = DramaParams { decay: 0.5, floor: 0.0, ..params() };
+        let p = DramaParams {
+            decay: 0.5,
+            floor: 0.0,
+            ..params()
+        };
         let mut net = Network::new(3, p);
         net.step(&[1.0, 0.0, 0.0], true);
-        assert_eq!(net.connections.count(), 0, "a single active unit learns nothing");
+        assert_eq!(
+            net.connections.count(),
+            0,
+            "a single active unit learns nothing"
+        );
         net.step(&[0.0, 1.0, 0.0], true);
         // y0 = 0.5, y1 = 1, x1 > 0: 0→1 learned with τ = 0.5; 1→0 not (x0 = 0)
-        assert_eq!(net.connections.get(0, 1), Some(Link { from: 0, tau: 0.5, weight: 1.0 }));
+        assert_eq!(
+            net.connections.get(0, 1),
+            Some(Link {
+                from: 0,
+                tau: 0.5,
+                weight: 1.0
+            })
+        );
         assert_eq!(net.connections.get(1, 0), None);
         assert_eq!(net.connections.count(), 1);
     }
@@ -602,7 +714,11 @@ mod tests {
 
     #[test]
     fn tau_is_the_running_mean_of_ratios() {
-        let p = DramaParams { decay: 0.0, floor: 0.0, ..params() };
+        let p = DramaParams {
+            decay: 0.0,
+            floor: 0.0,
+            ..params()
+        };
         let mut net = Network::new(2, p);
         let ratios = [0.2, 0.5, 0.8];
         for r in ratios {
@@ -621,7 +737,12 @@ mod tests {
 
     #[test]
     fn increment_scales_weight_and_the_mean_count() {
-        let p = DramaParams { decay: 0.0, floor: 0.0, increment: 0.5, ..params() };
+        let p = DramaParams {
+            decay: 0.0,
+            floor: 0.0,
+            increment: 0.5,
+            ..params()
+        };
         let mut net = Network::new(2, p);
         net.step(&[0.4, 1.0], true);
         net.reset_activity();
@@ -634,7 +755,10 @@ mod tests {
     #[test]
     fn units_driven_together_learn_tau_one_both_ways_and_hold_each_other() {
         // The property the brain modules design around (module doc).
-        let p = DramaParams { decay: 0.9, ..params() };
+        let p = DramaParams {
+            decay: 0.9,
+            ..params()
+        };
         let mut net = Network::new(2, p);
         net.step(&[1.0, 1.0], true);
         assert_eq!(net.connections.get(0, 1).unwrap().tau, 1.0);
@@ -647,7 +771,11 @@ mod tests {
 
     #[test]
     fn a_learned_delay_is_replayed_up_to_ln_1_plus_eps_over_ln_d_early() {
-        let p = DramaParams { decay: 0.95, floor: 0.001, ..params() };
+        let p = DramaParams {
+            decay: 0.95,
+            floor: 0.001,
+            ..params()
+        };
         let mut net = Network::new(2, p);
         let gap = 20;
         net.step(&[1.0, 0.0], true);
@@ -669,7 +797,10 @@ mod tests {
         }
         let early_bound = (1.1f64.ln() / 0.95f64.ln().abs()).ceil() as i32;
         let t = fired.expect("replayed") as i32;
-        assert!(t <= gap && t >= gap - early_bound, "fired at {t}, learned {gap}");
+        assert!(
+            t <= gap && t >= gap - early_bound,
+            "fired at {t}, learned {gap}"
+        );
     }
 
     #[test]
@@ -702,22 +833,55 @@ mod tests {
 
     #[test]
     fn validation_names_the_parameter_and_range() {
-        let e = DramaParams { theta: 0.5, ..params() }.validate().unwrap_err();
+        let e = DramaParams {
+            theta: 0.5,
+            ..params()
+        }
+        .validate()
+        .unwrap_err();
         assert!(e.0.contains("theta") && e.0.contains(">= 1"), "{e}");
-        assert!(DramaParams { epsilon: -0.1, ..params() }.validate().is_err());
-        assert!(DramaParams { decay: f64::NAN, ..params() }.validate().is_err());
+        assert!(
+            DramaParams {
+                epsilon: -0.1,
+                ..params()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            DramaParams {
+                decay: f64::NAN,
+                ..params()
+            }
+            .validate()
+            .is_err()
+        );
         assert!(params().validate().is_ok());
     }
 
     fn arb_params() -> impl Strategy<Value = DramaParams> {
-        (0.01f64..0.5, 1.0f64..5.0, 0.1f64..3.0, 0.0f64..0.2, 0.0f64..1.0).prop_map(
-            |(epsilon, theta, increment, floor, decay)| DramaParams { epsilon, theta, increment, floor, decay },
+        (
+            0.01f64..0.5,
+            1.0f64..5.0,
+            0.1f64..3.0,
+            0.0f64..0.2,
+            0.0f64..1.0,
         )
+            .prop_map(|(epsilon, theta, increment, floor, decay)| DramaParams {
+                epsilon,
+                theta,
+                increment,
+                floor,
+                decay,
+            })
     }
 
     fn arb_series(units: usize) -> impl Strategy<Value = Vec<(bool, Vec<f64>)>> {
         prop::collection::vec(
-            (any::<bool>(), prop::collection::vec(prop_oneof![3 => Just(0.0), 1 => 0.0f64..2.0], units)),
+            (
+                any::<bool>(),
+                prop::collection::vec(prop_oneof![3 => Just(0.0), 1 => 0.0f64..2.0], units),
+            ),
             1..60,
         )
     }

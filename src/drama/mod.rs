@@ -57,18 +57,43 @@ pub fn spawn_network(
 ) -> Entity {
     let mut network = DramaNetwork::new(params);
     network.connections = Connections::new(units);
-    let layer = commands.spawn((Layer { name: name.to_string() }, network)).id();
+    let layer = commands
+        .spawn((
+            Layer {
+                name: name.to_string(),
+            },
+            network,
+        ))
+        .id();
     for index in 0..units {
-        commands.spawn((NeuronOf { layer, index }, Activity(0.0), Input(0.0), NeuronName(unit_name(index))));
+        commands.spawn((
+            NeuronOf { layer, index },
+            Activity(0.0),
+            Input(0.0),
+            NeuronName(unit_name(index)),
+        ));
     }
     layer
 }
 
 /// Add one unit to a network already in the world; returns the unit entity.
-pub fn add_unit(commands: &mut Commands, network_entity: Entity, network: &mut DramaNetwork, name: String) -> Entity {
+pub fn add_unit(
+    commands: &mut Commands,
+    network_entity: Entity,
+    network: &mut DramaNetwork,
+    name: String,
+) -> Entity {
     let index = network.connections.add_unit();
     commands
-        .spawn((NeuronOf { layer: network_entity, index }, Activity(0.0), Input(0.0), NeuronName(name)))
+        .spawn((
+            NeuronOf {
+                layer: network_entity,
+                index,
+            },
+            Activity(0.0),
+            Input(0.0),
+            NeuronName(name),
+        ))
         .id()
 }
 
@@ -109,9 +134,21 @@ pub fn step_networks(
             }
         }
         let params = network.params;
-        kernel::retrieve(&network.connections, &s.previous, &s.input, |i| s.decay[i], &params, &mut s.next);
+        kernel::retrieve(
+            &network.connections,
+            &s.previous,
+            &s.input,
+            |i| s.decay[i],
+            &params,
+            &mut s.next,
+        );
         if network.learning_gate {
-            kernel::learn(&mut network.connections, &s.input, &s.next, params.increment);
+            kernel::learn(
+                &mut network.connections,
+                &s.input,
+                &s.next,
+                params.increment,
+            );
         }
         for &e in members.entities() {
             if let Ok((of, mut y, _, _)) = units.get_mut(e) {

@@ -19,14 +19,23 @@ static FONTS: Once = Once::new();
 fn init_fonts() {
     FONTS.call_once(|| {
         // egui's bundled Ubuntu Light (already a dependency): no system font lookup.
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT);
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        );
     });
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 /// Draw into a `w`×`h` RGB canvas and write it as PNG at `path` (atomically).
-pub fn save_png(path: &Path, w: u32, h: u32, draw: impl FnOnce(&Area) -> Result<(), String>) -> Result<(), String> {
+pub fn save_png(
+    path: &Path,
+    w: u32,
+    h: u32,
+    draw: impl FnOnce(&Area) -> Result<(), String>,
+) -> Result<(), String> {
     init_fonts();
     let mut buffer = vec![255u8; (w * h * 3) as usize];
     {
@@ -52,35 +61,62 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
 }
 
 /// Draw a stick figure of `angles` in `area`, front view (x, y) if `front`, else side view (z, y).
-fn stick_figure(area: &Area, skeleton: &Skeleton, angles: &[f64], front: bool, color: RGBColor) -> Result<(), String> {
+fn stick_figure(
+    area: &Area,
+    skeleton: &Skeleton,
+    angles: &[f64],
+    front: bool,
+    color: RGBColor,
+) -> Result<(), String> {
     let pose = forward(skeleton, &Placement::at_x(0.0), angles);
     let (w, h) = area.dim_in_pixel();
     let scale = (h as f64 / 2.0).min(w as f64 / 1.7);
     let project = |p: Vector3<f64>| -> (i32, i32) {
         let horizontal = if front { -p.x } else { p.z };
-        ((w as f64 / 2.0 + horizontal * scale) as i32, (h as f64 - 6.0 - p.y * scale) as i32)
+        (
+            (w as f64 / 2.0 + horizontal * scale) as i32,
+            (h as f64 - 6.0 - p.y * scale) as i32,
+        )
     };
     for (s, seg) in skeleton.segments.iter().enumerate() {
         // bones: from the parent's joint to this joint; leaves (fingertips, feet, head) to their end
         let width = |seg: &crate::body::skeleton::Segment| if seg.mass > 1.0 { 3 } else { 1 };
         if let Some(p) = seg.parent {
-            area.draw(&PathElement::new(vec![project(pose.origin[p]), project(pose.origin[s])], color.stroke_width(width(&skeleton.segments[p]))))
-                .map_err(err)?;
+            area.draw(&PathElement::new(
+                vec![project(pose.origin[p]), project(pose.origin[s])],
+                color.stroke_width(width(&skeleton.segments[p])),
+            ))
+            .map_err(err)?;
         }
         if !skeleton.segments.iter().any(|c| c.parent == Some(s)) {
             let end = pose.point(s, &seg.end);
-            area.draw(&PathElement::new(vec![project(pose.origin[s]), project(end)], color.stroke_width(width(seg)))).map_err(err)?;
+            area.draw(&PathElement::new(
+                vec![project(pose.origin[s]), project(end)],
+                color.stroke_width(width(seg)),
+            ))
+            .map_err(err)?;
         }
     }
     let head = skeleton.segment_index("head").expect("head");
     let centre = pose.point(head, &Vector3::new(0.0, 0.1, 0.0));
-    area.draw(&Circle::new(project(centre), (0.09 * scale) as i32, color.stroke_width(2))).map_err(err)?;
+    area.draw(&Circle::new(
+        project(centre),
+        (0.09 * scale) as i32,
+        color.stroke_width(2),
+    ))
+    .map_err(err)?;
     Ok(())
 }
 
 /// Figs. 3–5: both avatars at each step's posture, demonstration on top, reproduction below; a front
 /// and a side view per step.
-pub fn snapshots(path: &Path, skeleton: &Skeleton, title: &str, demo: &[Vec<f64>], repro: &[Vec<f64>]) -> Result<(), String> {
+pub fn snapshots(
+    path: &Path,
+    skeleton: &Skeleton,
+    title: &str,
+    demo: &[Vec<f64>],
+    repro: &[Vec<f64>],
+) -> Result<(), String> {
     let cols = demo.len().max(repro.len()).max(1);
     let cell_w = 380u32;
     let cell_h = 320u32;
@@ -89,7 +125,11 @@ pub fn snapshots(path: &Path, skeleton: &Skeleton, title: &str, demo: &[Vec<f64>
         top.titled(title, (FONT, 22)).map_err(err)?;
         let rows = body.split_evenly((2, cols));
         for (r, postures) in [demo, repro].iter().enumerate() {
-            let (label, color) = if r == 0 { ("imitatee (demonstration)", RGBColor(40, 80, 170)) } else { ("imitator (reproduction)", RGBColor(190, 70, 30)) };
+            let (label, color) = if r == 0 {
+                ("imitatee (demonstration)", RGBColor(40, 80, 170))
+            } else {
+                ("imitator (reproduction)", RGBColor(190, 70, 30))
+            };
             for c in 0..cols {
                 let cell = &rows[r * cols + c];
                 let caption = format!("step {} — {label}", c + 1);
@@ -122,10 +162,16 @@ pub fn motor_neurons(
     let rows = n.div_ceil(cols);
     save_png(path, 1200, 60 + rows as u32 * 150, |root| {
         let (top, body) = root.split_vertically(60);
-        top.titled("Motor neurons: imitatee (dashed) and imitator (solid), aligned at the first onsets", (FONT, 20))
-            .map_err(err)?;
+        top.titled(
+            "Motor neurons: imitatee (dashed) and imitator (solid), aligned at the first onsets",
+            (FONT, 20),
+        )
+        .map_err(err)?;
         let cells = body.split_evenly((rows, cols));
-        let len = demo.len().saturating_sub(demo_start).min(repro.len().saturating_sub(repro_start));
+        let len = demo
+            .len()
+            .saturating_sub(demo_start)
+            .min(repro.len().saturating_sub(repro_start));
         for (k, &m) in muscles.iter().enumerate() {
             let mut chart = ChartBuilder::on(&cells[k])
                 .caption(&names[m], (FONT, 14))
@@ -134,11 +180,25 @@ pub fn motor_neurons(
                 .y_label_area_size(36)
                 .build_cartesian_2d(0.0..(len as f64 * dt).max(dt), 0.0..1.0)
                 .map_err(err)?;
-            chart.configure_mesh().x_labels(6).y_labels(3).label_style((FONT, 11)).draw().map_err(err)?;
-            let d: Vec<(f64, f64)> = (0..len).map(|t| (t as f64 * dt, demo[demo_start + t][m])).collect();
-            let r: Vec<(f64, f64)> = (0..len).map(|t| (t as f64 * dt, repro[repro_start + t][m])).collect();
-            chart.draw_series(DashedLineSeries::new(d, 6, 4, BLUE.stroke_width(2))).map_err(err)?;
-            chart.draw_series(LineSeries::new(r, RED.stroke_width(2))).map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_labels(6)
+                .y_labels(3)
+                .label_style((FONT, 11))
+                .draw()
+                .map_err(err)?;
+            let d: Vec<(f64, f64)> = (0..len)
+                .map(|t| (t as f64 * dt, demo[demo_start + t][m]))
+                .collect();
+            let r: Vec<(f64, f64)> = (0..len)
+                .map(|t| (t as f64 * dt, repro[repro_start + t][m]))
+                .collect();
+            chart
+                .draw_series(DashedLineSeries::new(d, 6, 4, BLUE.stroke_width(2)))
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(r, RED.stroke_width(2)))
+                .map_err(err)?;
         }
         Ok(())
     })
@@ -146,10 +206,19 @@ pub fn motor_neurons(
 
 /// Fig. 8: M1 cells along the bottom, PM nodes on top, their links shaded by confidence; innate state
 /// on the left, after learning on the right.
-pub fn connectivity(path: &Path, skeleton: &Skeleton, before: &Premotor, after: &Premotor) -> Result<(), String> {
+pub fn connectivity(
+    path: &Path,
+    skeleton: &Skeleton,
+    before: &Premotor,
+    after: &Premotor,
+) -> Result<(), String> {
     save_png(path, 1400, 520, |root| {
         let (top, body) = root.split_vertically(40);
-        top.titled("M1–PM connectivity: before learning (innate) and after learning", (FONT, 22)).map_err(err)?;
+        top.titled(
+            "M1–PM connectivity: before learning (innate) and after learning",
+            (FONT, 22),
+        )
+        .map_err(err)?;
         let halves = body.split_evenly((1, 2));
         for (half, pm, label) in [(&halves[0], before, "before"), (&halves[1], after, "after")] {
             draw_connectivity(half, skeleton, pm, label)?;
@@ -158,7 +227,12 @@ pub fn connectivity(path: &Path, skeleton: &Skeleton, before: &Premotor, after: 
     })
 }
 
-fn draw_connectivity(area: &Area, skeleton: &Skeleton, pm: &Premotor, label: &str) -> Result<(), String> {
+fn draw_connectivity(
+    area: &Area,
+    skeleton: &Skeleton,
+    pm: &Premotor,
+    label: &str,
+) -> Result<(), String> {
     let (w, h) = area.dim_in_pixel();
     let cells = 2 * skeleton.dof_count();
     let nodes = pm.kinds.len().max(1);
@@ -172,24 +246,46 @@ fn draw_connectivity(area: &Area, skeleton: &Skeleton, pm: &Premotor, label: &st
         for l in pm.m1.up.incoming(n) {
             let shade = (l.weight / max_w).clamp(0.1, 1.0);
             let grey = (220.0 * (1.0 - shade)) as u8;
-            area.draw(&PathElement::new(vec![(cell_x(l.from), y_m1), (node_x(n), y_pm)], RGBColor(grey, grey, grey).stroke_width(1)))
-                .map_err(err)?;
+            area.draw(&PathElement::new(
+                vec![(cell_x(l.from), y_m1), (node_x(n), y_pm)],
+                RGBColor(grey, grey, grey).stroke_width(1),
+            ))
+            .map_err(err)?;
         }
     }
     for m in 0..cells {
-        area.draw(&Circle::new((cell_x(m), y_m1), 2, BLACK.filled())).map_err(err)?;
+        area.draw(&Circle::new((cell_x(m), y_m1), 2, BLACK.filled()))
+            .map_err(err)?;
     }
     for n in 0..pm.kinds.len() {
-        let color = if matches!(pm.kinds[n], NodeKind::Innate(_)) { RGBColor(40, 120, 40) } else { RGBColor(190, 70, 30) };
-        area.draw(&Circle::new((node_x(n), y_pm), 5, color.filled())).map_err(err)?;
+        let color = if matches!(pm.kinds[n], NodeKind::Innate(_)) {
+            RGBColor(40, 120, 40)
+        } else {
+            RGBColor(190, 70, 30)
+        };
+        area.draw(&Circle::new((node_x(n), y_pm), 5, color.filled()))
+            .map_err(err)?;
         if pm.kinds.len() <= 40 {
-            area.draw(&Text::new(node_label(pm, n), (node_x(n) - 4, y_pm - 30), (FONT, 11).into_font().transform(FontTransform::Rotate270)))
-                .map_err(err)?;
+            area.draw(&Text::new(
+                node_label(pm, n),
+                (node_x(n) - 4, y_pm - 30),
+                (FONT, 11).into_font().transform(FontTransform::Rotate270),
+            ))
+            .map_err(err)?;
         }
     }
-    area.draw(&Text::new("M1 cells (two per DOF, in skeleton order)", (20, y_m1 + 16), (FONT, 14))).map_err(err)?;
     area.draw(&Text::new(
-        format!("{label}: {} PM nodes, {} M1–PM links", pm.kinds.len(), pm.m1.count()),
+        "M1 cells (two per DOF, in skeleton order)",
+        (20, y_m1 + 16),
+        (FONT, 14),
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new(
+        format!(
+            "{label}: {} PM nodes, {} M1–PM links",
+            pm.kinds.len(),
+            pm.m1.count()
+        ),
         (20, h as i32 - 20),
         (FONT, 16),
     ))
@@ -211,7 +307,12 @@ pub fn recorded_demonstration(
 ) -> Result<(), String> {
     save_png(path, 1000, 900, |root| {
         let (top, bottom) = root.split_vertically(440);
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for f in points {
             for &(x, y) in f {
                 x0 = x0.min(x);
@@ -225,22 +326,50 @@ pub fn recorded_demonstration(
         }
         let pad = 0.05;
         let mut chart = ChartBuilder::on(&top)
-            .caption("Demonstration: hands (*), elbows (.) and shoulders, the line links the shoulders", (FONT, 18))
+            .caption(
+                "Demonstration: hands (*), elbows (.) and shoulders, the line links the shoulders",
+                (FONT, 18),
+            )
             .margin(10)
             .x_label_area_size(28)
             .y_label_area_size(40)
             .build_cartesian_2d((x0 - pad)..(x1 + pad), (y0 - pad)..(y1 + pad))
             .map_err(err)?;
-        chart.configure_mesh().x_desc("m").y_desc("m").label_style((FONT, 11)).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("m")
+            .y_desc("m")
+            .label_style((FONT, 11))
+            .draw()
+            .map_err(err)?;
         // order: left shoulder, left elbow, left hand, right shoulder, right elbow, right hand
         for f in points.iter().step_by(2) {
-            chart.draw_series(std::iter::once(PathElement::new(vec![f[0], f[3]], RGBColor(160, 160, 160).stroke_width(1)))).map_err(err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![f[0], f[3]],
+                    RGBColor(160, 160, 160).stroke_width(1),
+                )))
+                .map_err(err)?;
             for (k, &(x, y)) in f.iter().enumerate() {
-                let color = if k < 3 { RGBColor(40, 80, 170) } else { RGBColor(190, 70, 30) };
+                let color = if k < 3 {
+                    RGBColor(40, 80, 170)
+                } else {
+                    RGBColor(190, 70, 30)
+                };
                 match k % 3 {
-                    2 => chart.draw_series(std::iter::once(Cross::new((x, y), 3, color.stroke_width(1)))).map(|_| ()),
-                    1 => chart.draw_series(std::iter::once(Circle::new((x, y), 1, color.filled()))).map(|_| ()),
-                    _ => chart.draw_series(std::iter::once(Circle::new((x, y), 2, BLACK.filled()))).map(|_| ()),
+                    2 => chart
+                        .draw_series(std::iter::once(Cross::new(
+                            (x, y),
+                            3,
+                            color.stroke_width(1),
+                        )))
+                        .map(|_| ()),
+                    1 => chart
+                        .draw_series(std::iter::once(Circle::new((x, y), 1, color.filled())))
+                        .map(|_| ()),
+                    _ => chart
+                        .draw_series(std::iter::once(Circle::new((x, y), 2, BLACK.filled())))
+                        .map(|_| ()),
                 }
                 .map_err(err)?;
             }
@@ -253,7 +382,12 @@ pub fn recorded_demonstration(
             .y_label_area_size(40)
             .build_cartesian_2d(0.0..(len as f64 * dt).max(dt), 0.0..1.0)
             .map_err(err)?;
-        chart.configure_mesh().x_desc("s").label_style((FONT, 11)).draw().map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("s")
+            .label_style((FONT, 11))
+            .draw()
+            .map_err(err)?;
         for (k, &m) in muscles.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             let series: Vec<(f64, f64)> = (0..len).map(|t| (t as f64 * dt, repro[t][m])).collect();
@@ -261,7 +395,9 @@ pub fn recorded_demonstration(
                 .draw_series(LineSeries::new(series, color.stroke_width(2)))
                 .map_err(err)?
                 .label(names[m].clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()

@@ -73,7 +73,10 @@ pub fn onsets(pattern: &[Vec<f64>], rate: f64) -> Vec<usize> {
 pub fn step_postures(angles: &[Vec<f64>], onsets: &[usize]) -> Vec<Vec<f64>> {
     (0..onsets.len())
         .map(|k| {
-            let end = onsets.get(k + 1).map(|&t| t - 1).unwrap_or(angles.len() - 1);
+            let end = onsets
+                .get(k + 1)
+                .map(|&t| t - 1)
+                .unwrap_or(angles.len() - 1);
             angles[end].clone()
         })
         .collect()
@@ -85,7 +88,11 @@ pub fn involved(angles: &[Vec<f64>], mask: &[bool]) -> Vec<usize> {
     (0..n)
         .filter(|&d| mask.get(d).copied().unwrap_or(true))
         .filter(|&d| {
-            let (lo, hi) = angles.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r[d]), hi.max(r[d])));
+            let (lo, hi) = angles
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r[d]), hi.max(r[d]))
+                });
             (hi - lo).to_degrees() > INVOLVED_DEG
         })
         .collect()
@@ -95,7 +102,9 @@ fn rms_deg(a: &[f64], b: &[f64], dofs: &[usize]) -> f64 {
     if dofs.is_empty() {
         return 0.0;
     }
-    (dofs.iter().map(|&d| (a[d] - b[d]).powi(2)).sum::<f64>() / dofs.len() as f64).sqrt().to_degrees()
+    (dofs.iter().map(|&d| (a[d] - b[d]).powi(2)).sum::<f64>() / dofs.len() as f64)
+        .sqrt()
+        .to_degrees()
 }
 
 /// Longest common subsequence of `a` and `b`, as aligned index pairs.
@@ -104,7 +113,11 @@ pub fn lcs(a: &[usize], b: &[usize]) -> Vec<(usize, usize)> {
     let mut t = vec![vec![0usize; m + 1]; n + 1];
     for i in (0..n).rev() {
         for j in (0..m).rev() {
-            t[i][j] = if a[i] == b[j] { t[i + 1][j + 1] + 1 } else { t[i + 1][j].max(t[i][j + 1]) };
+            t[i][j] = if a[i] == b[j] {
+                t[i + 1][j + 1] + 1
+            } else {
+                t[i + 1][j].max(t[i][j + 1])
+            };
         }
     }
     let (mut i, mut j, mut out) = (0, 0, Vec::new());
@@ -137,7 +150,11 @@ pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
         sxx += a * a;
         syy += b * b;
     }
-    if sxx <= 0.0 || syy <= 0.0 { 0.0 } else { sxy / (sxx * syy).sqrt() }
+    if sxx <= 0.0 || syy <= 0.0 {
+        0.0
+    } else {
+        sxy / (sxx * syy).sqrt()
+    }
 }
 
 /// The measures of one reproduction against one demonstration.
@@ -160,12 +177,26 @@ pub struct Measures {
 }
 
 /// Compare a reproduction with a demonstration. `mask` marks the DOF that count (observable, mapped).
-pub fn measure(demo: &Series, repro: &Series, mask: &[bool], onset_rate: f64, correlate_angles: bool) -> Measures {
+pub fn measure(
+    demo: &Series,
+    repro: &Series,
+    mask: &[bool],
+    onset_rate: f64,
+    correlate_angles: bool,
+) -> Measures {
     let d_on = onsets(&demo.pattern, onset_rate);
     let r_on = onsets(&repro.pattern, onset_rate);
     let dofs = involved(&demo.angles, mask);
-    let d_post = if d_on.is_empty() { Vec::new() } else { step_postures(&demo.angles, &d_on) };
-    let r_post = if r_on.is_empty() { Vec::new() } else { step_postures(&repro.angles, &r_on) };
+    let d_post = if d_on.is_empty() {
+        Vec::new()
+    } else {
+        step_postures(&demo.angles, &d_on)
+    };
+    let r_post = if r_on.is_empty() {
+        Vec::new()
+    } else {
+        step_postures(&repro.angles, &r_on)
+    };
     // Nearest demonstrated posture; among demonstrated postures as near as the nearest (within
     // TIE_DEG: a posture that recurs), the first after the previous match.
     let mut matches: Vec<Option<usize>> = Vec::with_capacity(r_post.len());
@@ -176,15 +207,24 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], onset_rate: f64, co
         let m = if best > MATCH_TOLERANCE_DEG {
             None
         } else {
-            let ties: Vec<usize> = (0..dist.len()).filter(|&k| dist[k] <= best + TIE_DEG).collect();
-            ties.iter().copied().find(|&k| previous.is_none_or(|p| k > p)).or_else(|| ties.first().copied())
+            let ties: Vec<usize> = (0..dist.len())
+                .filter(|&k| dist[k] <= best + TIE_DEG)
+                .collect();
+            ties.iter()
+                .copied()
+                .find(|&k| previous.is_none_or(|p| k > p))
+                .or_else(|| ties.first().copied())
         };
         if m.is_some() {
             previous = m;
         }
         matches.push(m);
     }
-    let matched_seq: Vec<(usize, usize)> = matches.iter().enumerate().filter_map(|(j, m)| m.map(|k| (j, k))).collect();
+    let matched_seq: Vec<(usize, usize)> = matches
+        .iter()
+        .enumerate()
+        .filter_map(|(j, m)| m.map(|k| (j, k)))
+        .collect();
     let demo_order: Vec<usize> = (0..d_on.len()).collect();
     let repro_order: Vec<usize> = matched_seq.iter().map(|&(_, k)| k).collect();
     let aligned: Vec<(usize, usize)> = lcs(&demo_order, &repro_order)
@@ -192,7 +232,11 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], onset_rate: f64, co
         .map(|(i, jj)| (demo_order[i], matched_seq[jj].0))
         .collect();
     let n = d_on.len();
-    let order_correct = if n == 0 { 0.0 } else { aligned.len() as f64 / n as f64 };
+    let order_correct = if n == 0 {
+        0.0
+    } else {
+        aligned.len() as f64 / n as f64
+    };
     let mut timing = Vec::new();
     for w in aligned.windows(2) {
         let ((k1, j1), (k2, j2)) = (w[0], w[1]);
@@ -202,33 +246,43 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], onset_rate: f64, co
             timing.push((repro_i - demo_i).abs() / demo_i);
         }
     }
-    let onset_timing_error = (!timing.is_empty()).then(|| timing.iter().sum::<f64>() / timing.len() as f64);
+    let onset_timing_error =
+        (!timing.is_empty()).then(|| timing.iter().sum::<f64>() / timing.len() as f64);
     let mut sq = Vec::new();
     let rest = demo.angles.first().cloned().unwrap_or_default();
     for &(k, j) in &aligned {
         let before = if k == 0 { &rest } else { &d_post[k - 1] };
         for d in 0..d_post[k].len() {
-            if mask.get(d).copied().unwrap_or(true) && (d_post[k][d] - before[d]).abs().to_degrees() > MOVED_DEG {
+            if mask.get(d).copied().unwrap_or(true)
+                && (d_post[k][d] - before[d]).abs().to_degrees() > MOVED_DEG
+            {
                 sq.push((r_post[j][d] - d_post[k][d]).to_degrees().powi(2));
             }
         }
     }
-    let posture_rmse_deg = (!sq.is_empty()).then(|| (sq.iter().sum::<f64>() / sq.len() as f64).sqrt());
+    let posture_rmse_deg =
+        (!sq.is_empty()).then(|| (sq.iter().sum::<f64>() / sq.len() as f64).sqrt());
     let correlation = match (d_on.first(), r_on.first()) {
         (Some(&d0), Some(&r0)) => {
             let len = (demo.pattern.len() - d0).min(repro.pattern.len() - r0);
-            let (source_d, source_r, channels): (&Vec<Vec<f64>>, &Vec<Vec<f64>>, Vec<usize>) = if correlate_angles {
-                (&demo.angles, &repro.angles, dofs.clone())
-            } else {
-                let width = demo.pattern[0].len();
-                let ch = (0..width)
-                    .filter(|&i| {
-                        let (lo, hi) = demo.pattern.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r[i]), hi.max(r[i])));
-                        hi - lo > INVOLVED_ACTIVITY
-                    })
-                    .collect();
-                (&demo.pattern, &repro.pattern, ch)
-            };
+            let (source_d, source_r, channels): (&Vec<Vec<f64>>, &Vec<Vec<f64>>, Vec<usize>) =
+                if correlate_angles {
+                    (&demo.angles, &repro.angles, dofs.clone())
+                } else {
+                    let width = demo.pattern[0].len();
+                    let ch = (0..width)
+                        .filter(|&i| {
+                            let (lo, hi) = demo
+                                .pattern
+                                .iter()
+                                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                                    (lo.min(r[i]), hi.max(r[i]))
+                                });
+                            hi - lo > INVOLVED_ACTIVITY
+                        })
+                        .collect();
+                    (&demo.pattern, &repro.pattern, ch)
+                };
             let mut x = Vec::new();
             let mut y = Vec::new();
             for &c in &channels {

@@ -163,7 +163,6 @@ pub struct Recorder {
     pub keep_history: bool,
     /// First write error, if any.
     pub error: Option<String>,
-    observe_seen: bool,
 }
 
 /// Records every tick.
@@ -171,12 +170,19 @@ pub struct RecorderPlugin;
 
 impl Plugin for RecorderPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Recorder>().add_systems(FixedUpdate, record.in_set(TickSystems::Record));
+        app.init_resource::<Recorder>()
+            .add_systems(FixedUpdate, record.in_set(TickSystems::Record));
     }
 }
 
 /// Gather one avatar's motor neurons and angles.
-pub fn gather(model: &BodyModel, avatar: &Avatar, segments: &Query<(&JointState, &MotorNeurons)>, motor: &mut Vec<f64>, angles: &mut Vec<f64>) {
+pub fn gather(
+    model: &BodyModel,
+    avatar: &Avatar,
+    segments: &Query<(&JointState, &MotorNeurons)>,
+    motor: &mut Vec<f64>,
+    angles: &mut Vec<f64>,
+) {
     let sk = &model.skeleton;
     motor.clear();
     motor.resize(2 * sk.dof_count(), 0.0);
@@ -207,7 +213,10 @@ fn record(
     mut recorder: ResMut<Recorder>,
 ) {
     let Some(avatars) = avatars else { return };
-    let mut frame = Frame { tick: clock.tick, ..Default::default() };
+    let mut frame = Frame {
+        tick: clock.tick,
+        ..Default::default()
+    };
     for (k, role) in [Role::Imitatee, Role::Imitator].into_iter().enumerate() {
         if let Ok(a) = avatar_q.get(avatars.get(role)) {
             let (mut m, mut q) = (Vec::new(), Vec::new());
@@ -217,12 +226,11 @@ fn record(
         }
     }
     let r = &mut *recorder;
-    let in_first_observe = drive.phase == Phase::Observe && drive.repetition == 0 && !r.demonstration.closed;
-    if drive.phase == Phase::Observe {
-        r.observe_seen = true;
-    }
+    let in_first_observe =
+        drive.phase == Phase::Observe && drive.repetition == 0 && !r.demonstration.closed;
     r.demonstration.record(&frame, in_first_observe);
-    r.reproduction.record(&frame, drive.phase == Phase::Reproduce);
+    r.reproduction
+        .record(&frame, drive.phase == Phase::Reproduce);
     if let Some(s) = r.streams.as_mut()
         && let Err(e) = s.write(&frame, clock.seconds())
         && r.error.is_none()
@@ -230,7 +238,10 @@ fn record(
         r.error = Some(e.to_string());
     }
     if r.keep_history {
-        let cells = tc.single().map(|e| layers.activity_vec(e).iter().map(|&v| v as f32).collect()).unwrap_or_default();
+        let cells = tc
+            .single()
+            .map(|e| layers.activity_vec(e).iter().map(|&v| v as f32).collect())
+            .unwrap_or_default();
         let gate = attention.single().map(|a| a.open).unwrap_or(false);
         r.history.push(&frame, cells, gate, drive.phase);
     }
@@ -243,7 +254,11 @@ mod tests {
     #[test]
     fn history_is_bounded() {
         let mut h = History::default();
-        let f = Frame { tick: 0, motor: [vec![0.0; 4], vec![0.0; 4]], angles: [vec![0.0; 2], vec![0.0; 2]] };
+        let f = Frame {
+            tick: 0,
+            motor: [vec![0.0; 4], vec![0.0; 4]],
+            angles: [vec![0.0; 2], vec![0.0; 2]],
+        };
         for t in 0..(History::CAPACITY + 500) {
             let mut g = f.clone();
             g.tick = t as u64;

@@ -12,9 +12,9 @@ use super::metrics::{self, Measures, Series};
 use super::recorder::{Recorder, RecorderPlugin, Streams, Window};
 use crate::SimulationPlugins;
 use crate::body::BodyModel;
+use crate::brain::cerebellum::Cerebellum;
 use crate::brain::drive::{Drive, DriveRequest, PhaseStep};
 use crate::brain::premotor::Premotor;
-use crate::brain::cerebellum::Cerebellum;
 use crate::demonstration::Demonstration;
 use crate::drama::DramaNetwork;
 use crate::params::Params;
@@ -49,10 +49,18 @@ pub fn build_app(scene: &Scene, file: &str, overrides: &[String]) -> Result<App,
         .add_plugins((SimulationPlugins, RecorderPlugin))
         .insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
     single_threaded(&mut app);
-    app.finish();
-    app.cleanup();
-    // Startup runs on the first update, which also runs one fixed tick.
     Ok(app)
+}
+
+/// Finish the app's plugins (what `App::run` does before its first update); idempotent.
+pub fn ensure_ready(app: &mut App) {
+    use bevy::app::PluginsState;
+    if app.plugins_state() == PluginsState::Ready {
+        app.finish();
+    }
+    if app.plugins_state() == PluginsState::Finished {
+        app.cleanup();
+    }
 }
 
 /// A tick is a chain of small systems: single-threaded executors run it with less overhead than waking
@@ -66,6 +74,7 @@ pub fn single_threaded(app: &mut App) {
 /// Run until the plan is finished (or `max_ticks` ticks have run), calling `progress` with the ticks run.
 pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
     // The first update runs the startup schedules (a loaded network may move the clock there).
+    ensure_ready(app);
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
     app.update();
     let start = app.world().resource::<SimClock>().tick;
@@ -103,8 +112,16 @@ pub fn plan_ticks(app: &App) -> u64 {
 /// The demonstration (imitatee) and reproduction (imitator) windows as series for the measures.
 pub fn series(window: &Window, avatar: usize) -> Series {
     Series {
-        pattern: window.frames.iter().map(|f| f.motor[avatar].clone()).collect(),
-        angles: window.frames.iter().map(|f| f.angles[avatar].clone()).collect(),
+        pattern: window
+            .frames
+            .iter()
+            .map(|f| f.motor[avatar].clone())
+            .collect(),
+        angles: window
+            .frames
+            .iter()
+            .map(|f| f.angles[avatar].clone())
+            .collect(),
     }
 }
 
@@ -153,8 +170,16 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
         learned_cerebellum_connections: cb_links,
         pm_nodes,
         cerebellum_units: cb_units,
-        demonstrated_onsets_s: m.demonstrated_onsets.iter().map(|&t| t as f64 * TICK_SECONDS).collect(),
-        reproduced_onsets_s: m.reproduced_onsets.iter().map(|&t| t as f64 * TICK_SECONDS).collect(),
+        demonstrated_onsets_s: m
+            .demonstrated_onsets
+            .iter()
+            .map(|&t| t as f64 * TICK_SECONDS)
+            .collect(),
+        reproduced_onsets_s: m
+            .reproduced_onsets
+            .iter()
+            .map(|&t| t as f64 * TICK_SECONDS)
+            .collect(),
         parameters: params,
     };
     (metrics, m)
@@ -163,8 +188,14 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
 /// Learned M1 ↔ PM links (beyond the innate ones) and the number of PM nodes.
 pub fn learned_pm(app: &mut App) -> (usize, usize) {
     let mut q = app.world_mut().query::<&Premotor>();
-    let innate = crate::brain::premotor::innate_wiring(&app.world().resource::<BodyModel>().skeleton).m1.count();
-    q.iter(app.world()).next().map(|pm| (pm.m1.count().saturating_sub(innate), pm.kinds.len())).unwrap_or((0, 0))
+    let innate =
+        crate::brain::premotor::innate_wiring(&app.world().resource::<BodyModel>().skeleton)
+            .m1
+            .count();
+    q.iter(app.world())
+        .next()
+        .map(|pm| (pm.m1.count().saturating_sub(innate), pm.kinds.len()))
+        .unwrap_or((0, 0))
 }
 
 /// Learned cerebellar links (internal and with PM) and the number of units.
@@ -201,8 +232,12 @@ pub struct SaveAfterObservation {
 
 fn save_after_observation(world: &mut World) {
     let phase = world.resource::<Drive>().phase;
-    let Some(mut request) = world.get_resource::<SaveAfterObservation>().cloned() else { return };
-    if request.last_phase == crate::brain::drive::Phase::Observe && phase != crate::brain::drive::Phase::Observe {
+    let Some(mut request) = world.get_resource::<SaveAfterObservation>().cloned() else {
+        return;
+    };
+    if request.last_phase == crate::brain::drive::Phase::Observe
+        && phase != crate::brain::drive::Phase::Observe
+    {
         match crate::brain::snapshot_networks(world, request.origin.clone()) {
             Some(file) => match crate::persist::save(&request.path, &file) {
                 Ok(()) => request.saved += 1,
@@ -220,7 +255,9 @@ fn save_after_observation(world: &mut World) {
 struct PendingLoad(Option<crate::persist::Restored>, u64);
 
 fn install_pending_load(world: &mut World) {
-    let Some(mut pending) = world.remove_resource::<PendingLoad>() else { return };
+    let Some(mut pending) = world.remove_resource::<PendingLoad>() else {
+        return;
+    };
     let params = world.resource::<Params>().clone();
     if let Some(restored) = pending.0.take() {
         crate::brain::install_networks(world, restored, &params);
@@ -229,20 +266,33 @@ fn install_pending_load(world: &mut World) {
 }
 
 /// The scene's demonstration alone for one repetition: the window the measures compare against.
-pub fn demonstration_window(scene: &Scene, file: &str, overrides: &[String]) -> Result<Window, SceneError> {
+pub fn demonstration_window(
+    scene: &Scene,
+    file: &str,
+    overrides: &[String],
+) -> Result<Window, SceneError> {
     let mut only = scene.clone();
     only.phases = vec![PhaseStep::Observe { repetitions: 1 }];
     let mut app = build_app(&only, file, overrides)?;
     let total = plan_ticks(&app);
     run_plan(&mut app, total + 10, |_| {});
-    Ok(std::mem::take(&mut app.world_mut().resource_mut::<Recorder>().demonstration))
+    Ok(std::mem::take(
+        &mut app.world_mut().resource_mut::<Recorder>().demonstration,
+    ))
 }
 
 /// The app for reproducing from a saved network: the saved parameters (then `--set`), the scene's plan
 /// without its observe phases, the clock at the tick the network was saved.
-pub fn build_app_from_save(scene: &Scene, file: &str, save: &crate::persist::SaveFile, overrides: &[String]) -> Result<App, SceneError> {
+pub fn build_app_from_save(
+    scene: &Scene,
+    file: &str,
+    save: &crate::persist::SaveFile,
+    overrides: &[String],
+) -> Result<App, SceneError> {
     let mut scene = scene.clone();
-    scene.phases.retain(|p| !matches!(p, PhaseStep::Observe { .. }));
+    scene
+        .phases
+        .retain(|p| !matches!(p, PhaseStep::Observe { .. }));
     if scene.phases.is_empty() {
         scene.phases.push(PhaseStep::Reproduce { cycles: 1 });
     }
@@ -250,10 +300,17 @@ pub fn build_app_from_save(scene: &Scene, file: &str, save: &crate::persist::Sav
     let mut app = build_app(&scene, file, overrides)?;
     let mut params = save.parameters.clone();
     for o in overrides {
-        params.apply_assignment(o).map_err(|e| SceneError { file: "--set".into(), location: String::new(), message: e.to_string() })?;
+        params.apply_assignment(o).map_err(|e| SceneError {
+            file: "--set".into(),
+            location: String::new(),
+            message: e.to_string(),
+        })?;
     }
     app.insert_resource(params)
-        .insert_resource(PendingLoad(Some(crate::persist::restore(save)), save.saved_at_tick))
+        .insert_resource(PendingLoad(
+            Some(crate::persist::restore(save)),
+            save.saved_at_tick,
+        ))
         .add_systems(PostStartup, install_pending_load);
     single_threaded(&mut app);
     Ok(app)
@@ -268,32 +325,46 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         None => None,
     };
     let mut app = match &loaded {
-        Some(save) => build_app_from_save(&scene, &file, save, &options.set).map_err(|e| e.to_string())?,
+        Some(save) => {
+            build_app_from_save(&scene, &file, save, &options.set).map_err(|e| e.to_string())?
+        }
         None => build_app(&scene, &file, &options.set).map_err(|e| e.to_string())?,
     };
     if let Some(path) = &options.save {
         let text = std::fs::read_to_string(scene_path).unwrap_or_default();
         app.insert_resource(SaveAfterObservation {
             path: path.clone(),
-            origin: Some(crate::persist::SceneOrigin { name: scene.name.clone(), path: file.clone(), seed: scene.seed, text }),
+            origin: Some(crate::persist::SceneOrigin {
+                name: scene.name.clone(),
+                path: file.clone(),
+                seed: scene.seed,
+                text,
+            }),
             last_phase: Default::default(),
             saved: 0,
             error: None,
         })
-        .add_systems(FixedUpdate, save_after_observation.in_set(crate::schedule::TickSystems::End));
+        .add_systems(
+            FixedUpdate,
+            save_after_observation.in_set(crate::schedule::TickSystems::End),
+        );
         single_threaded(&mut app);
     }
     if let Some(dir) = &options.out {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-        let streams = Streams::create(dir, app.world().resource::<BodyModel>()).map_err(|e| format!("{}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+        let streams = Streams::create(dir, app.world().resource::<BodyModel>())
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
         app.world_mut().resource_mut::<Recorder>().streams = Some(streams);
     }
     let total = plan_ticks(&app);
     let bar = options.progress.then(|| {
         let b = indicatif::ProgressBar::new(total);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} ticks ({elapsed} elapsed, {eta} left)")
-                .expect("template"),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} ticks ({elapsed} elapsed, {eta} left)",
+            )
+            .expect("template"),
         );
         b
     });
@@ -312,14 +383,21 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
             return Err(e.clone());
         }
         if request.saved == 0 {
-            return Err(format!("{}: the plan has no observe phase to save after", file));
+            return Err(format!(
+                "{}: the plan has no observe phase to save after",
+                file
+            ));
         }
     }
     if loaded.is_some() {
-        let window = demonstration_window(&scene, &file, &options.set).map_err(|e| e.to_string())?;
+        let window =
+            demonstration_window(&scene, &file, &options.set).map_err(|e| e.to_string())?;
         app.world_mut().resource_mut::<Recorder>().demonstration = window;
     }
-    let name = scene_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = scene_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let (metrics, measures) = measure(&mut app, &name, scene.seed);
     let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
     if let Some(dir) = &options.out {
@@ -331,7 +409,8 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         if let Some(e) = recorder.error.take() {
             return Err(format!("{}: writing outputs failed: {e}", dir.display()));
         }
-        crate::fsutil::write_atomic(dir.join("metrics.json"), json.as_bytes()).map_err(|e| format!("{}: {e}", dir.display()))?;
+        crate::fsutil::write_atomic(dir.join("metrics.json"), json.as_bytes())
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     let mut out = json;
     if options.timing {
@@ -351,14 +430,33 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
     let recorder = app.world().resource::<Recorder>();
     let demo = series(&recorder.demonstration, 0);
     let repro = series(&recorder.reproduction, 1);
-    let demo_postures = if m.demonstrated_onsets.is_empty() { Vec::new() } else { metrics::step_postures(&demo.angles, &m.demonstrated_onsets) };
-    let repro_postures = if m.reproduced_onsets.is_empty() { Vec::new() } else { metrics::step_postures(&repro.angles, &m.reproduced_onsets) };
-    super::figures::snapshots(&dir.join("snapshots.png"), sk, title, &demo_postures, &repro_postures)?;
+    let demo_postures = if m.demonstrated_onsets.is_empty() {
+        Vec::new()
+    } else {
+        metrics::step_postures(&demo.angles, &m.demonstrated_onsets)
+    };
+    let repro_postures = if m.reproduced_onsets.is_empty() {
+        Vec::new()
+    } else {
+        metrics::step_postures(&repro.angles, &m.reproduced_onsets)
+    };
+    super::figures::snapshots(
+        &dir.join("snapshots.png"),
+        sk,
+        title,
+        &demo_postures,
+        &repro_postures,
+    )?;
     if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
         let names = sk.muscle_names();
         let mut ranked: Vec<(usize, f64)> = (0..names.len())
             .map(|i| {
-                let (lo, hi) = demo.pattern.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r[i]), hi.max(r[i])));
+                let (lo, hi) = demo
+                    .pattern
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                        (lo.min(r[i]), hi.max(r[i]))
+                    });
                 (i, hi - lo)
             })
             .filter(|&(_, r)| r > metrics::INVOLVED_ACTIVITY)
@@ -368,7 +466,16 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
         muscles.sort_unstable();
         let d0 = m.demonstrated_onsets.first().copied().unwrap_or(0);
         let r0 = m.reproduced_onsets.first().copied().unwrap_or(0);
-        super::figures::motor_neurons(&dir.join("fig7_motor_neurons.png"), &names, &muscles, &demo.pattern, &repro.pattern, d0.saturating_sub(20), r0.saturating_sub(20), TICK_SECONDS)?;
+        super::figures::motor_neurons(
+            &dir.join("fig7_motor_neurons.png"),
+            &names,
+            &muscles,
+            &demo.pattern,
+            &repro.pattern,
+            d0.saturating_sub(20),
+            r0.saturating_sub(20),
+            TICK_SECONDS,
+        )?;
     }
     let before = crate::brain::premotor::innate_wiring(sk);
     let mut q = app.world_mut().query::<&Premotor>();
@@ -395,15 +502,29 @@ pub struct SweepCell {
 }
 
 /// `mimesis sweep`: the scene's metrics over ε × observation noise × seeds, as a Markdown table.
-pub fn sweep_command(scene_path: &Path, epsilons: &[f64], noises: &[f64], seeds: &[u64], set: &[String]) -> Result<String, String> {
+pub fn sweep_command(
+    scene_path: &Path,
+    epsilons: &[f64],
+    noises: &[f64],
+    seeds: &[u64],
+    set: &[String],
+) -> Result<String, String> {
     let file = scene_path.display().to_string();
     let base = Scene::load(scene_path).map_err(|e| e.to_string())?;
     let mut cells = Vec::new();
     for &epsilon in epsilons {
         for &noise in noises {
             let mut acc = SweepCell {
-                epsilon, noise, runs: 0, order_correct: 0.0, steps_reproduced_ratio: 0.0, onset_timing_error: 0.0,
-                posture_rmse_deg: 0.0, motor_correlation: 0.0, pm_nodes: 0.0, successes: 0,
+                epsilon,
+                noise,
+                runs: 0,
+                order_correct: 0.0,
+                steps_reproduced_ratio: 0.0,
+                onset_timing_error: 0.0,
+                posture_rmse_deg: 0.0,
+                motor_correlation: 0.0,
+                pm_nodes: 0.0,
+                successes: 0,
             };
             for &seed in seeds {
                 let mut scene = base.clone();
@@ -419,12 +540,17 @@ pub fn sweep_command(scene_path: &Path, epsilons: &[f64], noises: &[f64], seeds:
                 let posture = m.posture_rmse_deg.unwrap_or(90.0);
                 acc.runs += 1;
                 acc.order_correct += m.order_correct;
-                acc.steps_reproduced_ratio += m.steps_reproduced as f64 / m.steps_demonstrated.max(1) as f64;
+                acc.steps_reproduced_ratio +=
+                    m.steps_reproduced as f64 / m.steps_demonstrated.max(1) as f64;
                 acc.onset_timing_error += timing;
                 acc.posture_rmse_deg += posture;
                 acc.motor_correlation += m.motor_correlation.unwrap_or(0.0);
                 acc.pm_nodes += m.pm_nodes as f64;
-                if m.order_correct == 1.0 && m.steps_reproduced == m.steps_demonstrated && timing <= 0.10 && posture <= 10.0 {
+                if m.order_correct == 1.0
+                    && m.steps_reproduced == m.steps_demonstrated
+                    && timing <= 0.10
+                    && posture <= 10.0
+                {
                     acc.successes += 1;
                 }
             }
@@ -444,8 +570,17 @@ pub fn sweep_command(scene_path: &Path, epsilons: &[f64], noises: &[f64], seeds:
     for c in &cells {
         out.push_str(&format!(
             "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.3} | {:.1} | {}/{} |\n",
-            c.epsilon, c.noise * 1000.0, c.runs, c.order_correct, c.steps_reproduced_ratio, c.onset_timing_error,
-            c.posture_rmse_deg, c.motor_correlation, c.pm_nodes, c.successes, c.runs
+            c.epsilon,
+            c.noise * 1000.0,
+            c.runs,
+            c.order_correct,
+            c.steps_reproduced_ratio,
+            c.onset_timing_error,
+            c.posture_rmse_deg,
+            c.motor_correlation,
+            c.pm_nodes,
+            c.successes,
+            c.runs
         ));
     }
     Ok(out)

@@ -87,7 +87,10 @@ fn two_avatars_of_65_dof_side_by_side() {
         depth += 1;
     }
     assert_eq!(e, avatars.imitator);
-    assert_eq!(depth, 8, "index_3 → index_2 → index_1 → wrist → elbow → shoulder → waist → pelvis → root");
+    assert_eq!(
+        depth, 8,
+        "index_3 → index_2 → index_1 → wrist → elbow → shoulder → waist → pelvis → root"
+    );
 }
 
 #[test]
@@ -95,7 +98,11 @@ fn a_raised_arm_with_no_command_falls_and_settles() {
     let mut app = body_app();
     // the rest of the body holds its posture; the left shoulder gets no command at all
     hold_rest(&mut app, Role::Imitatee);
-    for dof in ["left_shoulder.flexion", "left_shoulder.rotation", "left_shoulder.abduction"] {
+    for dof in [
+        "left_shoulder.flexion",
+        "left_shoulder.rotation",
+        "left_shoulder.abduction",
+    ] {
         command(&mut app, Role::Imitatee, dof, 0.0, 0.0);
     }
     set_angle(&mut app, Role::Imitatee, SHOULDER, 90f64.to_radians());
@@ -122,18 +129,30 @@ fn a_held_command_reaches_a_monotone_repeatable_equilibrium_within_a_second() {
         let at_one_second = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
         run(&mut app, 1.0);
         let settled = angle(&app, Role::Imitatee, SHOULDER).to_degrees();
-        assert!((at_one_second - settled).abs() < 1.0, "target {target}: {at_one_second} at 1 s vs {settled}");
+        assert!(
+            (at_one_second - settled).abs() < 1.0,
+            "target {target}: {at_one_second} at 1 s vs {settled}"
+        );
         // gravity sags the arm a little below its equilibrium, never more than a few degrees
-        assert!((settled - target).abs() < 3.0, "target {target}° reached {settled}°");
+        assert!(
+            (settled - target).abs() < 3.0,
+            "target {target}° reached {settled}°"
+        );
         finals.push(settled);
         // repeatable: same command, same posture, bit for bit
         let mut again = body_app();
         hold_rest(&mut again, Role::Imitatee);
         command(&mut again, Role::Imitatee, SHOULDER, f, e);
         run(&mut again, 2.0);
-        assert_eq!(angle(&again, Role::Imitatee, SHOULDER).to_bits(), angle(&app, Role::Imitatee, SHOULDER).to_bits());
+        assert_eq!(
+            angle(&again, Role::Imitatee, SHOULDER).to_bits(),
+            angle(&app, Role::Imitatee, SHOULDER).to_bits()
+        );
     }
-    assert!(finals.windows(2).all(|w| w[0] < w[1]), "monotone in the balance: {finals:?}");
+    assert!(
+        finals.windows(2).all(|w| w[0] < w[1]),
+        "monotone in the balance: {finals:?}"
+    );
 }
 
 #[test]
@@ -153,7 +172,10 @@ fn co_contraction_stiffens_without_moving_the_equilibrium() {
     let soft = sag(0.3, 9.81);
     let stiff = sag(0.9, 9.81);
     assert!(soft > 0.0 && stiff > 0.0);
-    assert!(stiff < soft / 2.5, "sag {soft}° at tone 0.3, {stiff}° at 0.9");
+    assert!(
+        stiff < soft / 2.5,
+        "sag {soft}° at tone 0.3, {stiff}° at 0.9"
+    );
 }
 
 #[test]
@@ -184,7 +206,12 @@ fn the_same_commands_give_a_bit_identical_trajectory() {
         let mut out = Vec::new();
         for k in 0..150 {
             let (f, e) = if k < 50 { (0.5, 0.1) } else { (0.2, 0.4) };
-            for dof in [SHOULDER, "left_wrist.pronation", "left_index_2.flexion", "waist.rotation"] {
+            for dof in [
+                SHOULDER,
+                "left_wrist.pronation",
+                "left_index_2.flexion",
+                "waist.rotation",
+            ] {
                 command(&mut app, Role::Imitator, dof, f, e);
             }
             app.update();

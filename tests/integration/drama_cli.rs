@@ -5,7 +5,15 @@ use std::fs;
 
 fn run(dir: &std::path::Path, input: &str, extra: &[&str]) -> std::process::Output {
     fs::write(dir.join("in.csv"), input).unwrap();
-    let mut args = vec!["drama", "--input", "in.csv", "--trace", "trace.csv", "--connections", "conn.csv"];
+    let mut args = vec![
+        "drama",
+        "--input",
+        "in.csv",
+        "--trace",
+        "trace.csv",
+        "--connections",
+        "conn.csv",
+    ];
     args.extend_from_slice(extra);
     mimesis(&args, dir)
 }
@@ -23,7 +31,11 @@ fn learns_and_replays_a_delay() {
         input.push_str("0,0,0\n");
     }
     let out = run(&dir, &input, &["--decay", "0.9"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let conn = fs::read_to_string(dir.join("conn.csv")).unwrap();
     let lines: Vec<&str> = conn.lines().collect();
     assert_eq!(lines[0], "from,to,tau,weight");
@@ -31,9 +43,17 @@ fn learns_and_replays_a_delay() {
     let fields: Vec<&str> = lines[1].split(',').collect();
     assert_eq!(&fields[..2], &["0", "1"]);
     let tau: f64 = fields[2].parse().unwrap();
-    assert_eq!(tau.to_bits(), (0.9f64 * 0.9 * 0.9).to_bits(), "τ printed exactly");
+    assert_eq!(
+        tau.to_bits(),
+        (0.9f64 * 0.9 * 0.9).to_bits(),
+        "τ printed exactly"
+    );
     let trace = fs::read_to_string(dir.join("trace.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = trace.lines().skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = trace
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
+        .collect();
     assert_eq!(trace.lines().next().unwrap(), "t,y0,y1");
     assert_eq!(rows.len(), 21);
     // replay: unit 0 driven at step 14; at step 17 its activity is 0.9^3 = τ, which unit 1 reads one
@@ -57,7 +77,11 @@ fn malformed_input_is_located_and_writes_nothing() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(needle), "expected {needle} in: {err}");
         assert!(!dir.join("trace.csv").exists() && !dir.join("conn.csv").exists());
-        let leftovers: Vec<_> = fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+        let leftovers: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name())
+            .collect();
         assert_eq!(leftovers.len(), 1, "only in.csv remains: {leftovers:?}");
     }
     let out = run(&dir, "gate,a\n1,1\n", &["--theta", "0.5"]);

@@ -51,14 +51,28 @@ fn tick(app: &mut App) {
 #[test]
 fn a_three_unit_sequence_is_learned_and_replayed_in_order_at_its_delays() {
     let mut app = app();
-    let params = DramaParams { decay: 0.95, floor: 0.001, ..Default::default() };
+    let params = DramaParams {
+        decay: 0.95,
+        floor: 0.001,
+        ..Default::default()
+    };
     let names = ["A", "B", "C"];
     let net = {
         let mut commands = app.world_mut().commands();
-        spawn_network(&mut commands, "sequence", params, 3, |i| names[i].to_string())
+        spawn_network(&mut commands, "sequence", params, 3, |i| {
+            names[i].to_string()
+        })
     };
     app.world_mut().flush();
-    assert_eq!(app.world().entity(net).get::<mimesis::neural::LayerNeurons>().unwrap().entities().len(), 3);
+    assert_eq!(
+        app.world()
+            .entity(net)
+            .get::<mimesis::neural::LayerNeurons>()
+            .unwrap()
+            .entities()
+            .len(),
+        3
+    );
 
     // Teach: A at t=0, B at t=12, C at t=30, each a one-tick pulse, gate open.
     let (ab, bc) = (12usize, 18usize);
@@ -97,7 +111,10 @@ fn a_three_unit_sequence_is_learned_and_replayed_in_order_at_its_delays() {
     let c = first_full[1].expect("C re-activated") as i64;
     assert!(b < c, "B ({b}) before C ({c})");
     assert!((b - ab as i64).abs() <= 1, "B at {b}, learned {ab}");
-    assert!((c - b - bc as i64).abs() <= 1 || (c - (ab + bc) as i64).abs() <= 1, "C at {c}, B at {b}, learned {bc} after B");
+    assert!(
+        (c - b - bc as i64).abs() <= 1 || (c - (ab + bc) as i64).abs() <= 1,
+        "C at {c}, B at {b}, learned {bc} after B"
+    );
 }
 
 #[test]
@@ -105,7 +122,9 @@ fn activities_live_only_in_the_unit_entities() {
     let mut app = app();
     {
         let mut commands = app.world_mut().commands();
-        spawn_network(&mut commands, "n", DramaParams::default(), 2, |i| format!("u{i}"));
+        spawn_network(&mut commands, "n", DramaParams::default(), 2, |i| {
+            format!("u{i}")
+        });
     }
     app.world_mut().flush();
     set_input(&mut app, 1, 0.5);

@@ -26,13 +26,20 @@ fn load(name: &str) -> Scene {
 /// The bar of the imitation issue.
 fn assert_imitated(m: &Metrics, what: &str) {
     assert_eq!(m.order_correct, 1.0, "{what}: order {m:?}");
-    assert_eq!(m.steps_reproduced, m.steps_demonstrated, "{what}: steps {m:?}");
+    assert_eq!(
+        m.steps_reproduced, m.steps_demonstrated,
+        "{what}: steps {m:?}"
+    );
     assert!(m.steps_demonstrated >= 3, "{what}: {m:?}");
     let timing = m.onset_timing_error.expect("timing measured");
     assert!(timing <= 0.10, "{what}: onset timing error {timing}");
     let posture = m.posture_rmse_deg.expect("posture measured");
     assert!(posture <= 10.0, "{what}: posture RMSE {posture}°");
-    assert!(m.motor_correlation.unwrap_or(0.0) > 0.9, "{what}: motor correlation {:?}", m.motor_correlation);
+    assert!(
+        m.motor_correlation.unwrap_or(0.0) > 0.9,
+        "{what}: motor correlation {:?}",
+        m.motor_correlation
+    );
 }
 
 #[test]
@@ -66,7 +73,11 @@ fn recurring_postures_get_their_own_occurrence() {
     assert_eq!(m.steps_demonstrated, 6);
     assert_imitated(&m, "scripted sequence 2");
     assert_eq!(m.cerebellum_units, 6, "one cerebellar unit per occurrence");
-    assert_eq!(m.pm_nodes - 12, 3, "one PM node per distinct posture (12 innate)");
+    assert_eq!(
+        m.pm_nodes - 12,
+        3,
+        "one PM node per distinct posture (12 innate)"
+    );
 }
 
 /// A random program: 3 to 8 steps, 1 to 4 joints each, 0.5 to 3 s apart.
@@ -88,10 +99,17 @@ fn random_scene(skeleton: &Skeleton, seed: u64) -> Scene {
             for _ in 0..1 + (rnd() * 4.0) as usize {
                 let d = (rnd() * skeleton.dof_count() as f64) as usize;
                 let dof = &skeleton.dofs[d];
-                let v = if rnd() < 0.2 { 0.0 } else { 0.8 * (dof.min + (dof.max - dof.min) * rnd()) };
+                let v = if rnd() < 0.2 {
+                    0.0
+                } else {
+                    0.8 * (dof.min + (dof.max - dof.min) * rnd())
+                };
                 targets.insert(dof.name.clone(), v.to_degrees().round());
             }
-            let moves = targets.iter().any(|(n, v)| (v.to_radians() - posture[skeleton.dof_index(n).unwrap()]).abs() >= 10f64.to_radians());
+            let moves = targets.iter().any(|(n, v)| {
+                (v.to_radians() - posture[skeleton.dof_index(n).unwrap()]).abs()
+                    >= 10f64.to_radians()
+            });
             if !moves {
                 targets.clear();
             }
@@ -99,7 +117,12 @@ fn random_scene(skeleton: &Skeleton, seed: u64) -> Scene {
         for (n, v) in &targets {
             posture[skeleton.dof_index(n).unwrap()] = v.to_radians();
         }
-        steps.push(StepSpec { at: (at * 100.0f64).round() / 100.0, label: format!("step {k}"), targets, primitives: vec![] });
+        steps.push(StepSpec {
+            at: (at * 100.0f64).round() / 100.0,
+            label: format!("step {k}"),
+            targets,
+            primitives: vec![],
+        });
         at += 0.5 + 2.5 * rnd();
     }
     let last = steps.last().unwrap().at;
@@ -109,8 +132,15 @@ fn random_scene(skeleton: &Skeleton, seed: u64) -> Scene {
         description: String::new(),
         seed,
         parameters: BTreeMap::new(),
-        demonstration: DemonstrationSpec::Program(ProgramSpec { repetition_seconds: Some(last + 1.5), steps }),
-        phases: vec![PhaseStep::Observe { repetitions: 3 }, PhaseStep::Rest { seconds: 1.0 }, PhaseStep::Reproduce { cycles: 1 }],
+        demonstration: DemonstrationSpec::Program(ProgramSpec {
+            repetition_seconds: Some(last + 1.5),
+            steps,
+        }),
+        phases: vec![
+            PhaseStep::Observe { repetitions: 3 },
+            PhaseStep::Rest { seconds: 1.0 },
+            PhaseStep::Reproduce { cycles: 1 },
+        ],
     }
 }
 
@@ -120,7 +150,10 @@ fn random_scenes_of_any_joints_are_imitated() {
     for seed in [1001, 1002, 1003, 1004] {
         let scene = random_scene(&skeleton, seed);
         let (m, _) = run_scene(&scene, &[]);
-        assert_imitated(&m, &format!("random scene {seed}: {}", ron::to_string(&scene).unwrap()));
+        assert_imitated(
+            &m,
+            &format!("random scene {seed}: {}", ron::to_string(&scene).unwrap()),
+        );
     }
 }
 
@@ -128,16 +161,28 @@ fn random_scenes_of_any_joints_are_imitated() {
 fn every_module_has_its_neurons_as_entities() {
     let (_, mut app) = run_scene(&load("sequence1.ron"), &[]);
     let mut q = app.world_mut().query::<(&Layer, &LayerNeurons)>();
-    let sizes: BTreeMap<String, Vec<usize>> = q.iter(app.world()).fold(BTreeMap::new(), |mut acc, (l, n)| {
-        acc.entry(l.name.clone()).or_default().push(n.entities().len());
-        acc
-    });
+    let sizes: BTreeMap<String, Vec<usize>> =
+        q.iter(app.world())
+            .fold(BTreeMap::new(), |mut acc, (l, n)| {
+                acc.entry(l.name.clone())
+                    .or_default()
+                    .push(n.entities().len());
+                acc
+            });
     assert_eq!(sizes["temporal_cortex"], vec![130]);
     assert_eq!(sizes["m1_layer1"], vec![195]);
     assert_eq!(sizes["m1_layer2"], vec![195]);
     assert_eq!(sizes["m1_triggers"], vec![12]);
-    assert_eq!(sizes["spinal_posture"], vec![130, 130], "both avatars have a spinal cord");
-    assert_eq!(sizes["premotor"], vec![17], "12 innate + 5 learned postures");
+    assert_eq!(
+        sizes["spinal_posture"],
+        vec![130, 130],
+        "both avatars have a spinal cord"
+    );
+    assert_eq!(
+        sizes["premotor"],
+        vec![17],
+        "12 innate + 5 learned postures"
+    );
     assert_eq!(sizes["cerebellum"], vec![5], "one unit per step");
 }
 
@@ -146,5 +191,8 @@ fn a_smaller_epsilon_replays_more_precisely() {
     let scene = load("sequence1.ron");
     let (tight, _) = run_scene(&scene, &["epsilon=0.02".into()]);
     let (loose, _) = run_scene(&scene, &["epsilon=0.2".into()]);
-    assert!(tight.onset_timing_error.unwrap() < loose.onset_timing_error.unwrap(), "{tight:?} vs {loose:?}");
+    assert!(
+        tight.onset_timing_error.unwrap() < loose.onset_timing_error.unwrap(),
+        "{tight:?} vs {loose:?}"
+    );
 }

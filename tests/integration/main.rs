@@ -1,9 +1,11 @@
 //! Mimesis integration tests: one test binary (every test binary links Bevy), one module per concern.
 
-mod common;
 mod body;
+mod common;
 mod drama_cli;
 mod drama_ecs;
 mod imitation;
+mod lab_flow;
+mod lab_window;
 mod persistence;
 mod run_cli;

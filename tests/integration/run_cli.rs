@@ -7,8 +7,21 @@ use std::fs;
 fn run_writes_metrics_traces_and_figures() {
     let dir = scratch_dir("run-out");
     let scene = repo().join("scenes/sequence1.ron");
-    let out = mimesis(&["run", scene.to_str().unwrap(), "--out", dir.to_str().unwrap(), "--timing"], &dir);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = mimesis(
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--timing",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let ratio: f64 = stdout
         .lines()
@@ -18,27 +31,45 @@ fn run_writes_metrics_traces_and_figures() {
         .and_then(|r| r.trim().parse().ok())
         .expect("timing line");
     assert!(ratio > 1.0, "{stdout}");
-    let metrics: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
+    let metrics: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("metrics.json")).unwrap()).unwrap();
     for key in [
-        "steps_demonstrated", "steps_reproduced", "order_correct", "onset_timing_error", "posture_rmse_deg",
-        "motor_correlation", "learned_pm_m1_connections", "learned_cerebellum_connections", "seed", "parameters",
+        "steps_demonstrated",
+        "steps_reproduced",
+        "order_correct",
+        "onset_timing_error",
+        "posture_rmse_deg",
+        "motor_correlation",
+        "learned_pm_m1_connections",
+        "learned_cerebellum_connections",
+        "seed",
+        "parameters",
     ] {
         assert!(metrics.get(key).is_some(), "metrics.json has {key}");
     }
     assert_eq!(metrics["seed"], 1);
     let mn = fs::read_to_string(dir.join("motor_neurons.csv")).unwrap();
     let header = mn.lines().next().unwrap();
-    assert!(header.starts_with("time,imitatee.waist.flexion.flexor,"), "{}", &header[..80]);
+    assert!(
+        header.starts_with("time,imitatee.waist.flexion.flexor,"),
+        "{}",
+        &header[..80]
+    );
     assert_eq!(header.split(',').count(), 1 + 260);
     assert!(header.contains("imitator.right_little_3.flexion.extensor"));
     let joints = fs::read_to_string(dir.join("joints.csv")).unwrap();
     assert_eq!(joints.lines().next().unwrap().split(',').count(), 1 + 130);
     assert!(mn.lines().count() > 2000, "one row per tick");
-    for png in ["snapshots.png", "fig7_motor_neurons.png", "fig8_connectivity.png"] {
+    for png in [
+        "snapshots.png",
+        "fig7_motor_neurons.png",
+        "fig8_connectivity.png",
+    ] {
         let bytes = fs::read(dir.join(png)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{png}");
         let img = image::load_from_memory(&bytes).unwrap().to_rgb8();
-        let distinct: std::collections::BTreeSet<[u8; 3]> = img.pixels().step_by(97).map(|p| p.0).collect();
+        let distinct: std::collections::BTreeSet<[u8; 3]> =
+            img.pixels().step_by(97).map(|p| p.0).collect();
         assert!(distinct.len() > 3, "{png} is not blank");
     }
 }
@@ -47,11 +78,20 @@ fn run_writes_metrics_traces_and_figures() {
 fn unknown_or_out_of_range_parameters_are_refused() {
     let dir = scratch_dir("run-set");
     let scene = repo().join("scenes/sequence1.ron");
-    let out = mimesis(&["run", scene.to_str().unwrap(), "--set", "epsilom=0.1"], &dir);
+    let out = mimesis(
+        &["run", scene.to_str().unwrap(), "--set", "epsilom=0.1"],
+        &dir,
+    );
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("unknown parameter `epsilom`") && err.contains("epsilon, theta"), "{err}");
-    let out = mimesis(&["run", scene.to_str().unwrap(), "--set", "theta=0.5"], &dir);
+    assert!(
+        err.contains("unknown parameter `epsilom`") && err.contains("epsilon, theta"),
+        "{err}"
+    );
+    let out = mimesis(
+        &["run", scene.to_str().unwrap(), "--set", "theta=0.5"],
+        &dir,
+    );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("valid range [1, 10]"));
 }
@@ -59,16 +99,34 @@ fn unknown_or_out_of_range_parameters_are_refused() {
 #[test]
 fn check_validates_scenes() {
     let dir = scratch_dir("check");
-    for name in ["sequence1", "sequence2_scripted", "sequence3", "five_steps_other_joints"] {
-        let out = mimesis(&["check", repo().join(format!("scenes/{name}.ron")).to_str().unwrap()], &dir);
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+    for name in [
+        "sequence1",
+        "sequence2_scripted",
+        "sequence3",
+        "five_steps_other_joints",
+    ] {
+        let out = mimesis(
+            &[
+                "check",
+                repo().join(format!("scenes/{name}.ron")).to_str().unwrap(),
+            ],
+            &dir,
+        );
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     let bad = dir.join("bad.ron");
     fs::write(&bad, "(format_version: 1, demonstration: Program((steps: [(at: 0.5, targets: {\"left_elbo.flexion\": 10.0})])), phases: [Observe(repetitions: 1)])").unwrap();
     let out = mimesis(&["check", bad.to_str().unwrap()], &dir);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.ron") && err.contains("left_elbo.flexion") && err.contains("step 0"), "{err}");
+    assert!(
+        err.contains("bad.ron") && err.contains("left_elbo.flexion") && err.contains("step 0"),
+        "{err}"
+    );
     fs::write(&bad, "(format_version: 1,\n demonstration: Programme(()))").unwrap();
     let out = mimesis(&["check", bad.to_str().unwrap()], &dir);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -1,0 +1,404 @@
+//! Commands to the simulation, from the lab or any other front end, and the simulation's answers.
+//!
+//! A front end never changes the simulation's state itself: it writes [`SimCommand`] messages, which
+//! [`apply_commands`] applies before the next frame's ticks (phase changes then happen on the next exact
+//! tick through the drive), and reads [`ControlStatus`] for what happened — errors included, so a bad
+//! file never stops the app.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+use bevy::ecs::system::RunSystemOnce;
+use bevy::prelude::*;
+
+use crate::body::{Avatar, BodyModel};
+use crate::brain::attention::Attention;
+use crate::brain::drive::{Drive, DriveRequest, Phase, PhaseStep};
+use crate::brain::motor_cortex::MotorCortex;
+use crate::brain::vision::Vision;
+use crate::demonstration::Demonstration;
+use crate::experiment::recorder::Recorder;
+use crate::neural::Layer;
+use crate::params::{PARAMETERS, Params};
+use crate::rng::SimRng;
+use crate::scene::Scene;
+use crate::schedule::{SimClock, SimControl, TICK_SECONDS};
+
+/// What a front end can ask of the simulation.
+#[derive(Message, Clone, Debug, PartialEq)]
+pub enum SimCommand {
+    /// Follow the scene's plan from its start.
+    RunPlan,
+    Observe {
+        repetitions: u32,
+    },
+    Reproduce {
+        cycles: u32,
+    },
+    Stop,
+    SetPaused(bool),
+    TogglePause,
+    /// Run this many ticks (pauses first).
+    StepTicks(u64),
+    /// Run to the next `n` step onsets of the demonstration (pauses first).
+    StepDemonstrationSteps(u32),
+    /// Run to the end of the current phase and `n − 1` more (pauses first).
+    StepPhases(u32),
+    /// Simulated seconds per real second.
+    SetSpeed(f64),
+    SetParameter {
+        name: String,
+        value: f64,
+    },
+    /// Every parameter back to its default (the paper's values).
+    ResetParameters,
+    /// PM and cerebellum back to their innate state.
+    Forget,
+    SaveNetwork(PathBuf),
+    LoadNetwork(PathBuf),
+    OpenScene(PathBuf),
+}
+
+/// A line of the status log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StatusLine {
+    pub error: bool,
+    pub text: String,
+}
+
+/// What the simulation reports back.
+#[derive(Resource, Debug, Default)]
+pub struct ControlStatus {
+    pub log: VecDeque<StatusLine>,
+    /// The scene loaded, and where from.
+    pub scene: Option<Scene>,
+    pub scene_path: Option<PathBuf>,
+    /// The last network file saved or loaded.
+    pub network_path: Option<PathBuf>,
+    /// Simulated seconds per real second.
+    pub speed: f64,
+}
+
+impl ControlStatus {
+    /// Most recent lines kept.
+    pub const CAPACITY: usize = 50;
+
+    pub fn info(&mut self, text: impl Into<String>) {
+        self.push(false, text.into());
+    }
+
+    pub fn error(&mut self, text: impl Into<String>) {
+        self.push(true, text.into());
+    }
+
+    fn push(&mut self, error: bool, text: String) {
+        if self.log.len() == Self::CAPACITY {
+            self.log.pop_front();
+        }
+        self.log.push_back(StatusLine { error, text });
+    }
+}
+
+/// Applies [`SimCommand`]s every frame.
+pub struct ControlPlugin;
+
+impl Plugin for ControlPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<SimCommand>()
+            .insert_resource(ControlStatus {
+                speed: 1.0,
+                ..Default::default()
+            })
+            .add_systems(PreUpdate, apply_commands);
+    }
+}
+
+/// Ticks from now to the next `n` onsets of the demonstration's steps (counting repetitions).
+fn ticks_to_onsets(world: &World, n: u32) -> u64 {
+    let drive = world.resource::<Drive>();
+    let clock = world.resource::<SimClock>();
+    let Some(demo) = world.get_resource::<Demonstration>() else {
+        return 1;
+    };
+    let onsets = demo.onset_ticks();
+    let rep = drive.repetition_ticks.max(1);
+    // a pending observe or reproduce starts on the next tick, at the repetition's start
+    let starting = matches!(
+        drive.request,
+        Some(DriveRequest::Observe { .. } | DriveRequest::Reproduce { .. } | DriveRequest::RunPlan)
+    );
+    if onsets.is_empty() || !(starting || matches!(drive.phase, Phase::Observe | Phase::Reproduce))
+    {
+        return 1;
+    }
+    // the next tick's position in the repetition
+    let mut t = if starting {
+        0
+    } else {
+        drive.elapsed(clock) + 1
+    };
+    let mut ahead = 0u64;
+    for _ in 0..n.max(1) {
+        let within = t % rep;
+        let next = onsets
+            .iter()
+            .copied()
+            .find(|&o| o >= within)
+            .map(|o| o - within)
+            .unwrap_or(rep - within + onsets[0]);
+        ahead += next + 1;
+        t += next + 1;
+    }
+    ahead
+}
+
+/// Ticks from now to the end of the current phase and `n − 1` more of the plan.
+fn ticks_to_phase_ends(world: &World, n: u32) -> u64 {
+    let drive = world.resource::<Drive>();
+    let clock = world.resource::<SimClock>();
+    let length = |p: Phase| match p {
+        Phase::Observe => drive.repetition_ticks * drive.count as u64,
+        Phase::Rest => drive.rest_ticks,
+        Phase::Reproduce => drive.reproduce_ticks(drive.count),
+        Phase::Idle => 1,
+    };
+    let mut ahead = length(drive.phase)
+        .saturating_sub(drive.elapsed(clock))
+        .max(1);
+    if drive.following_plan {
+        for step in drive
+            .plan
+            .iter()
+            .skip(drive.next_step)
+            .take(n.saturating_sub(1) as usize)
+        {
+            ahead += match *step {
+                PhaseStep::Observe { repetitions } => drive.repetition_ticks * repetitions as u64,
+                PhaseStep::Rest { seconds } => (seconds / TICK_SECONDS).round() as u64,
+                PhaseStep::Reproduce { cycles } => drive.reproduce_ticks(cycles),
+            };
+        }
+    }
+    ahead
+}
+
+/// Apply every pending command.
+pub fn apply_commands(world: &mut World) {
+    let commands: Vec<SimCommand> = world
+        .resource_mut::<Messages<SimCommand>>()
+        .drain()
+        .collect();
+    for command in commands {
+        apply(world, command);
+    }
+}
+
+fn request(world: &mut World, r: DriveRequest) {
+    world.resource_mut::<Drive>().request = Some(r);
+}
+
+fn step(world: &mut World, ticks: u64) {
+    let mut control = world.resource_mut::<SimControl>();
+    control.paused = true;
+    control.pending_ticks += ticks;
+}
+
+fn apply(world: &mut World, command: SimCommand) {
+    match command {
+        SimCommand::RunPlan => request(world, DriveRequest::RunPlan),
+        SimCommand::Observe { repetitions } => {
+            request(world, DriveRequest::Observe { repetitions })
+        }
+        SimCommand::Reproduce { cycles } => {
+            let units = learned_units(world);
+            if units == 0 {
+                world
+                    .resource_mut::<ControlStatus>()
+                    .error("nothing learned yet: observe first, or load a network");
+            } else {
+                request(world, DriveRequest::Reproduce { cycles });
+            }
+        }
+        SimCommand::Stop => request(world, DriveRequest::Stop),
+        SimCommand::SetPaused(p) => {
+            let mut c = world.resource_mut::<SimControl>();
+            c.paused = p;
+            c.pending_ticks = 0;
+        }
+        SimCommand::TogglePause => {
+            let mut c = world.resource_mut::<SimControl>();
+            c.paused = !c.paused;
+            c.pending_ticks = 0;
+        }
+        SimCommand::StepTicks(n) => step(world, n.max(1)),
+        SimCommand::StepDemonstrationSteps(n) => {
+            let t = ticks_to_onsets(world, n);
+            step(world, t);
+        }
+        SimCommand::StepPhases(n) => {
+            let t = ticks_to_phase_ends(world, n);
+            step(world, t);
+        }
+        SimCommand::SetSpeed(s) => {
+            let s = s.clamp(0.05, 20.0);
+            world
+                .resource_mut::<Time<Virtual>>()
+                .set_relative_speed_f64(s);
+            world.resource_mut::<ControlStatus>().speed = s;
+        }
+        SimCommand::SetParameter { name, value } => {
+            let result = world.resource_mut::<Params>().set(&name, value);
+            if let Err(e) = result {
+                world.resource_mut::<ControlStatus>().error(e.to_string());
+            }
+        }
+        SimCommand::ResetParameters => {
+            *world.resource_mut::<Params>() = Params::default();
+            world
+                .resource_mut::<ControlStatus>()
+                .info("parameters reset to the paper's values");
+        }
+        SimCommand::Forget => {
+            crate::brain::forget(world);
+            world
+                .resource_mut::<ControlStatus>()
+                .info("forgot what was learned: PM and the cerebellum are innate again");
+        }
+        SimCommand::SaveNetwork(path) => save_network(world, &path),
+        SimCommand::LoadNetwork(path) => load_network(world, &path),
+        SimCommand::OpenScene(path) => match Scene::load(&path) {
+            Ok(scene) => match open_scene(world, scene, &path) {
+                Ok(()) => world
+                    .resource_mut::<ControlStatus>()
+                    .info(format!("opened {}", path.display())),
+                Err(e) => world.resource_mut::<ControlStatus>().error(e),
+            },
+            Err(e) => world.resource_mut::<ControlStatus>().error(e.to_string()),
+        },
+    }
+}
+
+fn learned_units(world: &mut World) -> usize {
+    let mut q = world.query::<(
+        &crate::drama::DramaNetwork,
+        &crate::brain::cerebellum::Cerebellum,
+    )>();
+    q.iter(world)
+        .next()
+        .map(|(n, _)| n.connections.units())
+        .unwrap_or(0)
+}
+
+fn save_network(world: &mut World, path: &Path) {
+    let origin = {
+        let status = world.resource::<ControlStatus>();
+        status.scene.as_ref().map(|s| crate::persist::SceneOrigin {
+            name: s.name.clone(),
+            path: status
+                .scene_path
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            seed: s.seed,
+            text: status
+                .scene_path
+                .as_ref()
+                .and_then(|p| std::fs::read_to_string(p).ok())
+                .unwrap_or_default(),
+        })
+    };
+    let result = match crate::brain::snapshot_networks(world, origin) {
+        Some(file) => crate::persist::save(path, &file).map_err(|e| e.to_string()),
+        None => Err("no network to save".to_string()),
+    };
+    let mut status = world.resource_mut::<ControlStatus>();
+    match result {
+        Ok(()) => {
+            status.info(format!("saved the network to {}", path.display()));
+            status.network_path = Some(path.to_path_buf());
+        }
+        Err(e) => status.error(e),
+    }
+}
+
+fn load_network(world: &mut World, path: &Path) {
+    match crate::persist::load(path) {
+        Ok(file) => {
+            world.insert_resource(file.parameters.clone());
+            let params = file.parameters.clone();
+            crate::brain::install_networks(world, crate::persist::restore(&file), &params);
+            let mut status = world.resource_mut::<ControlStatus>();
+            status.info(format!(
+                "loaded {} ({} PM nodes, {} cerebellar units); Reproduce replays it",
+                path.display(),
+                file.premotor.units,
+                file.cerebellum.units
+            ));
+            status.network_path = Some(path.to_path_buf());
+        }
+        Err(e) => world.resource_mut::<ControlStatus>().error(e.to_string()),
+    }
+}
+
+/// Replace the running scene: new parameters, seed, demonstration and plan; fresh avatars and brain.
+pub fn open_scene(world: &mut World, scene: Scene, path: &Path) -> Result<(), String> {
+    let file = path.display().to_string();
+    let params = scene.params(&file).map_err(|e| e.to_string())?;
+    let model = world.get_resource_or_init::<BodyModel>().clone();
+    let program = scene
+        .program(&file, &model.skeleton)
+        .map_err(|e| e.to_string())?;
+    // Despawn everything the simulation spawned.
+    let mut doomed = Vec::new();
+    for e in world
+        .query_filtered::<Entity, Or<(
+            With<Avatar>,
+            With<Layer>,
+            With<Vision>,
+            With<Attention>,
+            With<MotorCortex>,
+        )>>()
+        .iter(world)
+    {
+        doomed.push(e);
+    }
+    for e in doomed {
+        if let Ok(entity) = world.get_entity_mut(e) {
+            entity.despawn();
+        }
+    }
+    let keep_history = world
+        .get_resource::<Recorder>()
+        .map(|r| r.keep_history)
+        .unwrap_or(false);
+    let mut drive = Drive::new(program.repetition_seconds, scene.phases.clone());
+    drive.request = Some(DriveRequest::RunPlan);
+    world.insert_resource(params);
+    world.insert_resource(SimRng::seeded(scene.seed));
+    world.insert_resource(Demonstration { program });
+    world.insert_resource(drive);
+    world.insert_resource(SimClock::default());
+    world.insert_resource(Recorder {
+        keep_history,
+        ..Default::default()
+    });
+    crate::body::spawn_avatars(world);
+    world
+        .run_system_once(crate::brain::spawn_brain)
+        .map_err(|e| e.to_string())?;
+    world
+        .run_system_once(crate::brain::spinal_cord::rest_motor_neurons)
+        .map_err(|e| e.to_string())?;
+    world
+        .run_system_once(crate::body::update_kinematics)
+        .map_err(|e| e.to_string())?;
+    let mut status = world.resource_mut::<ControlStatus>();
+    status.scene = Some(scene);
+    status.scene_path = Some(path.to_path_buf());
+    Ok(())
+}
+
+/// Names of the tunable parameters, for front ends.
+pub fn parameter_names() -> impl Iterator<Item = &'static str> {
+    PARAMETERS.iter().map(|p| p.name)
+}

@@ -1,0 +1,256 @@
+//! The 3D view: both avatars as shaded segments (hands with fingers) following the body's joint state, a
+//! ground grid, an orbit / pan / zoom camera.
+
+use std::f32::consts::FRAC_PI_2;
+
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
+use bevy::prelude::*;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+
+use crate::body::kinematics::axis_rotation;
+use crate::body::{Avatar, BodyModel, JointState, Role, Segment};
+
+/// Avatar colours.
+pub const IMITATEE_COLOR: Color = Color::srgb(0.25, 0.45, 0.9);
+pub const IMITATOR_COLOR: Color = Color::srgb(0.95, 0.5, 0.15);
+
+/// The orbiting camera.
+#[derive(Component, Debug, Clone)]
+pub struct OrbitCamera {
+    pub target: Vec3,
+    pub yaw: f32,
+    pub pitch: f32,
+    pub distance: f32,
+}
+
+impl Default for OrbitCamera {
+    fn default() -> Self {
+        Self {
+            target: Vec3::new(0.0, 0.95, 0.0),
+            yaw: 0.0,
+            pitch: 0.15,
+            distance: 5.0,
+        }
+    }
+}
+
+impl OrbitCamera {
+    fn transform(&self) -> Transform {
+        let offset = Quat::from_euler(EulerRot::YXZ, self.yaw, -self.pitch, 0.0)
+            * Vec3::new(0.0, 0.0, self.distance);
+        Transform::from_translation(self.target + offset).looking_at(self.target, Vec3::Y)
+    }
+}
+
+/// The pointer is over a panel (set by the panels each frame): the camera ignores the mouse then.
+#[derive(Resource, Debug, Default)]
+pub struct PointerOverUi(pub bool);
+
+/// Meshes and cameras of the view.
+pub struct ViewPlugin;
+
+impl Plugin for ViewPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<PointerOverUi>()
+            .insert_resource(ClearColor(Color::srgb(0.12, 0.13, 0.16)))
+            .insert_resource(GlobalAmbientLight {
+                color: Color::WHITE,
+                brightness: 400.0,
+                ..default()
+            })
+            .add_systems(Startup, setup_view)
+            .add_systems(Update, (dress_avatars, orbit_camera, draw_ground))
+            .add_systems(
+                PostUpdate,
+                follow_joints.before(bevy::transform::TransformSystems::Propagate),
+            );
+    }
+}
+
+fn setup_view(mut commands: Commands, mut egui_settings: ResMut<bevy_egui::EguiGlobalSettings>) {
+    let orbit = OrbitCamera::default();
+    commands.spawn((Camera3d::default(), Msaa::Off, orbit.transform(), orbit));
+    // The panels get a camera of their own, over the whole window (the 3D camera's viewport is only what
+    // the panels leave).
+    egui_settings.auto_create_primary_context = false;
+    commands.spawn((
+        bevy_egui::PrimaryEguiContext,
+        Camera2d,
+        bevy::camera::visibility::RenderLayers::none(),
+        Msaa::Off,
+        Camera {
+            order: 1,
+            clear_color: ClearColorConfig::None,
+            ..default()
+        },
+    ));
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 9000.0,
+            shadow_maps_enabled: false,
+            ..default()
+        },
+        Transform::from_xyz(2.0, 4.0, 3.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+}
+
+fn to_quat(m: &Matrix3<f64>) -> Quat {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m));
+    Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize()
+}
+
+fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
+    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// Give every new segment a visible shape: a capsule along the segment (a box for the trunk, pelvis,
+/// palm and feet, a sphere for the head).
+fn dress_avatars(
+    mut commands: Commands,
+    model: Res<BodyModel>,
+    avatars: Query<&Avatar>,
+    new_segments: Query<(Entity, &Segment), Added<Segment>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+    mut palette: Local<Option<[Handle<StandardMaterial>; 2]>>,
+) {
+    if new_segments.is_empty() {
+        return;
+    }
+    let palette = palette.get_or_insert_with(|| {
+        [IMITATEE_COLOR, IMITATOR_COLOR].map(|c| {
+            materials.add(StandardMaterial {
+                base_color: c,
+                perceptual_roughness: 0.7,
+                ..default()
+            })
+        })
+    });
+    for (entity, segment) in &new_segments {
+        let Ok(avatar) = avatars.get(segment.avatar) else {
+            continue;
+        };
+        let material = palette[usize::from(avatar.role == Role::Imitator)].clone();
+        let seg = &model.skeleton.segments[segment.index];
+        commands
+            .entity(entity)
+            .insert((Transform::default(), Visibility::default()));
+        if segment.index == 0 {
+            commands
+                .entity(segment.avatar)
+                .insert(Visibility::default());
+        }
+        let end = v3(&seg.end);
+        let length = end.length();
+        let name = seg.name.as_str();
+        let (mesh, transform) = if name == "head" {
+            (
+                meshes.add(Sphere::new(0.1)),
+                Transform::from_translation(Vec3::new(0.0, 0.1, 0.01)),
+            )
+        } else if name == "waist" {
+            (
+                meshes.add(Cuboid::new(0.32, length * 0.95, 0.18)),
+                Transform::from_translation(end * 0.5),
+            )
+        } else if name == "pelvis" {
+            (
+                meshes.add(Cuboid::new(0.3, 0.14, 0.18)),
+                Transform::from_translation(Vec3::new(0.0, 0.03, 0.0)),
+            )
+        } else if name.ends_with("wrist") {
+            (
+                meshes.add(Cuboid::new(0.025, length, 0.085)),
+                Transform::from_translation(end * 0.5),
+            )
+        } else if name.ends_with("ankle") {
+            (
+                meshes.add(Cuboid::new(0.09, 0.06, length + 0.06)),
+                Transform::from_translation(Vec3::new(0.0, -0.04, end.z * 0.5)),
+            )
+        } else {
+            let radius = (seg.radius as f32 * 0.8).max(0.006);
+            let dir = if length > 0.0 {
+                end / length
+            } else {
+                Vec3::NEG_Y
+            };
+            (
+                meshes.add(Capsule3d::new(radius, (length - 2.0 * radius).max(0.001))),
+                Transform::from_translation(end * 0.5)
+                    .with_rotation(Quat::from_rotation_arc(Vec3::Y, dir)),
+            )
+        };
+        commands.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            transform,
+            ChildOf(entity),
+        ));
+    }
+}
+
+/// Every segment's transform from its joint state (the body model is the one source of truth).
+fn follow_joints(
+    model: Res<BodyModel>,
+    mut segments: Query<(&Segment, &JointState, &mut Transform)>,
+) {
+    for (segment, joint, mut transform) in &mut segments {
+        let seg = &model.skeleton.segments[segment.index];
+        let mut r = Matrix3::identity();
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            r *= axis_rotation(&model.skeleton.dofs[d].axis, joint.angle[slot]);
+        }
+        let t = Transform::from_translation(v3(&seg.offset)).with_rotation(to_quat(&r));
+        if *transform != t {
+            *transform = t;
+        }
+    }
+}
+
+fn draw_ground(mut gizmos: Gizmos) {
+    gizmos.grid(
+        Isometry3d::new(Vec3::ZERO, Quat::from_rotation_x(FRAC_PI_2)),
+        UVec2::new(24, 16),
+        Vec2::splat(0.25),
+        Color::srgba(0.6, 0.65, 0.7, 0.35),
+    );
+}
+
+/// Left drag: orbit; right drag (or shift + left): pan; wheel: zoom.
+fn orbit_camera(
+    buttons: Res<ButtonInput<MouseButton>>,
+    keys: Res<ButtonInput<KeyCode>>,
+    motion: Res<AccumulatedMouseMotion>,
+    scroll: Res<AccumulatedMouseScroll>,
+    over_ui: Res<PointerOverUi>,
+    mut cameras: Query<(&mut OrbitCamera, &mut Transform)>,
+) {
+    let Ok((mut orbit, mut transform)) = cameras.single_mut() else {
+        return;
+    };
+    if over_ui.0 {
+        return;
+    }
+    let shift = keys.pressed(KeyCode::ShiftLeft) || keys.pressed(KeyCode::ShiftRight);
+    let delta = motion.delta;
+    if buttons.pressed(MouseButton::Left) && !shift {
+        orbit.yaw -= delta.x * 0.006;
+        orbit.pitch = (orbit.pitch + delta.y * 0.006).clamp(-1.4, 1.4);
+    } else if buttons.pressed(MouseButton::Right)
+        || buttons.pressed(MouseButton::Middle)
+        || (buttons.pressed(MouseButton::Left) && shift)
+    {
+        let right = transform.right();
+        let up = transform.up();
+        let scale = orbit.distance * 0.0015;
+        orbit.target += (-delta.x * scale) * right + (delta.y * scale) * up;
+    }
+    if scroll.delta.y != 0.0 {
+        orbit.distance = (orbit.distance * (1.0 - scroll.delta.y * 0.1)).clamp(0.5, 30.0);
+    }
+    let t = orbit.transform();
+    if *transform != t {
+        *transform = t;
+    }
+}
