@@ -71,6 +71,26 @@ pub enum Command {
     /// Write the largest network the bounds allow to FILE (for testing saves).
     #[command(hide = true)]
     SaveLargest { file: PathBuf },
+    /// Read a motion recording (BVH, DeepMimic clip, keypoint CSV, OpenPose folder); report its joints,
+    /// frames and mapping onto the avatar; optionally write a scene that demonstrates it.
+    Import {
+        file: PathBuf,
+        /// Write a scene demonstrating the recording.
+        #[arg(long, value_name = "SCENE.ron")]
+        scene_out: Option<PathBuf>,
+        /// Frame rate of an OpenPose folder.
+        #[arg(long)]
+        fps: Option<f64>,
+        /// The plane a 2D track was seen in (or to project a 3D one onto): frontal, sagittal, sagittal-left.
+        #[arg(long, default_value = "frontal")]
+        plane: String,
+        /// Write the upper body of a 3D recording, projected on the plane, as a keypoint CSV.
+        #[arg(long, value_name = "CSV")]
+        keypoints_out: Option<PathBuf>,
+        /// Draw the avatar in six of the recording's postures (PNG).
+        #[arg(long, value_name = "PNG")]
+        snapshots: Option<PathBuf>,
+    },
     /// Print the avatar's joints (name, parent, DOF, axes, limits, length, mass).
     Skeleton {
         /// Print JSON instead of a table.
@@ -164,6 +184,19 @@ pub fn main() -> ExitCode {
                     .map(|s| format!("{}: ok ({} phases)", path.display(), s.phases.len()))
                     .map_err(|e| e.to_string()),
             )
+        }
+        Some(Command::Import { file, scene_out, fps, plane, keypoints_out, snapshots }) => {
+            let plane = match plane.as_str() {
+                "frontal" => crate::demonstration::retarget::Plane::Frontal,
+                "sagittal" => crate::demonstration::retarget::Plane::Sagittal,
+                "sagittal-left" => crate::demonstration::retarget::Plane::SagittalFacingLeft,
+                other => {
+                    eprintln!("error: --plane {other}: expected frontal, sagittal or sagittal-left");
+                    return ExitCode::FAILURE;
+                }
+            };
+            let options = crate::demonstration::import::ImportOptions { fps, plane, scene_out, keypoints_out, snapshots };
+            report(crate::demonstration::import::import_command(&file, &options))
         }
         Some(Command::SaveLargest { file }) => report(
             crate::persist::save(&file, &crate::persist::largest_network())

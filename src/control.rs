@@ -345,9 +345,7 @@ pub fn open_scene(world: &mut World, scene: Scene, path: &Path) -> Result<(), St
     let file = path.display().to_string();
     let params = scene.params(&file).map_err(|e| e.to_string())?;
     let model = world.get_resource_or_init::<BodyModel>().clone();
-    let program = scene
-        .program(&file, &model.skeleton)
-        .map_err(|e| e.to_string())?;
+    let demonstration = scene.demonstration(&file, &model.skeleton).map_err(|e| e.to_string())?;
     // Despawn everything the simulation spawned.
     let mut doomed = Vec::new();
     for e in world
@@ -371,11 +369,11 @@ pub fn open_scene(world: &mut World, scene: Scene, path: &Path) -> Result<(), St
         .get_resource::<Recorder>()
         .map(|r| r.keep_history)
         .unwrap_or(false);
-    let mut drive = Drive::new(program.repetition_seconds, scene.phases.clone());
+    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
     drive.request = Some(DriveRequest::RunPlan);
     world.insert_resource(params);
     world.insert_resource(SimRng::seeded(scene.seed));
-    world.insert_resource(Demonstration { program });
+    world.insert_resource(demonstration);
     world.insert_resource(drive);
     world.insert_resource(SimClock::default());
     world.insert_resource(Recorder {

@@ -58,6 +58,49 @@ pub struct Scene {
 pub enum DemonstrationSpec {
     /// A timed motor program driving the imitatee's own spinal cord and motor neurons.
     Program(ProgramSpec),
+    /// A motion recording played on the imitatee's joints.
+    Recording(RecordingSpec),
+}
+
+/// A recorded demonstration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingSpec {
+    /// The recording (BVH, DeepMimic clip, keypoint CSV, or a folder of OpenPose frames); relative
+    /// paths are looked up from the working folder, then from the scene's folder and its parent.
+    pub path: String,
+    /// Part of the clip used (s).
+    #[serde(default)]
+    pub start: f64,
+    #[serde(default)]
+    pub end: Option<f64>,
+    /// Playback speed (1: as recorded).
+    #[serde(default = "one")]
+    pub speed: f64,
+    /// Times the clip (or its part) is played in a row to make one repetition (for short loops).
+    #[serde(default = "one_u32")]
+    pub repeat: u32,
+    /// The clip is a loop: playback wraps around its end, so a repetition may start anywhere in it
+    /// (`start`) and last `repeat` loops.
+    #[serde(default)]
+    pub wrap: bool,
+    /// Frame rate of an OpenPose folder (its frames carry no time).
+    #[serde(default)]
+    pub fps: Option<f64>,
+    /// The plane a 2D track was seen in.
+    #[serde(default)]
+    pub plane: crate::demonstration::retarget::Plane,
+    /// Overrides of the joint mapping: recording joint → avatar landmark.
+    #[serde(default)]
+    pub retarget: BTreeMap<String, String>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn one_u32() -> u32 {
+    1
 }
 
 /// A scripted motor program.
@@ -198,7 +241,7 @@ impl Scene {
                 return Err(Self::err(file, format!(" (phases[{k}])"), msg));
             }
         }
-        self.program(file, &Skeleton::humanoid()).map(|_| ())
+        self.demonstration(file, &Skeleton::humanoid()).map(|_| ())
     }
 
     /// The parameters: defaults overridden by the scene.
@@ -211,9 +254,37 @@ impl Scene {
         Ok(p)
     }
 
+    /// Compile the demonstration: a motor program, or a recording read, mapped and retargeted.
+    pub fn demonstration(&self, file: &str, skeleton: &Skeleton) -> Result<crate::demonstration::Demonstration, SceneError> {
+        match &self.demonstration {
+            DemonstrationSpec::Program(_) => {
+                let program = self.program(file, skeleton)?;
+                Ok(crate::demonstration::Demonstration::program(program))
+            }
+            DemonstrationSpec::Recording(spec) => {
+                let place = " (demonstration)";
+                let bad = |m: String| Self::err(file, place, m);
+                if !(spec.speed.is_finite() && spec.speed > 0.01 && spec.speed <= 100.0) {
+                    return Err(bad(format!("speed {} must be in (0.01, 100]", spec.speed)));
+                }
+                if spec.repeat == 0 || spec.repeat > 1000 {
+                    return Err(bad(format!("repeat {} must be 1 to 1000", spec.repeat)));
+                }
+                if !spec.start.is_finite() || spec.start < 0.0 || spec.end.is_some_and(|e| !e.is_finite() || e <= spec.start) {
+                    return Err(bad("start must be ≥ 0 and end after start".into()));
+                }
+                let path = resolve_relative(&spec.path, file);
+                let recording = crate::demonstration::recording::load(&path, spec.fps).map_err(|e| bad(e.to_string()))?;
+                crate::demonstration::Demonstration::recording(&recording, spec, skeleton).map_err(bad)
+            }
+        }
+    }
+
     /// Compile the demonstration's program against a skeleton.
     pub fn program(&self, file: &str, skeleton: &Skeleton) -> Result<MotorProgram, SceneError> {
-        let DemonstrationSpec::Program(spec) = &self.demonstration;
+        let DemonstrationSpec::Program(spec) = &self.demonstration else {
+            return Err(Self::err(file, " (demonstration)", "not a motor program"));
+        };
         if spec.steps.is_empty() {
             return Err(Self::err(
                 file,
@@ -322,6 +393,23 @@ impl Scene {
             steps,
         })
     }
+}
+
+/// A path from a scene: as given (from the working folder), else from the scene file's folder, else from
+/// its parent (a scene in `scenes/` naming `assets/…`).
+pub fn resolve_relative(path: &str, scene_file: &str) -> PathBuf {
+    let p = PathBuf::from(path);
+    if p.is_absolute() || p.exists() {
+        return p;
+    }
+    let dir = Path::new(scene_file).parent().unwrap_or(Path::new("."));
+    for base in [dir.to_path_buf(), dir.join("..")] {
+        let candidate = base.join(path);
+        if candidate.exists() {
+            return candidate;
+        }
+    }
+    p
 }
 
 /// Resolve a scene argument: a path, or a name in `scenes/` (with or without `.ron`).

@@ -68,6 +68,11 @@ pub struct Avatar {
     pub segments: Vec<Entity>,
 }
 
+/// An avatar whose joints are set directly (a recorded demonstration plays on it): the dynamics leave
+/// it alone.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct Kinematic;
+
 /// A segment of an avatar, at `index` in the skeleton.
 #[derive(Component, Debug, Clone, Copy)]
 pub struct Segment {
@@ -239,7 +244,7 @@ struct DynamicsScratch {
 fn integrate_dynamics(
     model: Res<BodyModel>,
     params: Res<Params>,
-    avatars: Query<&Avatar>,
+    avatars: Query<&Avatar, Without<Kinematic>>,
     mut segments: Query<(&mut JointState, &MuscleDrives)>,
     mut scratch: Local<DynamicsScratch>,
 ) {

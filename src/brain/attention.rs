@@ -10,7 +10,7 @@
 //! the last [`BASELINE_TICKS`](super::vision::BASELINE_TICKS) ticks (40 ms), which keeps position noise
 //! from passing for motion; the change *starts a movement* when it is also faster than at the previous
 //! tick (the slowing tail of a movement is not a new one). Attention adapts to its background: the
-//! threshold in force is at least [`BACKGROUND_FACTOR`] times the lower quartile of the speeds of the
+//! threshold in force is at least [`BACKGROUND_FACTOR`] times the tenth percentile of the speeds of the
 //! last two seconds — zero for a clean demonstration, the noise's own level for a noisy one, so that
 //! noise alone does not pass for movement. When [`CONFIRM_TICKS`] consecutive ticks show a movement starting,
 //! the inhibition lifts: the gate opens for a window of `attention_window` seconds. The tick the window opens is the movement's **onset** (it pulses
@@ -110,9 +110,9 @@ pub fn max_speed(
 
 /// Ticks of speed history attention adapts to (2 s).
 pub const ADAPTATION_TICKS: usize = 200;
-/// The effective threshold is at least this many times the background (the lower quartile of recent
-/// speeds, which is what noise alone produces when the limbs are still).
-pub const BACKGROUND_FACTOR: f64 = 2.5;
+/// The effective threshold is at least this many times the background (the tenth percentile of recent
+/// speeds: what noise alone produces, since even a body in continuous motion slows down that often).
+pub const BACKGROUND_FACTOR: f64 = 3.0;
 
 /// The attention module's state.
 #[derive(Component, Debug, Clone, Default)]
@@ -139,13 +139,13 @@ impl Attention {
     }
 }
 
-/// The background speed: the lower quartile of `recent`.
+/// The background speed: the tenth percentile of `recent`.
 pub fn background(recent: &std::collections::VecDeque<f64>) -> f64 {
     if recent.is_empty() {
         return 0.0;
     }
     let mut v: Vec<f64> = recent.iter().copied().collect();
-    let k = v.len() / 4;
+    let k = v.len() / 10;
     *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 

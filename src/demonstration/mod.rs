@@ -1,32 +1,87 @@
 //! What the imitatee does. The paper: "movements of Sequence 1 and Sequence 3 … were generated in
-//! simulation using the imitatee's avatar". A scripted demonstration is a timed motor program: at each
-//! step's onset (an exact tick within the repetition) the imitatee's spinal postural interneurons take the
-//! step's posture and its primitives are triggered, so the program drives the imitatee's own motor
-//! neurons through the same spinal cord the imitator has.
+//! simulation using the imitatee's avatar", and sequence 2 came from "video data of a human
+//! demonstration".
+//!
+//! * A **motor program** (scripted demonstration): at each step's onset (an exact tick within the
+//!   repetition) the imitatee's spinal postural interneurons take the step's posture and its primitives
+//!   are triggered, so the program drives the imitatee's own motor neurons through the same spinal cord
+//!   the imitator has.
+//! * A **recording** (motion capture or a 2D keypoint track, [`recording`], [`bvh`], [`deepmimic`],
+//!   [`keypoints`]) retargeted onto the avatar ([`retarget`]) and played kinematically: the imitatee's
+//!   joints follow it tick by tick. The imitator still sees only the imitatee's joint positions.
+
+pub mod bvh;
+pub mod deepmimic;
+pub mod import;
+pub mod keypoints;
+pub mod recording;
+pub mod retarget;
 
 use bevy::prelude::*;
 
-use crate::body::{Avatars, BodyModel};
+use crate::body::{Avatar, Avatars, BodyModel, JointState, Kinematic};
 use crate::brain::drive::{Drive, Phase};
-use crate::brain::spinal_cord::{PRIMITIVES, SpinalCord, hold_angle, primitive_index};
+use crate::brain::spinal_cord::{PRIMITIVES, RestState, SpinalCord, hold_angle, primitive_index};
 use crate::neural::Layers;
-use crate::scene::MotorProgram;
+use crate::scene::{MotorProgram, RecordingSpec};
 use crate::schedule::{SimClock, TICK_SECONDS, TickSystems};
+
+/// A recording, ready to play: the imitatee's joint angles for every tick of one repetition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Playback {
+    pub ticks: Vec<Vec<f64>>,
+    /// DOF the recording determines.
+    pub mapped: Vec<bool>,
+    /// The recording's format and source, for reports.
+    pub format: recording::Format,
+    pub source: String,
+    pub plane: Option<retarget::Plane>,
+}
 
 /// The demonstration of the loaded scene.
 #[derive(Resource, Debug, Clone)]
 pub struct Demonstration {
-    pub program: MotorProgram,
+    pub repetition_seconds: f64,
+    pub program: Option<MotorProgram>,
+    pub playback: Option<Playback>,
 }
 
 impl Demonstration {
-    /// Onset tick (within a repetition) of each step.
+    /// A scripted demonstration.
+    pub fn program(program: MotorProgram) -> Self {
+        Self { repetition_seconds: program.repetition_seconds, program: Some(program), playback: None }
+    }
+
+    /// A recorded demonstration.
+    pub fn recording(r: &recording::Recording, spec: &RecordingSpec, skeleton: &crate::body::skeleton::Skeleton) -> Result<Self, String> {
+        let mut r = r.clone();
+        recording::interpolate_missing(&mut r);
+        let mapping = retarget::map(&r, &spec.retarget).map_err(|e| format!("{}: {e}", r.source))?;
+        let plane = r.planar.then_some(spec.plane);
+        let angles = retarget::retarget(&r, &mapping, skeleton, spec.plane);
+        let ticks = retarget::resample(&angles, spec.start, spec.end, spec.speed, spec.repeat, spec.wrap, TICK_SECONDS);
+        if ticks.len() < 10 {
+            return Err(format!("{}: the part played is shorter than 0.1 s", r.source));
+        }
+        let repetition_seconds = ticks.len() as f64 * TICK_SECONDS;
+        Ok(Self {
+            repetition_seconds,
+            program: None,
+            playback: Some(Playback { ticks, mapped: angles.mapped, format: r.format, source: r.source.clone(), plane }),
+        })
+    }
+
+    /// Onset tick (within a repetition) of each scripted step (none for a recording).
     pub fn onset_ticks(&self) -> Vec<u64> {
         self.program
-            .steps
-            .iter()
-            .map(|s| (s.at / TICK_SECONDS).round() as u64)
-            .collect()
+            .as_ref()
+            .map(|p| p.steps.iter().map(|s| (s.at / TICK_SECONDS).round() as u64).collect())
+            .unwrap_or_default()
+    }
+
+    /// DOF the measures use: all for a program, the mapped ones for a recording.
+    pub fn measured_dofs(&self, dofs: usize) -> Vec<bool> {
+        self.playback.as_ref().map(|p| p.mapped.clone()).unwrap_or_else(|| vec![true; dofs])
     }
 }
 
@@ -35,7 +90,7 @@ pub struct DemonstrationPlugin;
 
 impl Plugin for DemonstrationPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, perform.in_set(TickSystems::Demonstrate));
+        app.add_systems(FixedUpdate, (perform, play_recording).in_set(TickSystems::Demonstrate));
     }
 }
 
@@ -48,12 +103,8 @@ fn perform(
     cords: Query<&SpinalCord>,
     mut layers: Layers,
 ) {
-    let (Some(demo), Some(avatars)) = (demonstration, avatars) else {
-        return;
-    };
-    let Ok(cord) = cords.get(avatars.imitatee) else {
-        return;
-    };
+    let (Some(demo), Some(avatars)) = (demonstration, avatars) else { return };
+    let Ok(cord) = cords.get(avatars.imitatee) else { return };
     let sk = &model.skeleton;
     let set_posture = |layers: &mut Layers, angles: &[f64]| {
         let mut cells = vec![0.0; 2 * sk.dof_count()];
@@ -64,8 +115,9 @@ fn perform(
     };
     match drive.phase {
         Phase::Observe => {
+            let Some(program) = &demo.program else { return };
             let t = drive.repetition_tick(&clock);
-            for step in &demo.program.steps {
+            for step in &program.steps {
                 if (step.at / TICK_SECONDS).round() as u64 == t {
                     set_posture(&mut layers, &step.posture);
                     if !step.primitives.is_empty() {
@@ -85,5 +137,42 @@ fn perform(
             layers.set_inputs(cord.commands, &x);
         }
         _ => {}
+    }
+}
+
+/// A recording drives the imitatee's joints directly while observing, and holds its first posture
+/// otherwise (so that observing starts without a jump).
+fn play_recording(
+    mut commands: Commands,
+    clock: Res<SimClock>,
+    drive: Res<Drive>,
+    model: Res<BodyModel>,
+    demonstration: Option<Res<Demonstration>>,
+    avatars: Option<Res<Avatars>>,
+    rest: Option<Res<RestState>>,
+    avatar_q: Query<(&Avatar, Has<Kinematic>)>,
+    mut joints: Query<&mut JointState>,
+) {
+    let (Some(demo), Some(avatars)) = (demonstration, avatars) else { return };
+    let Some(playback) = &demo.playback else { return };
+    let Ok((avatar, kinematic)) = avatar_q.get(avatars.imitatee) else { return };
+    if !kinematic {
+        commands.entity(avatars.imitatee).insert(Kinematic);
+    }
+    let sk = &model.skeleton;
+    let n = playback.ticks.len();
+    let _ = rest;
+    let (now, next): (Vec<f64>, Vec<f64>) = if drive.phase == Phase::Observe {
+        let t = (drive.repetition_tick(&clock) as usize).min(n - 1);
+        (playback.ticks[t].clone(), playback.ticks[(t + 1).min(n - 1)].clone())
+    } else {
+        (playback.ticks[0].clone(), playback.ticks[0].clone())
+    };
+    for (s, seg) in sk.segments.iter().enumerate() {
+        let Ok(mut j) = joints.get_mut(avatar.segments[s]) else { continue };
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            j.angle[slot] = now[d];
+            j.velocity[slot] = (next[d] - now[d]) / TICK_SECONDS;
+        }
     }
 }

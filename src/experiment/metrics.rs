@@ -47,6 +47,75 @@ pub struct Series {
     pub angles: Vec<Vec<f64>>,
 }
 
+/// How steps are found in a window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Segmentation {
+    /// On motor neurons: a change of at least this per tick after [`QUIET_TICKS`] of quiet.
+    Motor(f64),
+    /// On the motion itself (recordings): [`segment_motion`].
+    Motion,
+}
+
+/// Ticks of the moving average smoothing the joint speed of [`segment_motion`].
+pub const MOTION_SMOOTHING: usize = 7;
+/// Half-width (ticks) of the neighbourhood a speed minimum must be deep in.
+pub const MOTION_NEIGHBOURHOOD: usize = 30;
+/// Shortest time between two steps found in motion (ticks).
+pub const MOTION_MIN_STEP: usize = 25;
+
+/// Steps of a recorded motion, which may never stop: the joint speed `s(t) = |q(t) − q(t−1)|` (radians
+/// per tick over the measured DOF, smoothed by a centred moving average of [`MOTION_SMOOTHING`] ticks)
+/// starts a step where the motion first starts (rises above a fifth of its peak) and after every
+/// local minimum lower than half of the largest speed within ±0.3 s ([`MOTION_NEIGHBOURHOOD`]) — a
+/// reversal, or a pause — keeping steps at least 0.25 s apart.
+pub fn segment_motion(angles: &[Vec<f64>], mask: &[bool]) -> Vec<usize> {
+    let n = angles.len();
+    if n < 3 {
+        return Vec::new();
+    }
+    let raw: Vec<f64> = (0..n)
+        .map(|t| {
+            if t == 0 {
+                return 0.0;
+            }
+            angles[t]
+                .iter()
+                .zip(&angles[t - 1])
+                .enumerate()
+                .filter(|(d, _)| mask.get(*d).copied().unwrap_or(true))
+                .map(|(_, (a, b))| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let h = MOTION_SMOOTHING / 2;
+    let speed: Vec<f64> = (0..n)
+        .map(|t| {
+            let (a, b) = (t.saturating_sub(h), (t + h + 1).min(n));
+            raw[a..b].iter().sum::<f64>() / (b - a) as f64
+        })
+        .collect();
+    let peak = speed.iter().cloned().fold(0.0, f64::max);
+    if peak <= 1e-9 {
+        return Vec::new();
+    }
+    let mut onsets = Vec::new();
+    if let Some(first) = (1..n).find(|&t| speed[t] > 0.2 * peak) {
+        onsets.push(first);
+    }
+    for t in 1..n - 1 {
+        if !(speed[t] <= speed[t - 1] && speed[t] < speed[t + 1]) {
+            continue;
+        }
+        let (a, b) = (t.saturating_sub(MOTION_NEIGHBOURHOOD), (t + MOTION_NEIGHBOURHOOD + 1).min(n));
+        let local = speed[a..b].iter().cloned().fold(0.0, f64::max);
+        if speed[t] < 0.5 * local && local > 0.2 * peak && onsets.last().is_none_or(|&o| t >= o + MOTION_MIN_STEP) {
+            onsets.push(t);
+        }
+    }
+    onsets
+}
+
 /// Onset ticks of a pattern by the rule above, with the given rate threshold.
 pub fn onsets(pattern: &[Vec<f64>], rate: f64) -> Vec<usize> {
     let mut out = Vec::new();
@@ -181,11 +250,13 @@ pub fn measure(
     demo: &Series,
     repro: &Series,
     mask: &[bool],
-    onset_rate: f64,
+    segmentation: Segmentation,
     correlate_angles: bool,
 ) -> Measures {
-    let d_on = onsets(&demo.pattern, onset_rate);
-    let r_on = onsets(&repro.pattern, onset_rate);
+    let (d_on, r_on) = match segmentation {
+        Segmentation::Motor(rate) => (onsets(&demo.pattern, rate), onsets(&repro.pattern, rate)),
+        Segmentation::Motion => (segment_motion(&demo.angles, mask), segment_motion(&repro.angles, mask)),
+    };
     let dofs = involved(&demo.angles, mask);
     let d_post = if d_on.is_empty() {
         Vec::new()
@@ -341,7 +412,7 @@ mod tests {
         let p = [[1.0, 0.0], [0.2, 0.5], [0.8, 1.0]];
         let d = series(&[20, 60, 110], 160, &p);
         let r = series(&[30, 70, 120], 170, &p);
-        let m = measure(&d, &r, &[true, true], ONSET_RATE, false);
+        let m = measure(&d, &r, &[true, true], Segmentation::Motor(ONSET_RATE), false);
         assert_eq!((m.steps_demonstrated, m.steps_reproduced), (3, 3));
         assert_eq!(m.order_correct, 1.0);
         assert_eq!(m.onset_timing_error, Some(0.0));
@@ -355,16 +426,37 @@ mod tests {
         let d = series(&[20, 60, 110], 160, &p);
         // reproduced in the order 0, 2, 1 with intervals 40 and 60
         let r = series(&[20, 60, 120], 170, &[p[0], p[2], p[1]]);
-        let m = measure(&d, &r, &[true, true], ONSET_RATE, false);
+        let m = measure(&d, &r, &[true, true], Segmentation::Motor(ONSET_RATE), false);
         assert_eq!(m.steps_reproduced, 3);
         assert!((m.order_correct - 2.0 / 3.0).abs() < 1e-12);
         // timing over consecutive aligned demonstrated steps: only (0 → 2)? no: 0 and 1 are consecutive
         // only if both aligned; LCS is [0, 1] or [0, 2]
         assert!(m.onset_timing_error.is_some() || m.order_correct < 1.0);
         let r2 = series(&[20, 80, 130], 170, &p);
-        let m2 = measure(&d, &r2, &[true, true], ONSET_RATE, false);
+        let m2 = measure(&d, &r2, &[true, true], Segmentation::Motor(ONSET_RATE), false);
         // intervals 60 and 50 against 40 and 50
         assert!((m2.onset_timing_error.unwrap() - (20.0 / 40.0 + 0.0) / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn continuous_motion_is_cut_at_its_reversals() {
+        // two joints oscillating with a 1.2 s period for 3.6 s, starting after 0.5 s of rest
+        let angles: Vec<Vec<f64>> = (0..410)
+            .map(|t| {
+                let s = if t < 50 { 0.0 } else { (t - 50) as f64 * 0.01 };
+                let a = (2.0 * std::f64::consts::PI * s / 1.2).sin() * 0.5;
+                vec![a, 0.3 * a]
+            })
+            .collect();
+        let on = segment_motion(&angles, &[true, true]);
+        // the start, then a reversal every 0.6 s: at 0.8, 1.4, 2.0, … s
+        assert!((on[0] as i64 - 51).abs() <= 3, "{on:?}");
+        let reversals: Vec<i64> = on[1..].iter().map(|&t| t as i64).collect();
+        assert_eq!(reversals.len(), 6, "{on:?}");
+        for (k, t) in reversals.iter().enumerate() {
+            let expected = 50 + 30 + 60 * k as i64;
+            assert!((t - expected).abs() <= 2, "{on:?}");
+        }
     }
 
     #[test]

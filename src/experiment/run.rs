@@ -15,7 +15,6 @@ use crate::body::BodyModel;
 use crate::brain::cerebellum::Cerebellum;
 use crate::brain::drive::{Drive, DriveRequest, PhaseStep};
 use crate::brain::premotor::Premotor;
-use crate::demonstration::Demonstration;
 use crate::drama::DramaNetwork;
 use crate::params::Params;
 use crate::rng::SimRng;
@@ -36,15 +35,15 @@ pub fn build_app(scene: &Scene, file: &str, overrides: &[String]) -> Result<App,
         })?;
     }
     let model = BodyModel::default();
-    let program = scene.program(file, &model.skeleton)?;
-    let mut drive = Drive::new(program.repetition_seconds, scene.phases.clone());
+    let demonstration = scene.demonstration(file, &model.skeleton)?;
+    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
     drive.request = Some(DriveRequest::RunPlan);
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .insert_resource(model)
         .insert_resource(params)
         .insert_resource(SimRng::seeded(scene.seed))
-        .insert_resource(Demonstration { program })
+        .insert_resource(demonstration)
         .insert_resource(drive)
         .add_plugins((SimulationPlugins, RecorderPlugin))
         .insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
@@ -135,7 +134,10 @@ pub struct Metrics {
     pub order_correct: f64,
     pub onset_timing_error: Option<f64>,
     pub posture_rmse_deg: Option<f64>,
+    /// Pearson r of the involved motor neurons (scripted demonstrations).
     pub motor_correlation: Option<f64>,
+    /// Pearson r of the mapped joint angles (recorded demonstrations, which have no motor neurons).
+    pub joint_correlation: Option<f64>,
     pub learned_pm_m1_connections: usize,
     pub learned_cerebellum_connections: usize,
     pub pm_nodes: usize,
@@ -152,8 +154,11 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
     let demo = series(&recorder.demonstration, 0);
     let repro = series(&recorder.reproduction, 1);
     let model = world.resource::<BodyModel>();
-    let mask = vec![true; model.skeleton.dof_count()];
-    let m = metrics::measure(&demo, &repro, &mask, metrics::ONSET_RATE, false);
+    let demonstration = world.get_resource::<crate::demonstration::Demonstration>();
+    let recorded = demonstration.is_some_and(|d| d.playback.is_some());
+    let mask = demonstration.map(|d| d.measured_dofs(model.skeleton.dof_count())).unwrap_or_else(|| vec![true; model.skeleton.dof_count()]);
+    let segmentation = if recorded { metrics::Segmentation::Motion } else { metrics::Segmentation::Motor(metrics::ONSET_RATE) };
+    let m = metrics::measure(&demo, &repro, &mask, segmentation, recorded);
     let (pm_links, pm_nodes) = learned_pm(app);
     let (cb_links, cb_units) = learned_cerebellum(app);
     let params = app.world().resource::<Params>().clone();
@@ -165,7 +170,8 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
         order_correct: m.order_correct,
         onset_timing_error: m.onset_timing_error,
         posture_rmse_deg: m.posture_rmse_deg,
-        motor_correlation: Some(m.correlation),
+        motor_correlation: (!recorded).then_some(m.correlation),
+        joint_correlation: recorded.then_some(m.correlation),
         learned_pm_m1_connections: pm_links,
         learned_cerebellum_connections: cb_links,
         pm_nodes,
@@ -544,7 +550,7 @@ pub fn sweep_command(
                     m.steps_reproduced as f64 / m.steps_demonstrated.max(1) as f64;
                 acc.onset_timing_error += timing;
                 acc.posture_rmse_deg += posture;
-                acc.motor_correlation += m.motor_correlation.unwrap_or(0.0);
+                acc.motor_correlation += m.motor_correlation.or(m.joint_correlation).unwrap_or(0.0);
                 acc.pm_nodes += m.pm_nodes as f64;
                 if m.order_correct == 1.0
                     && m.steps_reproduced == m.steps_demonstrated

@@ -17,7 +17,6 @@ use bevy::window::{PresentMode, WindowResolution};
 use crate::SimulationPlugins;
 use crate::brain::drive::{Drive, DriveRequest};
 use crate::control::{ControlPlugin, ControlStatus};
-use crate::demonstration::Demonstration;
 use crate::experiment::recorder::{Recorder, RecorderPlugin};
 use crate::rng::SimRng;
 use crate::scene::Scene;
@@ -86,14 +85,14 @@ pub fn run(options: LabOptions) -> ExitCode {
         }
     };
     let model = crate::body::BodyModel::default();
-    let program = match scene.program(&file, &model.skeleton) {
+    let demonstration = match scene.demonstration(&file, &model.skeleton) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
         }
     };
-    let mut drive = Drive::new(program.repetition_seconds, scene.phases.clone());
+    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
     drive.request = Some(DriveRequest::RunPlan);
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
@@ -108,7 +107,7 @@ pub fn run(options: LabOptions) -> ExitCode {
     .insert_resource(model)
     .insert_resource(params)
     .insert_resource(SimRng::seeded(scene.seed))
-    .insert_resource(Demonstration { program })
+    .insert_resource(demonstration)
     .insert_resource(drive)
     .add_plugins(LabPlugin);
     {

@@ -1,0 +1,189 @@
+//! A motion recording, whatever its format: named joints (with their parents, when the format has a
+//! hierarchy) and their positions frame by frame. BVH and DeepMimic clips are turned into positions by
+//! their own forward kinematics; 2D keypoint tracks are positions already (in a plane).
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+/// Where a recording came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Format {
+    Bvh,
+    DeepMimic,
+    /// `frame,time,joint,x,y[,confidence]` rows.
+    KeypointsCsv,
+    /// A folder of OpenPose BODY_25 `*_keypoints.json` frames.
+    OpenPose,
+}
+
+impl Format {
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Bvh => "BVH",
+            Format::DeepMimic => "DeepMimic clip",
+            Format::KeypointsCsv => "2D keypoint track (CSV)",
+            Format::OpenPose => "OpenPose BODY_25 frames (JSON)",
+        }
+    }
+}
+
+/// A recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    pub format: Format,
+    pub source: String,
+    pub joints: Vec<String>,
+    /// Parent of each joint (None for roots, and for formats without a hierarchy).
+    pub parents: Vec<Option<usize>>,
+    /// Seconds per frame.
+    pub frame_time: f64,
+    /// Position of each joint in each frame (None: not tracked in that frame).
+    pub frames: Vec<Vec<Option<Vector3<f64>>>>,
+    /// 2D data: positions lie in the x–y plane (x to the subject's left, y up).
+    pub planar: bool,
+    /// For hierarchical recordings: the root joint's world rotation in each frame …
+    pub root_rotation: Option<Vec<nalgebra::Matrix3<f64>>>,
+    /// … and every joint's position in the zero pose (all rotations zero, root at the origin), from which
+    /// the pelvis frame is found whatever the recording's axis conventions.
+    pub rest: Option<Vec<Vector3<f64>>>,
+    pub warnings: Vec<String>,
+}
+
+impl Recording {
+    /// Duration in seconds.
+    pub fn duration(&self) -> f64 {
+        self.frames.len() as f64 * self.frame_time
+    }
+
+    /// Index of a joint by name.
+    pub fn joint(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j == name)
+    }
+}
+
+/// A located problem with a recording.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}{}: {message}", location(self))]
+pub struct RecordingError {
+    pub file: String,
+    pub line: Option<usize>,
+    pub column: Option<usize>,
+    pub frame: Option<usize>,
+    pub message: String,
+}
+
+fn location(e: &RecordingError) -> String {
+    let mut s = String::new();
+    if let Some(l) = e.line {
+        s.push_str(&format!(":{l}"));
+        if let Some(c) = e.column {
+            s.push_str(&format!(":{c}"));
+        }
+    }
+    if let Some(f) = e.frame {
+        s.push_str(&format!(" (frame {f})"));
+    }
+    s
+}
+
+impl RecordingError {
+    pub fn at_line(file: &str, line: usize, message: impl Into<String>) -> Self {
+        Self { file: file.to_string(), line: Some(line), column: None, frame: None, message: message.into() }
+    }
+
+    pub fn at(file: &str, line: usize, column: usize, message: impl Into<String>) -> Self {
+        Self { file: file.to_string(), line: Some(line), column: Some(column), frame: None, message: message.into() }
+    }
+
+    pub fn at_frame(file: &str, frame: usize, message: impl Into<String>) -> Self {
+        Self { file: file.to_string(), line: None, column: None, frame: Some(frame), message: message.into() }
+    }
+
+    pub fn whole(file: &str, message: impl Into<String>) -> Self {
+        Self { file: file.to_string(), line: None, column: None, frame: None, message: message.into() }
+    }
+}
+
+/// Largest recording file read (bytes).
+pub const MAX_FILE_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Which format a path holds: by extension, or (for `.txt`/`.json`) by content.
+pub fn detect(path: &Path, head: &str) -> Option<Format> {
+    if path.is_dir() {
+        return Some(Format::OpenPose);
+    }
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    match ext.as_str() {
+        "bvh" => Some(Format::Bvh),
+        "csv" => Some(Format::KeypointsCsv),
+        _ => {
+            let t = head.trim_start();
+            if t.starts_with("HIERARCHY") {
+                Some(Format::Bvh)
+            } else if t.starts_with('{') && head.contains("\"Frames\"") {
+                Some(Format::DeepMimic)
+            } else if t.starts_with('{') && head.contains("pose_keypoints_2d") {
+                Some(Format::OpenPose)
+            } else if t.starts_with("frame,") {
+                Some(Format::KeypointsCsv)
+            } else {
+                None
+            }
+        }
+    }
+}
+
+/// Read a recording of any supported format. `fps` is the frame rate of an OpenPose folder (its JSON
+/// frames carry no time).
+pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> {
+    let file = path.display().to_string();
+    if path.is_dir() {
+        return super::keypoints::load_openpose_folder(path, fps.unwrap_or(30.0));
+    }
+    let meta = std::fs::metadata(path).map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(RecordingError::whole(&file, format!("{} bytes: larger than any recording read ({MAX_FILE_BYTES})", meta.len())));
+    }
+    let bytes = std::fs::read(path).map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| RecordingError::whole(&file, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+    let head: String = text.chars().take(4096).collect();
+    match detect(path, &head) {
+        Some(Format::Bvh) => super::bvh::parse(&file, &text),
+        Some(Format::DeepMimic) => super::deepmimic::parse(&file, &text),
+        Some(Format::KeypointsCsv) => super::keypoints::parse_csv(&file, &text),
+        Some(Format::OpenPose) => super::keypoints::parse_openpose_frames(&file, &[(file.clone(), text)], fps.unwrap_or(30.0)),
+        None => Err(RecordingError::whole(&file, "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV or OpenPose JSON)")),
+    }
+}
+
+/// Fill missing positions by linear interpolation between the nearest tracked frames (the ends hold the
+/// nearest value); returns how many were filled. A joint never tracked stays missing.
+pub fn interpolate_missing(r: &mut Recording) -> usize {
+    let mut filled = 0;
+    for j in 0..r.joints.len() {
+        let known: Vec<usize> = (0..r.frames.len()).filter(|&f| r.frames[f][j].is_some()).collect();
+        if known.is_empty() || known.len() == r.frames.len() {
+            continue;
+        }
+        for f in 0..r.frames.len() {
+            if r.frames[f][j].is_some() {
+                continue;
+            }
+            let after = known.iter().copied().find(|&k| k > f);
+            let before = known.iter().copied().rev().find(|&k| k < f);
+            let v = match (before, after) {
+                (Some(a), Some(b)) => {
+                    let (pa, pb) = (r.frames[a][j].unwrap(), r.frames[b][j].unwrap());
+                    pa + (pb - pa) * ((f - a) as f64 / (b - a) as f64)
+                }
+                (Some(a), None) => r.frames[a][j].unwrap(),
+                (None, Some(b)) => r.frames[b][j].unwrap(),
+                (None, None) => continue,
+            };
+            r.frames[f][j] = Some(v);
+            filled += 1;
+        }
+    }
+    filled
+}
