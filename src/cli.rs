@@ -185,18 +185,35 @@ pub fn main() -> ExitCode {
                     .map_err(|e| e.to_string()),
             )
         }
-        Some(Command::Import { file, scene_out, fps, plane, keypoints_out, snapshots }) => {
+        Some(Command::Import {
+            file,
+            scene_out,
+            fps,
+            plane,
+            keypoints_out,
+            snapshots,
+        }) => {
             let plane = match plane.as_str() {
                 "frontal" => crate::demonstration::retarget::Plane::Frontal,
                 "sagittal" => crate::demonstration::retarget::Plane::Sagittal,
                 "sagittal-left" => crate::demonstration::retarget::Plane::SagittalFacingLeft,
                 other => {
-                    eprintln!("error: --plane {other}: expected frontal, sagittal or sagittal-left");
+                    eprintln!(
+                        "error: --plane {other}: expected frontal, sagittal or sagittal-left"
+                    );
                     return ExitCode::FAILURE;
                 }
             };
-            let options = crate::demonstration::import::ImportOptions { fps, plane, scene_out, keypoints_out, snapshots };
-            report(crate::demonstration::import::import_command(&file, &options))
+            let options = crate::demonstration::import::ImportOptions {
+                fps,
+                plane,
+                scene_out,
+                keypoints_out,
+                snapshots,
+            };
+            report(crate::demonstration::import::import_command(
+                &file, &options,
+            ))
         }
         Some(Command::SaveLargest { file }) => report(
             crate::persist::save(&file, &crate::persist::largest_network())

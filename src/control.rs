@@ -345,7 +345,9 @@ pub fn open_scene(world: &mut World, scene: Scene, path: &Path) -> Result<(), St
     let file = path.display().to_string();
     let params = scene.params(&file).map_err(|e| e.to_string())?;
     let model = world.get_resource_or_init::<BodyModel>().clone();
-    let demonstration = scene.demonstration(&file, &model.skeleton).map_err(|e| e.to_string())?;
+    let demonstration = scene
+        .demonstration(&file, &model.skeleton)
+        .map_err(|e| e.to_string())?;
     // Despawn everything the simulation spawned.
     let mut doomed = Vec::new();
     for e in world

@@ -93,6 +93,16 @@ pub struct RecordingSpec {
     /// Overrides of the joint mapping: recording joint → avatar landmark.
     #[serde(default)]
     pub retarget: BTreeMap<String, String>,
+    /// Seconds the imitatee takes to move from its rest posture into the recording's first frame
+    /// before playing it, and back to rest after its last frame (each followed by a quarter of that
+    /// still), so that every repetition starts and ends at rest as a scripted one does; 0 plays the
+    /// recording alone.
+    #[serde(default = "default_transition")]
+    pub transition: f64,
+}
+
+fn default_transition() -> f64 {
+    0.5
 }
 
 fn one() -> f64 {
@@ -255,7 +265,11 @@ impl Scene {
     }
 
     /// Compile the demonstration: a motor program, or a recording read, mapped and retargeted.
-    pub fn demonstration(&self, file: &str, skeleton: &Skeleton) -> Result<crate::demonstration::Demonstration, SceneError> {
+    pub fn demonstration(
+        &self,
+        file: &str,
+        skeleton: &Skeleton,
+    ) -> Result<crate::demonstration::Demonstration, SceneError> {
         match &self.demonstration {
             DemonstrationSpec::Program(_) => {
                 let program = self.program(file, skeleton)?;
@@ -270,12 +284,23 @@ impl Scene {
                 if spec.repeat == 0 || spec.repeat > 1000 {
                     return Err(bad(format!("repeat {} must be 1 to 1000", spec.repeat)));
                 }
-                if !spec.start.is_finite() || spec.start < 0.0 || spec.end.is_some_and(|e| !e.is_finite() || e <= spec.start) {
+                if !(spec.transition.is_finite() && (0.0..=10.0).contains(&spec.transition)) {
+                    return Err(bad(format!(
+                        "transition {} must be in [0, 10] s",
+                        spec.transition
+                    )));
+                }
+                if !spec.start.is_finite()
+                    || spec.start < 0.0
+                    || spec.end.is_some_and(|e| !e.is_finite() || e <= spec.start)
+                {
                     return Err(bad("start must be ≥ 0 and end after start".into()));
                 }
                 let path = resolve_relative(&spec.path, file);
-                let recording = crate::demonstration::recording::load(&path, spec.fps).map_err(|e| bad(e.to_string()))?;
-                crate::demonstration::Demonstration::recording(&recording, spec, skeleton).map_err(bad)
+                let recording = crate::demonstration::recording::load(&path, spec.fps)
+                    .map_err(|e| bad(e.to_string()))?;
+                crate::demonstration::Demonstration::recording(&recording, spec, skeleton)
+                    .map_err(bad)
             }
         }
     }

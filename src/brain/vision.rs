@@ -96,14 +96,19 @@ fn observe_imitatee(
             }
         }
     }
-    let v = &mut *vision;
+    see(&mut vision, &raw, smoothing_factor(params.visual_smoothing));
+}
+
+/// One sample through the eyes' filter (`a`: [`smoothing_factor`]); the first sample after a reset
+/// initialises it.
+pub fn see(v: &mut Vision, raw: &[Vector3<f64>], a: f64) {
     if v.fresh || v.smoothed.len() != raw.len() {
-        v.smoothed.clone_from(&raw);
+        v.smoothed.clear();
+        v.smoothed.extend_from_slice(raw);
         v.past.clear();
         v.fresh = false;
         return;
     }
-    let a = smoothing_factor(params.visual_smoothing);
     let mut recycled = if v.past.len() >= BASELINE_TICKS {
         v.past.pop_front().unwrap_or_default()
     } else {
@@ -118,4 +123,46 @@ fn observe_imitatee(
     );
     let previous = std::mem::replace(&mut v.smoothed, recycled);
     v.past.push_back(previous);
+}
+
+/// Jitter: the largest third difference `|p(t) − 3p(t−1) + 3p(t−2) − p(t−3)|` (m) of any filtered
+/// point. A smooth movement has almost none (its jerk times Δt³), noise has plenty, so jitter measures
+/// the noise in what is seen whether or not the body moves. 0 until three past samples exist.
+pub fn jitter(v: &Vision) -> f64 {
+    let n = v.past.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let (p1, p2, p3) = (&v.past[n - 1], &v.past[n - 2], &v.past[n - 3]);
+    v.smoothed
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p - 3.0 * p1[i] + 3.0 * p2[i] - p3[i]).norm())
+        .fold(0.0, f64::max)
+}
+
+/// How much larger the noise's displacement over [`BASELINE_TICKS`] ticks is than its third
+/// difference, for white noise through the eyes' filter with factor `a`: the ratio of the
+/// standard deviations of the two linear filters applied to the filter's impulse response.
+pub fn noise_gain(a: f64) -> f64 {
+    let a = a.clamp(1e-6, 1.0);
+    // the filter's impulse response, long enough for its tail to vanish
+    let len = ((20.0 / a).ceil() as usize).clamp(8, 100_000);
+    let h: Vec<f64> = (0..len).map(|k| a * (1.0 - a).powi(k as i32)).collect();
+    let power = |c: &[f64]| -> f64 {
+        (0..len + c.len())
+            .map(|t| {
+                c.iter()
+                    .enumerate()
+                    .filter(|&(j, _)| t >= j && t - j < len)
+                    .map(|(j, cj)| cj * h[t - j])
+                    .sum::<f64>()
+                    .powi(2)
+            })
+            .sum()
+    };
+    let mut displacement = vec![0.0; BASELINE_TICKS + 1];
+    displacement[0] = 1.0;
+    displacement[BASELINE_TICKS] = -1.0;
+    (power(&displacement) / power(&[1.0, -3.0, 3.0, -1.0])).sqrt()
 }

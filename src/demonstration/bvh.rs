@@ -44,11 +44,19 @@ impl<'a> Lexer<'a> {
             .enumerate()
             .flat_map(|(n, line)| line.split_whitespace().map(move |t| (n + 1, t)))
             .collect();
-        Self { file, tokens, at: 0 }
+        Self {
+            file,
+            tokens,
+            at: 0,
+        }
     }
 
     fn line(&self) -> usize {
-        self.tokens.get(self.at).or(self.tokens.last()).map(|t| t.0).unwrap_or(1)
+        self.tokens
+            .get(self.at)
+            .or(self.tokens.last())
+            .map(|t| t.0)
+            .unwrap_or(1)
     }
 
     fn err(&self, message: impl Into<String>) -> RecordingError {
@@ -56,7 +64,10 @@ impl<'a> Lexer<'a> {
     }
 
     fn next(&mut self, expected: &str) -> Result<&'a str, RecordingError> {
-        let t = self.tokens.get(self.at).ok_or_else(|| self.err(format!("the file ends where {expected} was expected")))?;
+        let t = self
+            .tokens
+            .get(self.at)
+            .ok_or_else(|| self.err(format!("the file ends where {expected} was expected")))?;
         self.at += 1;
         Ok(t.1)
     }
@@ -67,16 +78,26 @@ impl<'a> Lexer<'a> {
         if t.eq_ignore_ascii_case(word) {
             Ok(())
         } else {
-            Err(RecordingError::at_line(self.file, line, format!("expected `{word}`, found `{t}`")))
+            Err(RecordingError::at_line(
+                self.file,
+                line,
+                format!("expected `{word}`, found `{t}`"),
+            ))
         }
     }
 
     fn number(&mut self, what: &str) -> Result<f64, RecordingError> {
         let line = self.line();
         let t = self.next(what)?;
-        let v: f64 = t.parse().map_err(|_| RecordingError::at_line(self.file, line, format!("{what}: `{t}` is not a number")))?;
+        let v: f64 = t.parse().map_err(|_| {
+            RecordingError::at_line(self.file, line, format!("{what}: `{t}` is not a number"))
+        })?;
         if !v.is_finite() {
-            return Err(RecordingError::at_line(self.file, line, format!("{what}: `{t}` is not finite")));
+            return Err(RecordingError::at_line(
+                self.file,
+                line,
+                format!("{what}: `{t}` is not finite"),
+            ));
         }
         Ok(v)
     }
@@ -96,7 +117,11 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     let line = lx.line();
     let root = lx.next("`ROOT`")?;
     if !root.eq_ignore_ascii_case("ROOT") {
-        return Err(RecordingError::at_line(file, line, format!("expected `ROOT`, found `{root}`")));
+        return Err(RecordingError::at_line(
+            file,
+            line,
+            format!("expected `ROOT`, found `{root}`"),
+        ));
     }
     parse_joint(&mut lx, &mut joints, None, &mut channels_total)?;
     if lx.peek().is_some_and(|t| t.eq_ignore_ascii_case("ROOT")) {
@@ -107,7 +132,11 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     let line = lx.line();
     let declared = lx.number("the frame count")?;
     if declared < 0.0 || declared.fract() != 0.0 || declared as usize > MAX_FRAMES {
-        return Err(RecordingError::at_line(file, line, format!("frame count {declared} must be a whole number up to {MAX_FRAMES}")));
+        return Err(RecordingError::at_line(
+            file,
+            line,
+            format!("frame count {declared} must be a whole number up to {MAX_FRAMES}"),
+        ));
     }
     let declared = declared as usize;
     lx.expect("Frame")?;
@@ -115,14 +144,22 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     let line = lx.line();
     let frame_time = lx.number("the frame time")?;
     if frame_time <= 0.0 || frame_time > 10.0 {
-        return Err(RecordingError::at_line(file, line, format!("frame time {frame_time} s must be in (0, 10]")));
+        return Err(RecordingError::at_line(
+            file,
+            line,
+            format!("frame time {frame_time} s must be in (0, 10]"),
+        ));
     }
     // Frames: one line each.
     let first_frame_token = lx.at;
     let mut warnings = Vec::new();
     let mut values: Vec<Vec<f64>> = Vec::new();
     let lines: Vec<(usize, &str)> = {
-        let start_line = lx.tokens.get(first_frame_token).map(|t| t.0).unwrap_or(usize::MAX);
+        let start_line = lx
+            .tokens
+            .get(first_frame_token)
+            .map(|t| t.0)
+            .unwrap_or(usize::MAX);
         text.lines()
             .enumerate()
             .map(|(n, l)| (n + 1, l))
@@ -133,28 +170,51 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
         return Err(RecordingError::at_line(
             file,
             lines.get(declared).map(|l| l.0).unwrap_or(1),
-            format!("{} frame lines for a declared {declared} frames", lines.len()),
+            format!(
+                "{} frame lines for a declared {declared} frames",
+                lines.len()
+            ),
         ));
     }
     for (n, line) in &lines {
         let mut frame = Vec::with_capacity(channels_total);
         for (k, t) in line.split_whitespace().enumerate() {
-            let v: f64 = t.parse().map_err(|_| RecordingError::at_line(file, *n, format!("value {}: `{t}` is not a number", k + 1)))?;
+            let v: f64 = t.parse().map_err(|_| {
+                RecordingError::at_line(file, *n, format!("value {}: `{t}` is not a number", k + 1))
+            })?;
             if !v.is_finite() {
-                return Err(RecordingError::at_line(file, *n, format!("value {}: `{t}` is not finite", k + 1)));
+                return Err(RecordingError::at_line(
+                    file,
+                    *n,
+                    format!("value {}: `{t}` is not finite", k + 1),
+                ));
             }
             frame.push(v);
         }
         if frame.len() != channels_total {
-            return Err(RecordingError::at_line(file, *n, format!("{} values; the hierarchy has {channels_total} channels", frame.len())));
+            return Err(RecordingError::at_line(
+                file,
+                *n,
+                format!(
+                    "{} values; the hierarchy has {channels_total} channels",
+                    frame.len()
+                ),
+            ));
         }
         values.push(frame);
     }
     if values.len() != declared {
         if values.len() + 1 == declared || values.len() == declared + 1 {
-            warnings.push(format!("the header declares {declared} frames; the file has {} (accepted)", values.len()));
+            warnings.push(format!(
+                "the header declares {declared} frames; the file has {} (accepted)",
+                values.len()
+            ));
         } else {
-            return Err(RecordingError::at_line(file, lines.last().map(|l| l.0).unwrap_or(1), format!("{} frames; the header declares {declared}", values.len())));
+            return Err(RecordingError::at_line(
+                file,
+                lines.last().map(|l| l.0).unwrap_or(1),
+                format!("{} frames; the header declares {declared}", values.len()),
+            ));
         }
     }
     if values.is_empty() {
@@ -216,7 +276,12 @@ fn rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     crate::body::kinematics::axis_rotation(axis, angle)
 }
 
-fn parse_joint(lx: &mut Lexer, joints: &mut Vec<Joint>, parent: Option<usize>, channels_total: &mut usize) -> Result<usize, RecordingError> {
+fn parse_joint(
+    lx: &mut Lexer,
+    joints: &mut Vec<Joint>,
+    parent: Option<usize>,
+    channels_total: &mut usize,
+) -> Result<usize, RecordingError> {
     if joints.len() >= MAX_JOINTS {
         return Err(lx.err(format!("more than {MAX_JOINTS} joints")));
     }
@@ -226,12 +291,20 @@ fn parse_joint(lx: &mut Lexer, joints: &mut Vec<Joint>, parent: Option<usize>, c
     }
     lx.expect("{")?;
     lx.expect("OFFSET")?;
-    let offset = Vector3::new(lx.number("OFFSET x")?, lx.number("OFFSET y")?, lx.number("OFFSET z")?);
+    let offset = Vector3::new(
+        lx.number("OFFSET x")?,
+        lx.number("OFFSET y")?,
+        lx.number("OFFSET z")?,
+    );
     lx.expect("CHANNELS")?;
     let line = lx.line();
     let n = lx.number("the channel count")?;
     if !(n == 0.0 || n == 3.0 || n == 6.0) {
-        return Err(RecordingError::at_line(lx.file, line, format!("{n} channels: a joint has 0, 3 or 6")));
+        return Err(RecordingError::at_line(
+            lx.file,
+            line,
+            format!("{n} channels: a joint has 0, 3 or 6"),
+        ));
     }
     let mut channels = Vec::new();
     for _ in 0..n as usize {
@@ -244,17 +317,43 @@ fn parse_joint(lx: &mut Lexer, joints: &mut Vec<Joint>, parent: Option<usize>, c
             "xrotation" => Channel::Xrotation,
             "yrotation" => Channel::Yrotation,
             "zrotation" => Channel::Zrotation,
-            _ => return Err(RecordingError::at_line(lx.file, line, format!("unknown channel `{c}`"))),
+            _ => {
+                return Err(RecordingError::at_line(
+                    lx.file,
+                    line,
+                    format!("unknown channel `{c}`"),
+                ));
+            }
         });
     }
-    if channels.iter().filter(|c| matches!(c, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation)).count() != 3.min(channels.len()) {
-        return Err(RecordingError::at_line(lx.file, line, "a joint's channels must include its three rotations"));
+    if channels
+        .iter()
+        .filter(|c| {
+            matches!(
+                c,
+                Channel::Xrotation | Channel::Yrotation | Channel::Zrotation
+            )
+        })
+        .count()
+        != 3.min(channels.len())
+    {
+        return Err(RecordingError::at_line(
+            lx.file,
+            line,
+            "a joint's channels must include its three rotations",
+        ));
     }
     let index = joints.len();
     if joints.iter().any(|j| j.name == name) {
         return Err(lx.err(format!("a second joint named `{name}`")));
     }
-    joints.push(Joint { name: name.clone(), parent, offset, channels, first_channel: *channels_total });
+    joints.push(Joint {
+        name: name.clone(),
+        parent,
+        offset,
+        channels,
+        first_channel: *channels_total,
+    });
     *channels_total += n as usize;
     loop {
         let line = lx.line();
@@ -268,11 +367,27 @@ fn parse_joint(lx: &mut Lexer, joints: &mut Vec<Joint>, parent: Option<usize>, c
                 lx.expect("Site")?;
                 lx.expect("{")?;
                 lx.expect("OFFSET")?;
-                let offset = Vector3::new(lx.number("OFFSET x")?, lx.number("OFFSET y")?, lx.number("OFFSET z")?);
+                let offset = Vector3::new(
+                    lx.number("OFFSET x")?,
+                    lx.number("OFFSET y")?,
+                    lx.number("OFFSET z")?,
+                );
                 lx.expect("}")?;
-                joints.push(Joint { name: format!("{name}_end"), parent: Some(index), offset, channels: vec![], first_channel: *channels_total });
+                joints.push(Joint {
+                    name: format!("{name}_end"),
+                    parent: Some(index),
+                    offset,
+                    channels: vec![],
+                    first_channel: *channels_total,
+                });
             }
-            other => return Err(RecordingError::at_line(lx.file, line, format!("expected `JOINT`, `End Site` or `}}`, found `{other}`"))),
+            other => {
+                return Err(RecordingError::at_line(
+                    lx.file,
+                    line,
+                    format!("expected `JOINT`, `End Site` or `}}`, found `{other}`"),
+                ));
+            }
         }
     }
     Ok(index)
@@ -294,7 +409,10 @@ mod tests {
         assert_eq!(r.frames[0][2], Some(Vector3::new(1.0, 17.0, 3.0)));
         // frame 2: the root turned 90° about x: the spine points along +z
         let spine = r.frames[1][1].unwrap();
-        assert!((spine - Vector3::new(0.0, 0.0, 10.0)).norm() < 1e-9, "{spine:?}");
+        assert!(
+            (spine - Vector3::new(0.0, 0.0, 10.0)).norm() < 1e-9,
+            "{spine:?}"
+        );
         assert!(r.warnings.is_empty());
     }
 
@@ -308,12 +426,23 @@ mod tests {
 
     #[test]
     fn errors_name_the_line() {
-        let e = parse("s.bvh", &SMALL.replace("0 0 0 0 90 0 0 0 0", "0 0 0 0 90 0 0 0")).unwrap_err();
+        let e = parse(
+            "s.bvh",
+            &SMALL.replace("0 0 0 0 90 0 0 0 0", "0 0 0 0 90 0 0 0"),
+        )
+        .unwrap_err();
         assert_eq!(e.line, Some(20), "{e}");
         assert!(e.message.contains("8 values"), "{e}");
         let e = parse("s.bvh", &SMALL.replace("CHANNELS 3", "CHANNELS 4")).unwrap_err();
         assert_eq!(e.line, Some(9), "{e}");
-        let e = parse("s.bvh", &SMALL.replace("Xrotation Yrotation Zrotation", "Xrotation Yrotation Wrotation")).unwrap_err();
+        let e = parse(
+            "s.bvh",
+            &SMALL.replace(
+                "Xrotation Yrotation Zrotation",
+                "Xrotation Yrotation Wrotation",
+            ),
+        )
+        .unwrap_err();
         assert!(e.message.contains("Wrotation"), "{e}");
         let e = parse("s.bvh", &SMALL.replace("1 2 3", "1 NaN 3")).unwrap_err();
         assert!(e.to_string().starts_with("s.bvh:19"), "{e}");

@@ -44,29 +44,53 @@ struct Clip {
 fn quat(file: &str, frame: usize, v: &[f64]) -> Result<Matrix3<f64>, RecordingError> {
     let q = Quaternion::new(v[0], v[1], v[2], v[3]);
     if !(q.norm() > 1e-6) {
-        return Err(RecordingError::at_frame(file, frame, "a zero (or NaN) quaternion"));
+        return Err(RecordingError::at_frame(
+            file,
+            frame,
+            "a zero (or NaN) quaternion",
+        ));
     }
-    Ok(UnitQuaternion::from_quaternion(q).to_rotation_matrix().into_inner())
+    Ok(UnitQuaternion::from_quaternion(q)
+        .to_rotation_matrix()
+        .into_inner())
 }
 
 /// Parse a DeepMimic clip into joint positions per frame.
 pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
-    let clip: Clip = serde_json::from_str(text).map_err(|e| RecordingError::at(file, e.line(), e.column(), format!("not a DeepMimic clip: {e}")))?;
+    let clip: Clip = serde_json::from_str(text).map_err(|e| {
+        RecordingError::at(
+            file,
+            e.line(),
+            e.column(),
+            format!("not a DeepMimic clip: {e}"),
+        )
+    })?;
     if clip.frames.is_empty() {
         return Err(RecordingError::whole(file, "no frames"));
     }
     if clip.frames.len() > MAX_FRAMES {
-        return Err(RecordingError::whole(file, format!("{} frames: more than {MAX_FRAMES}", clip.frames.len())));
+        return Err(RecordingError::whole(
+            file,
+            format!("{} frames: more than {MAX_FRAMES}", clip.frames.len()),
+        ));
     }
     let mut frames = Vec::with_capacity(clip.frames.len());
     let mut roots = Vec::with_capacity(clip.frames.len());
     let mut durations = Vec::new();
     for (k, f) in clip.frames.iter().enumerate() {
         if f.len() != FRAME_LEN {
-            return Err(RecordingError::at_frame(file, k, format!("{} numbers; a frame has {FRAME_LEN}", f.len())));
+            return Err(RecordingError::at_frame(
+                file,
+                k,
+                format!("{} numbers; a frame has {FRAME_LEN}", f.len()),
+            ));
         }
         if let Some(i) = f.iter().position(|v| !v.is_finite()) {
-            return Err(RecordingError::at_frame(file, k, format!("number {} is not finite", i + 1)));
+            return Err(RecordingError::at_frame(
+                file,
+                k,
+                format!("number {} is not finite", i + 1),
+            ));
         }
         durations.push(f[0]);
         let z = |a: f64| crate::body::kinematics::axis_rotation(&Vector3::z(), a);
@@ -104,17 +128,28 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     // the zero pose: every rotation identity, the root at the origin
     let mut rest: Vec<Vector3<f64>> = Vec::with_capacity(15);
     for (_, parent, offset) in JOINTS.iter() {
-        let p = parent.map(|p| rest[p] + Vector3::from(*offset)).unwrap_or_else(Vector3::zeros);
+        let p = parent
+            .map(|p| rest[p] + Vector3::from(*offset))
+            .unwrap_or_else(Vector3::zeros);
         rest.push(p);
     }
     let frame_time = durations[0];
     let mut warnings = Vec::new();
     if !(frame_time > 0.0 && frame_time <= 10.0) {
-        return Err(RecordingError::at_frame(file, 0, format!("frame duration {frame_time} s must be in (0, 10]")));
+        return Err(RecordingError::at_frame(
+            file,
+            0,
+            format!("frame duration {frame_time} s must be in (0, 10]"),
+        ));
     }
     // (a looping clip's last frame may carry no duration)
-    if durations[..durations.len() - 1].iter().any(|d| (d - frame_time).abs() > 0.01 * frame_time) {
-        warnings.push(format!("frame durations vary; played at a constant {frame_time} s per frame"));
+    if durations[..durations.len() - 1]
+        .iter()
+        .any(|d| (d - frame_time).abs() > 0.01 * frame_time)
+    {
+        warnings.push(format!(
+            "frame durations vary; played at a constant {frame_time} s per frame"
+        ));
     }
     Ok(Recording {
         format: Format::DeepMimic,
@@ -149,7 +184,13 @@ mod tests {
             v.push(0.0); // elbow
         }
         assert_eq!(v.len(), FRAME_LEN);
-        format!("[{}]", v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","))
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        )
     }
 
     #[test]
@@ -158,7 +199,17 @@ mod tests {
         let r = parse("c.txt", &text).unwrap();
         assert_eq!(r.joints.len(), 15);
         let wrist = r.frames[0][r.joint("right_wrist").unwrap()].unwrap();
-        assert!((wrist - Vector3::new(-0.02405, 0.85 + 0.236151 + 0.2435 - 0.274788 - 0.258947, 0.18311)).norm() < 1e-9, "{wrist:?}");
+        assert!(
+            (wrist
+                - Vector3::new(
+                    -0.02405,
+                    0.85 + 0.236151 + 0.2435 - 0.274788 - 0.258947,
+                    0.18311
+                ))
+            .norm()
+                < 1e-9,
+            "{wrist:?}"
+        );
     }
 
     #[test]
@@ -168,7 +219,11 @@ mod tests {
         let e = parse("c.txt", "{\"Frames\": [\n[1, 2,\n").unwrap_err();
         assert!(e.line.is_some(), "{e}");
         let zero = identity_frame().replacen("1,0,0,0", "0,0,0,0", 1);
-        let e = parse("c.txt", &format!("{{\"Frames\": [{}, {}]}}", identity_frame(), zero)).unwrap_err();
+        let e = parse(
+            "c.txt",
+            &format!("{{\"Frames\": [{}, {}]}}", identity_frame(), zero),
+        )
+        .unwrap_err();
         assert_eq!(e.frame, Some(1), "{e}");
     }
 }

@@ -9,7 +9,7 @@ use std::path::Path;
 use super::recording::{self, Recording};
 use super::retarget::{self, Plane};
 use crate::body::skeleton::Skeleton;
-use crate::scene::{DemonstrationSpec, RecordingSpec, Scene, SCENE_FORMAT_VERSION};
+use crate::scene::{DemonstrationSpec, RecordingSpec, SCENE_FORMAT_VERSION, Scene};
 
 /// Options of `mimesis import`.
 #[derive(Clone, Debug, Default)]
@@ -40,9 +40,29 @@ pub fn describe(r: &Recording, mapping: &retarget::Mapping, mapped_dofs: usize) 
     for (landmark, &j) in &mapping.landmarks {
         let _ = writeln!(out, "  {landmark:<16} ← {}", r.joints[j]);
     }
-    let missing: Vec<&str> = retarget::LANDMARKS.iter().copied().filter(|l| !mapping.landmarks.contains_key(*l)).collect();
-    let _ = writeln!(out, "avatar landmarks the recording lacks (their joints stay at rest): {}", if missing.is_empty() { "none".into() } else { missing.join(", ") });
-    let _ = writeln!(out, "recording joints not mapped: {}", if mapping.unmapped.is_empty() { "none".into() } else { mapping.unmapped.join(", ") });
+    let missing: Vec<&str> = retarget::LANDMARKS
+        .iter()
+        .copied()
+        .filter(|l| !mapping.landmarks.contains_key(*l))
+        .collect();
+    let _ = writeln!(
+        out,
+        "avatar landmarks the recording lacks (their joints stay at rest): {}",
+        if missing.is_empty() {
+            "none".into()
+        } else {
+            missing.join(", ")
+        }
+    );
+    let _ = writeln!(
+        out,
+        "recording joints not mapped: {}",
+        if mapping.unmapped.is_empty() {
+            "none".into()
+        } else {
+            mapping.unmapped.join(", ")
+        }
+    );
     let _ = writeln!(out, "{mapped_dofs} of 65 DOF determined by the recording");
     for w in &r.warnings {
         let _ = writeln!(out, "warning: {w}");
@@ -54,19 +74,47 @@ pub fn describe(r: &Recording, mapping: &retarget::Mapping, mapped_dofs: usize) 
 /// recording's units, x to the subject's left for the frontal plane, forward for the sagittal one).
 pub fn keypoints_csv(r: &Recording, mapping: &retarget::Mapping, plane: Plane) -> String {
     let mut out = String::from("frame,time,joint,x,y,confidence\n");
-    let names = ["left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist", "neck", "pelvis"];
-    let labels = ["LShoulder", "LElbow", "LWrist", "RShoulder", "RElbow", "RWrist", "Neck", "MidHip"];
+    let names = [
+        "left_shoulder",
+        "left_elbow",
+        "left_wrist",
+        "right_shoulder",
+        "right_elbow",
+        "right_wrist",
+        "neck",
+        "pelvis",
+    ];
+    let labels = [
+        "LShoulder",
+        "LElbow",
+        "LWrist",
+        "RShoulder",
+        "RElbow",
+        "RWrist",
+        "Neck",
+        "MidHip",
+    ];
     for f in 0..r.frames.len() {
-        let Some((origin, basis)) = retarget::pelvis_frame(r, mapping, f, plane) else { continue };
+        let Some((origin, basis)) = retarget::pelvis_frame(r, mapping, f, plane) else {
+            continue;
+        };
         for (name, label) in names.iter().zip(labels) {
-            let Some(p) = mapping.landmarks.get(*name).and_then(|&j| r.frames[f][j]) else { continue };
+            let Some(p) = mapping.landmarks.get(*name).and_then(|&j| r.frames[f][j]) else {
+                continue;
+            };
             let local = basis.transpose() * (p - origin);
             let (x, y) = match plane {
                 Plane::Frontal => (local.x, local.y),
                 Plane::Sagittal => (local.z, local.y),
                 Plane::SagittalFacingLeft => (-local.z, local.y),
             };
-            let _ = writeln!(out, "{f},{},{label},{},{},1", crate::fsutil::fmt_f64(f as f64 * r.frame_time), crate::fsutil::fmt_f64(x), crate::fsutil::fmt_f64(y));
+            let _ = writeln!(
+                out,
+                "{f},{},{label},{},{},1",
+                crate::fsutil::fmt_f64(f as f64 * r.frame_time),
+                crate::fsutil::fmt_f64(x),
+                crate::fsutil::fmt_f64(y)
+            );
         }
     }
     out
@@ -76,27 +124,46 @@ pub fn keypoints_csv(r: &Recording, mapping: &retarget::Mapping, plane: Plane) -
 pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, String> {
     let mut r = recording::load(path, options.fps).map_err(|e| e.to_string())?;
     recording::interpolate_missing(&mut r);
-    let mapping = retarget::map(&r, &BTreeMap::new()).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mapping =
+        retarget::map(&r, &BTreeMap::new()).map_err(|e| format!("{}: {e}", path.display()))?;
     let skeleton = Skeleton::humanoid();
     let retargeted = retarget::retarget(&r, &mapping, &skeleton, options.plane);
     let mapped = retargeted.mapped.iter().filter(|&&m| m).count();
     let mut out = describe(&r, &mapping, mapped);
     if let Some(png) = &options.snapshots {
         let n = retargeted.angles.len();
-        let picks: Vec<Vec<f64>> = (0..6).map(|k| retargeted.angles[(k * (n - 1)) / 5].clone()).collect();
-        let title = format!("{} retargeted onto the avatar (six evenly spaced frames)", path.display());
+        let picks: Vec<Vec<f64>> = (0..6)
+            .map(|k| retargeted.angles[(k * (n - 1)) / 5].clone())
+            .collect();
+        let title = format!(
+            "{} retargeted onto the avatar (six evenly spaced frames)",
+            path.display()
+        );
         crate::experiment::figures::snapshots(png, &skeleton, &title, &picks, &[])?;
-        let _ = writeln!(out, "drew the avatar in six of the recording's postures: {}", png.display());
+        let _ = writeln!(
+            out,
+            "drew the avatar in six of the recording's postures: {}",
+            png.display()
+        );
     }
     if let Some(csv) = &options.keypoints_out {
         if r.planar {
             return Err(format!("{}: already a 2D track", path.display()));
         }
-        crate::fsutil::write_atomic(csv, keypoints_csv(&r, &mapping, options.plane).as_bytes()).map_err(|e| format!("{}: {e}", csv.display()))?;
-        let _ = writeln!(out, "wrote the 2D track seen in the {:?} plane to {}", options.plane, csv.display());
+        crate::fsutil::write_atomic(csv, keypoints_csv(&r, &mapping, options.plane).as_bytes())
+            .map_err(|e| format!("{}: {e}", csv.display()))?;
+        let _ = writeln!(
+            out,
+            "wrote the 2D track seen in the {:?} plane to {}",
+            options.plane,
+            csv.display()
+        );
     }
     if let Some(scene_path) = &options.scene_out {
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let scene = Scene {
             format_version: SCENE_FORMAT_VERSION,
             name: format!("Recording: {stem}"),
@@ -113,6 +180,7 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 fps: options.fps,
                 plane: options.plane,
                 retarget: BTreeMap::new(),
+                transition: 0.5,
             }),
             phases: vec![
                 crate::brain::drive::PhaseStep::Observe { repetitions: 3 },
@@ -120,9 +188,17 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 crate::brain::drive::PhaseStep::Reproduce { cycles: 1 },
             ],
         };
-        let text = ron::ser::to_string_pretty(&scene, ron::ser::PrettyConfig::default().struct_names(false)).map_err(|e| e.to_string())?;
-        let text = format!("// Written by `mimesis import {}`\n{text}\n", path.display());
-        crate::fsutil::write_atomic(scene_path, text.as_bytes()).map_err(|e| format!("{}: {e}", scene_path.display()))?;
+        let text = ron::ser::to_string_pretty(
+            &scene,
+            ron::ser::PrettyConfig::default().struct_names(false),
+        )
+        .map_err(|e| e.to_string())?;
+        let text = format!(
+            "// Written by `mimesis import {}`\n{text}\n",
+            path.display()
+        );
+        crate::fsutil::write_atomic(scene_path, text.as_bytes())
+            .map_err(|e| format!("{}: {e}", scene_path.display()))?;
         let _ = writeln!(out, "wrote the scene {}", scene_path.display());
     }
     Ok(out)

@@ -16,8 +16,31 @@ use super::recording::{Format, Recording, RecordingError};
 
 /// BODY_25 keypoint names, in order.
 pub const BODY_25: [&str; 25] = [
-    "Nose", "Neck", "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "MidHip", "RHip", "RKnee", "RAnkle", "LHip",
-    "LKnee", "LAnkle", "REye", "LEye", "REar", "LEar", "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel",
+    "Nose",
+    "Neck",
+    "RShoulder",
+    "RElbow",
+    "RWrist",
+    "LShoulder",
+    "LElbow",
+    "LWrist",
+    "MidHip",
+    "RHip",
+    "RKnee",
+    "RAnkle",
+    "LHip",
+    "LKnee",
+    "LAnkle",
+    "REye",
+    "LEye",
+    "REar",
+    "LEar",
+    "LBigToe",
+    "LSmallToe",
+    "LHeel",
+    "RBigToe",
+    "RSmallToe",
+    "RHeel",
 ];
 /// Largest number of frames or joints read.
 pub const MAX_FRAMES: usize = 1_000_000;
@@ -44,22 +67,49 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Recording, RecordingError> {
             let expect = ["frame", "time", "joint", "x", "y"];
             for (k, (got, want)) in fields.iter().zip(expect).enumerate() {
                 if !got.eq_ignore_ascii_case(want) {
-                    return Err(RecordingError::at(file, line, k + 1, format!("header column `{got}`: expected `{want}` (frame,time,joint,x,y[,confidence])")));
+                    return Err(RecordingError::at(
+                        file,
+                        line,
+                        k + 1,
+                        format!(
+                            "header column `{got}`: expected `{want}` (frame,time,joint,x,y[,confidence])"
+                        ),
+                    ));
                 }
             }
             continue;
         }
         header_seen = true;
         if fields.len() < 5 || fields.len() > 6 {
-            return Err(RecordingError::at(file, line, fields.len().min(6) + 1, format!("{} fields; expected frame,time,joint,x,y[,confidence]", fields.len())));
+            return Err(RecordingError::at(
+                file,
+                line,
+                fields.len().min(6) + 1,
+                format!(
+                    "{} fields; expected frame,time,joint,x,y[,confidence]",
+                    fields.len()
+                ),
+            ));
         }
         let num = |k: usize, what: &str| -> Result<f64, RecordingError> {
-            let v: f64 = fields[k].parse().map_err(|_| RecordingError::at(file, line, k + 1, format!("{what} `{}` is not a number", fields[k])))?;
+            let v: f64 = fields[k].parse().map_err(|_| {
+                RecordingError::at(
+                    file,
+                    line,
+                    k + 1,
+                    format!("{what} `{}` is not a number", fields[k]),
+                )
+            })?;
             Ok(v)
         };
         let frame = num(0, "frame")?;
         if frame.fract() != 0.0 || !frame.is_finite() {
-            return Err(RecordingError::at(file, line, 1, format!("frame `{}` is not a whole number", fields[0])));
+            return Err(RecordingError::at(
+                file,
+                line,
+                1,
+                format!("frame `{}` is not a whole number", fields[0]),
+            ));
         }
         let time = num(1, "time")?;
         if !time.is_finite() {
@@ -70,21 +120,40 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Recording, RecordingError> {
             return Err(RecordingError::at(file, line, 3, "empty joint name"));
         }
         let (x, y) = (num(3, "x")?, num(4, "y")?);
-        let confidence = if fields.len() == 6 { num(5, "confidence")? } else { 1.0 };
+        let confidence = if fields.len() == 6 {
+            num(5, "confidence")?
+        } else {
+            1.0
+        };
         let frame = frame as i64;
         let f = match frame_ids.last() {
             Some(&last) if last == frame => frame_ids.len() - 1,
             Some(&last) if frame < last => {
-                return Err(RecordingError::at(file, line, 1, format!("frame {frame} comes after frame {last}: rows must be in frame order")));
+                return Err(RecordingError::at(
+                    file,
+                    line,
+                    1,
+                    format!("frame {frame} comes after frame {last}: rows must be in frame order"),
+                ));
             }
             _ => {
                 if frame_ids.len() >= MAX_FRAMES {
-                    return Err(RecordingError::at(file, line, 1, format!("more than {MAX_FRAMES} frames")));
+                    return Err(RecordingError::at(
+                        file,
+                        line,
+                        1,
+                        format!("more than {MAX_FRAMES} frames"),
+                    ));
                 }
                 if let Some(&t0) = times.last()
                     && time <= t0
                 {
-                    return Err(RecordingError::at(file, line, 2, format!("time {time} is not after the previous frame's ({t0})")));
+                    return Err(RecordingError::at(
+                        file,
+                        line,
+                        2,
+                        format!("time {time} is not after the previous frame's ({t0})"),
+                    ));
                 }
                 frame_ids.push(frame);
                 times.push(time);
@@ -96,7 +165,12 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Recording, RecordingError> {
             Some(j) => j,
             None => {
                 if joints.len() >= MAX_JOINTS {
-                    return Err(RecordingError::at(file, line, 3, format!("more than {MAX_JOINTS} joints")));
+                    return Err(RecordingError::at(
+                        file,
+                        line,
+                        3,
+                        format!("more than {MAX_JOINTS} joints"),
+                    ));
                 }
                 joints.push(name.to_string());
                 for s in samples.iter_mut() {
@@ -111,14 +185,29 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Recording, RecordingError> {
         }
     }
     if samples.len() < 2 {
-        return Err(RecordingError::whole(file, format!("{} frame(s): a track needs at least two", samples.len())));
+        return Err(RecordingError::whole(
+            file,
+            format!("{} frame(s): a track needs at least two", samples.len()),
+        ));
     }
     let frame_time = (times[times.len() - 1] - times[0]) / (times.len() - 1) as f64;
     let mut warnings = Vec::new();
-    if times.windows(2).any(|w| ((w[1] - w[0]) - frame_time).abs() > 0.05 * frame_time) {
-        warnings.push(format!("frame times are irregular; played at a constant {frame_time:.4} s per frame"));
+    if times
+        .windows(2)
+        .any(|w| ((w[1] - w[0]) - frame_time).abs() > 0.05 * frame_time)
+    {
+        warnings.push(format!(
+            "frame times are irregular; played at a constant {frame_time:.4} s per frame"
+        ));
     }
-    finish(file, Format::KeypointsCsv, joints, frame_time, samples, warnings)
+    finish(
+        file,
+        Format::KeypointsCsv,
+        joints,
+        frame_time,
+        samples,
+        warnings,
+    )
 }
 
 fn finish(
@@ -129,7 +218,10 @@ fn finish(
     mut frames: Vec<Vec<Option<Vector3<f64>>>>,
     mut warnings: Vec<String>,
 ) -> Result<Recording, RecordingError> {
-    let missing: usize = frames.iter().map(|f| f.iter().filter(|p| p.is_none()).count()).sum();
+    let missing: usize = frames
+        .iter()
+        .map(|f| f.iter().filter(|p| p.is_none()).count())
+        .sum();
     for f in frames.iter_mut() {
         f.resize(joints.len(), None);
     }
@@ -147,35 +239,68 @@ fn finish(
     };
     let filled = super::recording::interpolate_missing(&mut r);
     if missing > 0 {
-        warnings.push(format!("{missing} missing samples; {filled} interpolated between tracked frames"));
+        warnings.push(format!(
+            "{missing} missing samples; {filled} interpolated between tracked frames"
+        ));
     }
     r.warnings = warnings;
     Ok(r)
 }
 
 /// Parse OpenPose BODY_25 frames given as `(name, text)` pairs in order.
-pub fn parse_openpose_frames(source: &str, files: &[(String, String)], fps: f64) -> Result<Recording, RecordingError> {
+pub fn parse_openpose_frames(
+    source: &str,
+    files: &[(String, String)],
+    fps: f64,
+) -> Result<Recording, RecordingError> {
     if !(fps > 0.0 && fps <= 1000.0) {
-        return Err(RecordingError::whole(source, format!("frame rate {fps} must be in (0, 1000]")));
+        return Err(RecordingError::whole(
+            source,
+            format!("frame rate {fps} must be in (0, 1000]"),
+        ));
     }
     let mut frames = Vec::with_capacity(files.len());
     let mut empty = 0;
     for (k, (name, text)) in files.iter().enumerate() {
-        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| RecordingError::at(name, e.line(), e.column(), format!("not OpenPose JSON: {e}")))?;
-        let people = v.get("people").and_then(|p| p.as_array()).ok_or_else(|| RecordingError::at_frame(name, k, "no `people` array"))?;
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+            RecordingError::at(
+                name,
+                e.line(),
+                e.column(),
+                format!("not OpenPose JSON: {e}"),
+            )
+        })?;
+        let people = v
+            .get("people")
+            .and_then(|p| p.as_array())
+            .ok_or_else(|| RecordingError::at_frame(name, k, "no `people` array"))?;
         let mut frame = vec![None; BODY_25.len()];
         if let Some(person) = people.first() {
             let kp = person
                 .get("pose_keypoints_2d")
                 .and_then(|p| p.as_array())
-                .ok_or_else(|| RecordingError::at_frame(name, k, "no `pose_keypoints_2d` for the first person"))?;
+                .ok_or_else(|| {
+                    RecordingError::at_frame(name, k, "no `pose_keypoints_2d` for the first person")
+                })?;
             if kp.len() != 3 * BODY_25.len() {
-                return Err(RecordingError::at_frame(name, k, format!("{} keypoint numbers; BODY_25 has {}", kp.len(), 3 * BODY_25.len())));
+                return Err(RecordingError::at_frame(
+                    name,
+                    k,
+                    format!(
+                        "{} keypoint numbers; BODY_25 has {}",
+                        kp.len(),
+                        3 * BODY_25.len()
+                    ),
+                ));
             }
             for (j, slot) in frame.iter_mut().enumerate() {
                 let get = |i: usize| kp[3 * j + i].as_f64();
                 let (Some(x), Some(y), Some(c)) = (get(0), get(1), get(2)) else {
-                    return Err(RecordingError::at_frame(name, k, format!("keypoint {} ({}) is not three numbers", j, BODY_25[j])));
+                    return Err(RecordingError::at_frame(
+                        name,
+                        k,
+                        format!("keypoint {} ({}) is not three numbers", j, BODY_25[j]),
+                    ));
                 };
                 // OpenPose writes 0, 0, 0 for a joint it did not find; image y points down
                 if c >= MIN_CONFIDENCE && x.is_finite() && y.is_finite() {
@@ -188,13 +313,23 @@ pub fn parse_openpose_frames(source: &str, files: &[(String, String)], fps: f64)
         frames.push(frame);
     }
     if frames.len() < 2 {
-        return Err(RecordingError::whole(source, format!("{} frame(s): a track needs at least two", frames.len())));
+        return Err(RecordingError::whole(
+            source,
+            format!("{} frame(s): a track needs at least two", frames.len()),
+        ));
     }
     let mut warnings = Vec::new();
     if empty > 0 {
         warnings.push(format!("{empty} frames with nobody in them"));
     }
-    finish(source, Format::OpenPose, BODY_25.iter().map(|s| s.to_string()).collect(), 1.0 / fps, frames, warnings)
+    finish(
+        source,
+        Format::OpenPose,
+        BODY_25.iter().map(|s| s.to_string()).collect(),
+        1.0 / fps,
+        frames,
+        warnings,
+    )
 }
 
 /// Read a folder of OpenPose frames.
@@ -208,12 +343,16 @@ pub fn load_openpose_folder(dir: &Path, fps: f64) -> Result<Recording, Recording
         .collect();
     paths.sort();
     if paths.len() > MAX_FRAMES {
-        return Err(RecordingError::whole(&source, format!("{} frames: more than {MAX_FRAMES}", paths.len())));
+        return Err(RecordingError::whole(
+            &source,
+            format!("{} frames: more than {MAX_FRAMES}", paths.len()),
+        ));
     }
     let mut files = Vec::with_capacity(paths.len());
     for p in &paths {
         let name = p.display().to_string();
-        let text = std::fs::read_to_string(p).map_err(|e| RecordingError::whole(&name, format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| RecordingError::whole(&name, format!("cannot read: {e}")))?;
         files.push((name, text));
     }
     parse_openpose_frames(&source, &files, fps)
@@ -257,12 +396,21 @@ mod tests {
             kp[3 * 5 + 2] = 0.8;
             format!("{{\"version\":1.3,\"people\":[{{\"pose_keypoints_2d\":{kp:?}}}]}}")
         };
-        let files = vec![("f0.json".to_string(), frame(10.0)), ("f1.json".to_string(), frame(12.0))];
+        let files = vec![
+            ("f0.json".to_string(), frame(10.0)),
+            ("f1.json".to_string(), frame(12.0)),
+        ];
         let r = parse_openpose_frames("dir", &files, 25.0).unwrap();
         assert_eq!(r.frames.len(), 2);
         assert_eq!(r.frames[1][5], Some(Vector3::new(12.0, -100.0, 0.0)));
         assert_eq!(r.frames[0][0], None, "an untracked joint stays missing");
-        let bad = vec![("f0.json".to_string(), "{\"people\": [{\"pose_keypoints_2d\": [1, 2]}]}".to_string()), files[0].clone()];
+        let bad = vec![
+            (
+                "f0.json".to_string(),
+                "{\"people\": [{\"pose_keypoints_2d\": [1, 2]}]}".to_string(),
+            ),
+            files[0].clone(),
+        ];
         let e = parse_openpose_frames("dir", &bad, 25.0).unwrap_err();
         assert!(e.to_string().contains("f0.json (frame 0)"), "{e}");
     }

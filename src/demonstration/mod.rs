@@ -49,25 +49,53 @@ pub struct Demonstration {
 impl Demonstration {
     /// A scripted demonstration.
     pub fn program(program: MotorProgram) -> Self {
-        Self { repetition_seconds: program.repetition_seconds, program: Some(program), playback: None }
+        Self {
+            repetition_seconds: program.repetition_seconds,
+            program: Some(program),
+            playback: None,
+        }
     }
 
     /// A recorded demonstration.
-    pub fn recording(r: &recording::Recording, spec: &RecordingSpec, skeleton: &crate::body::skeleton::Skeleton) -> Result<Self, String> {
+    pub fn recording(
+        r: &recording::Recording,
+        spec: &RecordingSpec,
+        skeleton: &crate::body::skeleton::Skeleton,
+    ) -> Result<Self, String> {
         let mut r = r.clone();
         recording::interpolate_missing(&mut r);
-        let mapping = retarget::map(&r, &spec.retarget).map_err(|e| format!("{}: {e}", r.source))?;
+        let mapping =
+            retarget::map(&r, &spec.retarget).map_err(|e| format!("{}: {e}", r.source))?;
         let plane = r.planar.then_some(spec.plane);
         let angles = retarget::retarget(&r, &mapping, skeleton, spec.plane);
-        let ticks = retarget::resample(&angles, spec.start, spec.end, spec.speed, spec.repeat, spec.wrap, TICK_SECONDS);
+        let played = retarget::resample(
+            &angles,
+            spec.start,
+            spec.end,
+            spec.speed,
+            spec.repeat,
+            spec.wrap,
+            TICK_SECONDS,
+        );
+        let rest = vec![0.0; skeleton.dof_count()];
+        let ticks = retarget::from_and_to_rest(&played, &rest, spec.transition, TICK_SECONDS);
         if ticks.len() < 10 {
-            return Err(format!("{}: the part played is shorter than 0.1 s", r.source));
+            return Err(format!(
+                "{}: the part played is shorter than 0.1 s",
+                r.source
+            ));
         }
         let repetition_seconds = ticks.len() as f64 * TICK_SECONDS;
         Ok(Self {
             repetition_seconds,
             program: None,
-            playback: Some(Playback { ticks, mapped: angles.mapped, format: r.format, source: r.source.clone(), plane }),
+            playback: Some(Playback {
+                ticks,
+                mapped: angles.mapped,
+                format: r.format,
+                source: r.source.clone(),
+                plane,
+            }),
         })
     }
 
@@ -75,13 +103,21 @@ impl Demonstration {
     pub fn onset_ticks(&self) -> Vec<u64> {
         self.program
             .as_ref()
-            .map(|p| p.steps.iter().map(|s| (s.at / TICK_SECONDS).round() as u64).collect())
+            .map(|p| {
+                p.steps
+                    .iter()
+                    .map(|s| (s.at / TICK_SECONDS).round() as u64)
+                    .collect()
+            })
             .unwrap_or_default()
     }
 
     /// DOF the measures use: all for a program, the mapped ones for a recording.
     pub fn measured_dofs(&self, dofs: usize) -> Vec<bool> {
-        self.playback.as_ref().map(|p| p.mapped.clone()).unwrap_or_else(|| vec![true; dofs])
+        self.playback
+            .as_ref()
+            .map(|p| p.mapped.clone())
+            .unwrap_or_else(|| vec![true; dofs])
     }
 }
 
@@ -90,7 +126,10 @@ pub struct DemonstrationPlugin;
 
 impl Plugin for DemonstrationPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, (perform, play_recording).in_set(TickSystems::Demonstrate));
+        app.add_systems(
+            FixedUpdate,
+            (perform, play_recording).in_set(TickSystems::Demonstrate),
+        );
     }
 }
 
@@ -103,8 +142,12 @@ fn perform(
     cords: Query<&SpinalCord>,
     mut layers: Layers,
 ) {
-    let (Some(demo), Some(avatars)) = (demonstration, avatars) else { return };
-    let Ok(cord) = cords.get(avatars.imitatee) else { return };
+    let (Some(demo), Some(avatars)) = (demonstration, avatars) else {
+        return;
+    };
+    let Ok(cord) = cords.get(avatars.imitatee) else {
+        return;
+    };
     let sk = &model.skeleton;
     let set_posture = |layers: &mut Layers, angles: &[f64]| {
         let mut cells = vec![0.0; 2 * sk.dof_count()];
@@ -153,9 +196,15 @@ fn play_recording(
     avatar_q: Query<(&Avatar, Has<Kinematic>)>,
     mut joints: Query<&mut JointState>,
 ) {
-    let (Some(demo), Some(avatars)) = (demonstration, avatars) else { return };
-    let Some(playback) = &demo.playback else { return };
-    let Ok((avatar, kinematic)) = avatar_q.get(avatars.imitatee) else { return };
+    let (Some(demo), Some(avatars)) = (demonstration, avatars) else {
+        return;
+    };
+    let Some(playback) = &demo.playback else {
+        return;
+    };
+    let Ok((avatar, kinematic)) = avatar_q.get(avatars.imitatee) else {
+        return;
+    };
     if !kinematic {
         commands.entity(avatars.imitatee).insert(Kinematic);
     }
@@ -164,12 +213,17 @@ fn play_recording(
     let _ = rest;
     let (now, next): (Vec<f64>, Vec<f64>) = if drive.phase == Phase::Observe {
         let t = (drive.repetition_tick(&clock) as usize).min(n - 1);
-        (playback.ticks[t].clone(), playback.ticks[(t + 1).min(n - 1)].clone())
+        (
+            playback.ticks[t].clone(),
+            playback.ticks[(t + 1).min(n - 1)].clone(),
+        )
     } else {
         (playback.ticks[0].clone(), playback.ticks[0].clone())
     };
     for (s, seg) in sk.segments.iter().enumerate() {
-        let Ok(mut j) = joints.get_mut(avatar.segments[s]) else { continue };
+        let Ok(mut j) = joints.get_mut(avatar.segments[s]) else {
+            continue;
+        };
         for (slot, &d) in seg.dofs.iter().enumerate() {
             j.angle[slot] = now[d];
             j.velocity[slot] = (next[d] - now[d]) / TICK_SECONDS;

@@ -89,19 +89,43 @@ fn location(e: &RecordingError) -> String {
 
 impl RecordingError {
     pub fn at_line(file: &str, line: usize, message: impl Into<String>) -> Self {
-        Self { file: file.to_string(), line: Some(line), column: None, frame: None, message: message.into() }
+        Self {
+            file: file.to_string(),
+            line: Some(line),
+            column: None,
+            frame: None,
+            message: message.into(),
+        }
     }
 
     pub fn at(file: &str, line: usize, column: usize, message: impl Into<String>) -> Self {
-        Self { file: file.to_string(), line: Some(line), column: Some(column), frame: None, message: message.into() }
+        Self {
+            file: file.to_string(),
+            line: Some(line),
+            column: Some(column),
+            frame: None,
+            message: message.into(),
+        }
     }
 
     pub fn at_frame(file: &str, frame: usize, message: impl Into<String>) -> Self {
-        Self { file: file.to_string(), line: None, column: None, frame: Some(frame), message: message.into() }
+        Self {
+            file: file.to_string(),
+            line: None,
+            column: None,
+            frame: Some(frame),
+            message: message.into(),
+        }
     }
 
     pub fn whole(file: &str, message: impl Into<String>) -> Self {
-        Self { file: file.to_string(), line: None, column: None, frame: None, message: message.into() }
+        Self {
+            file: file.to_string(),
+            line: None,
+            column: None,
+            frame: None,
+            message: message.into(),
+        }
     }
 }
 
@@ -113,7 +137,10 @@ pub fn detect(path: &Path, head: &str) -> Option<Format> {
     if path.is_dir() {
         return Some(Format::OpenPose);
     }
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
     match ext.as_str() {
         "bvh" => Some(Format::Bvh),
         "csv" => Some(Format::KeypointsCsv),
@@ -141,19 +168,39 @@ pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> 
     if path.is_dir() {
         return super::keypoints::load_openpose_folder(path, fps.unwrap_or(30.0));
     }
-    let meta = std::fs::metadata(path).map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
+    let meta = std::fs::metadata(path)
+        .map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
     if meta.len() > MAX_FILE_BYTES {
-        return Err(RecordingError::whole(&file, format!("{} bytes: larger than any recording read ({MAX_FILE_BYTES})", meta.len())));
+        return Err(RecordingError::whole(
+            &file,
+            format!(
+                "{} bytes: larger than any recording read ({MAX_FILE_BYTES})",
+                meta.len()
+            ),
+        ));
     }
-    let bytes = std::fs::read(path).map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
-    let text = String::from_utf8(bytes).map_err(|e| RecordingError::whole(&file, format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        RecordingError::whole(
+            &file,
+            format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        )
+    })?;
     let head: String = text.chars().take(4096).collect();
     match detect(path, &head) {
         Some(Format::Bvh) => super::bvh::parse(&file, &text),
         Some(Format::DeepMimic) => super::deepmimic::parse(&file, &text),
         Some(Format::KeypointsCsv) => super::keypoints::parse_csv(&file, &text),
-        Some(Format::OpenPose) => super::keypoints::parse_openpose_frames(&file, &[(file.clone(), text)], fps.unwrap_or(30.0)),
-        None => Err(RecordingError::whole(&file, "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV or OpenPose JSON)")),
+        Some(Format::OpenPose) => super::keypoints::parse_openpose_frames(
+            &file,
+            &[(file.clone(), text)],
+            fps.unwrap_or(30.0),
+        ),
+        None => Err(RecordingError::whole(
+            &file,
+            "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV or OpenPose JSON)",
+        )),
     }
 }
 
@@ -162,7 +209,9 @@ pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> 
 pub fn interpolate_missing(r: &mut Recording) -> usize {
     let mut filled = 0;
     for j in 0..r.joints.len() {
-        let known: Vec<usize> = (0..r.frames.len()).filter(|&f| r.frames[f][j].is_some()).collect();
+        let known: Vec<usize> = (0..r.frames.len())
+            .filter(|&f| r.frames[f][j].is_some())
+            .collect();
         if known.is_empty() || known.len() == r.frames.len() {
             continue;
         }

@@ -74,20 +74,69 @@ pub const LANDMARKS: [&str; 24] = [
 
 /// Part aliases per landmark, in priority order (names normalised: lower case, letters and digits).
 const PARTS: [(&str, &[&str]); 15] = [
-    ("pelvis", &["hips", "pelvis", "root", "midhip", "hip", "hipcenter", "spinebase"]),
-    ("waist", &["waist", "spine", "abdomen", "lowerback", "chest", "spine1", "torso", "spinemid"]),
+    (
+        "pelvis",
+        &[
+            "hips",
+            "pelvis",
+            "root",
+            "midhip",
+            "hip",
+            "hipcenter",
+            "spinebase",
+        ],
+    ),
+    (
+        "waist",
+        &[
+            "waist",
+            "spine",
+            "abdomen",
+            "lowerback",
+            "chest",
+            "spine1",
+            "torso",
+            "spinemid",
+        ],
+    ),
     ("neck", &["neck", "neckbase", "neck1", "spineshoulder"]),
     ("head", &["head"]),
-    ("head_top", &["headend", "headtop", "headsite", "headtopend"]),
+    (
+        "head_top",
+        &["headend", "headtop", "headsite", "headtopend"],
+    ),
     ("nose", &["nose"]),
-    ("shoulder", &["arm", "upperarm", "shldr", "humerus", "shoulder"]),
+    (
+        "shoulder",
+        &["arm", "upperarm", "shldr", "humerus", "shoulder"],
+    ),
     ("elbow", &["forearm", "lowerarm", "elbow", "radius"]),
     ("wrist", &["hand", "wrist"]),
-    ("hand", &["fingerbase", "handend", "middle1", "handtip", "fingers"]),
-    ("hip", &["upleg", "upperleg", "thigh", "femur", "hip", "hipjoint"]),
-    ("knee", &["leg", "lowerleg", "shin", "knee", "calf", "tibia"]),
+    (
+        "hand",
+        &["fingerbase", "handend", "middle1", "handtip", "fingers"],
+    ),
+    (
+        "hip",
+        &["upleg", "upperleg", "thigh", "femur", "hip", "hipjoint"],
+    ),
+    (
+        "knee",
+        &["leg", "lowerleg", "shin", "knee", "calf", "tibia"],
+    ),
     ("ankle", &["foot", "ankle"]),
-    ("toe", &["toebase", "toe", "toes", "bigtoe", "foottoe", "toebaseend", "footend"]),
+    (
+        "toe",
+        &[
+            "toebase",
+            "toe",
+            "toes",
+            "bigtoe",
+            "foottoe",
+            "toebaseend",
+            "footend",
+        ],
+    ),
     ("heel", &["heel"]),
 ];
 
@@ -101,14 +150,28 @@ enum Side {
 /// Read a joint name as (side, normalised part).
 fn side_and_part(name: &str) -> (Side, String) {
     let mut n = name.trim().to_string();
-    for prefix in ["mixamorig:", "mixamorig_", "mixamorig", "bip01 ", "bip001 ", "bip01_", "def-", "def_"] {
+    for prefix in [
+        "mixamorig:",
+        "mixamorig_",
+        "mixamorig",
+        "bip01 ",
+        "bip001 ",
+        "bip01_",
+        "def-",
+        "def_",
+    ] {
         if n.to_ascii_lowercase().starts_with(prefix) {
             n = n[prefix.len()..].to_string();
         }
     }
     let lower = n.to_ascii_lowercase();
     let chars: Vec<char> = n.chars().collect();
-    let norm = |s: &str| s.chars().filter(|c| c.is_ascii_alphanumeric()).collect::<String>().to_ascii_lowercase();
+    let norm = |s: &str| {
+        s.chars()
+            .filter(|c| c.is_ascii_alphanumeric())
+            .collect::<String>()
+            .to_ascii_lowercase()
+    };
     if let Some(rest) = lower.strip_prefix("left") {
         return (Side::Left, norm(rest));
     }
@@ -121,7 +184,12 @@ fn side_and_part(name: &str) -> (Side, String) {
     if let Some(rest) = lower.strip_suffix("right") {
         return (Side::Right, norm(rest));
     }
-    for (suffix, side) in [("_l", Side::Left), (".l", Side::Left), ("_r", Side::Right), (".r", Side::Right)] {
+    for (suffix, side) in [
+        ("_l", Side::Left),
+        (".l", Side::Left),
+        ("_r", Side::Right),
+        (".r", Side::Right),
+    ] {
         if let Some(rest) = lower.strip_suffix(suffix) {
             return (side, norm(rest));
         }
@@ -153,18 +221,34 @@ pub struct Mapping {
 pub enum MappingError {
     #[error("the retarget table maps `{0}`, which is not a joint of the recording")]
     MissingJoint(String),
-    #[error("the retarget table maps `{joint}` to `{landmark}`, which is not an avatar landmark; valid: {valid}")]
-    UnknownLandmark { joint: String, landmark: String, valid: String },
+    #[error(
+        "the retarget table maps `{joint}` to `{landmark}`, which is not an avatar landmark; valid: {valid}"
+    )]
+    UnknownLandmark {
+        joint: String,
+        landmark: String,
+        valid: String,
+    },
     #[error("no joint of the recording maps to the avatar (joints: {0})")]
     Nothing(String),
 }
 
 /// Map a recording's joints, with the scene's overrides (recording joint → landmark).
-pub fn map(recording: &Recording, overrides: &BTreeMap<String, String>) -> Result<Mapping, MappingError> {
+pub fn map(
+    recording: &Recording,
+    overrides: &BTreeMap<String, String>,
+) -> Result<Mapping, MappingError> {
     let mut landmarks: BTreeMap<String, usize> = BTreeMap::new();
     for (landmark, aliases) in PARTS {
-        let sided = !matches!(landmark, "pelvis" | "waist" | "neck" | "head" | "head_top" | "nose");
-        for side in if sided { vec![Side::Left, Side::Right] } else { vec![Side::Middle] } {
+        let sided = !matches!(
+            landmark,
+            "pelvis" | "waist" | "neck" | "head" | "head_top" | "nose"
+        );
+        for side in if sided {
+            vec![Side::Left, Side::Right]
+        } else {
+            vec![Side::Middle]
+        } {
             let key = match side {
                 Side::Left => format!("left_{landmark}"),
                 Side::Right => format!("right_{landmark}"),
@@ -176,7 +260,14 @@ pub fn map(recording: &Recording, overrides: &BTreeMap<String, String>) -> Resul
                 .enumerate()
                 .filter_map(|(j, name)| {
                     let (s, part) = side_and_part(name);
-                    (s == side).then(|| aliases.iter().position(|a| *a == part).map(|rank| (rank, j))).flatten()
+                    (s == side)
+                        .then(|| {
+                            aliases
+                                .iter()
+                                .position(|a| *a == part)
+                                .map(|rank| (rank, j))
+                        })
+                        .flatten()
                 })
                 .min();
             if let Some((_, j)) = best {
@@ -185,9 +276,15 @@ pub fn map(recording: &Recording, overrides: &BTreeMap<String, String>) -> Resul
         }
     }
     for (joint, landmark) in overrides {
-        let j = recording.joint(joint).ok_or_else(|| MappingError::MissingJoint(joint.clone()))?;
+        let j = recording
+            .joint(joint)
+            .ok_or_else(|| MappingError::MissingJoint(joint.clone()))?;
         if !LANDMARKS.contains(&landmark.as_str()) {
-            return Err(MappingError::UnknownLandmark { joint: joint.clone(), landmark: landmark.clone(), valid: LANDMARKS.join(", ") });
+            return Err(MappingError::UnknownLandmark {
+                joint: joint.clone(),
+                landmark: landmark.clone(),
+                valid: LANDMARKS.join(", "),
+            });
         }
         landmarks.retain(|_, v| *v != j);
         landmarks.insert(landmark.clone(), j);
@@ -196,8 +293,17 @@ pub fn map(recording: &Recording, overrides: &BTreeMap<String, String>) -> Resul
         return Err(MappingError::Nothing(recording.joints.join(", ")));
     }
     let used: Vec<usize> = landmarks.values().copied().collect();
-    let unmapped = recording.joints.iter().enumerate().filter(|(j, _)| !used.contains(j)).map(|(_, n)| n.clone()).collect();
-    Ok(Mapping { landmarks, unmapped })
+    let unmapped = recording
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| !used.contains(j))
+        .map(|(_, n)| n.clone())
+        .collect();
+    Ok(Mapping {
+        landmarks,
+        unmapped,
+    })
 }
 
 /// How one avatar segment is solved.
@@ -213,21 +319,111 @@ struct Rule {
 }
 
 const RULES: [Rule; 15] = [
-    Rule { segment: "waist", from: &["waist", "pelvis"], to: "neck", rest: [0.0, 1.0, 0.0], twist: Some(("right_shoulder", "left_shoulder", [1.0, 0.0, 0.0])) },
-    Rule { segment: "neck", from: &["neck"], to: "head", rest: [0.0, 1.0, 0.0], twist: None },
-    Rule { segment: "head", from: &["head"], to: "head_top", rest: [0.0, 1.0, 0.0], twist: Some(("head", "nose", [0.0, 0.0, 1.0])) },
-    Rule { segment: "left_shoulder", from: &["left_shoulder"], to: "left_elbow", rest: [0.0, -1.0, 0.0], twist: Some(("left_elbow", "left_wrist", [0.0, 0.0, 1.0])) },
-    Rule { segment: "left_elbow", from: &["left_elbow"], to: "left_wrist", rest: [0.0, -1.0, 0.0], twist: None },
-    Rule { segment: "left_wrist", from: &["left_wrist"], to: "left_hand", rest: [0.0, -0.095, 0.01], twist: None },
-    Rule { segment: "right_shoulder", from: &["right_shoulder"], to: "right_elbow", rest: [0.0, -1.0, 0.0], twist: Some(("right_elbow", "right_wrist", [0.0, 0.0, 1.0])) },
-    Rule { segment: "right_elbow", from: &["right_elbow"], to: "right_wrist", rest: [0.0, -1.0, 0.0], twist: None },
-    Rule { segment: "right_wrist", from: &["right_wrist"], to: "right_hand", rest: [0.0, -0.095, 0.01], twist: None },
-    Rule { segment: "left_hip", from: &["left_hip"], to: "left_knee", rest: [0.0, -1.0, 0.0], twist: Some(("left_knee", "left_ankle", [0.0, 0.0, -1.0])) },
-    Rule { segment: "left_knee", from: &["left_knee"], to: "left_ankle", rest: [0.0, -1.0, 0.0], twist: None },
-    Rule { segment: "left_ankle", from: &["left_ankle"], to: "left_toe", rest: [0.0, -0.29, 0.96], twist: None },
-    Rule { segment: "right_hip", from: &["right_hip"], to: "right_knee", rest: [0.0, -1.0, 0.0], twist: Some(("right_knee", "right_ankle", [0.0, 0.0, -1.0])) },
-    Rule { segment: "right_knee", from: &["right_knee"], to: "right_ankle", rest: [0.0, -1.0, 0.0], twist: None },
-    Rule { segment: "right_ankle", from: &["right_ankle"], to: "right_toe", rest: [0.0, -0.29, 0.96], twist: None },
+    Rule {
+        segment: "waist",
+        from: &["waist", "pelvis"],
+        to: "neck",
+        rest: [0.0, 1.0, 0.0],
+        twist: Some(("right_shoulder", "left_shoulder", [1.0, 0.0, 0.0])),
+    },
+    Rule {
+        segment: "neck",
+        from: &["neck"],
+        to: "head",
+        rest: [0.0, 1.0, 0.0],
+        twist: None,
+    },
+    Rule {
+        segment: "head",
+        from: &["head"],
+        to: "head_top",
+        rest: [0.0, 1.0, 0.0],
+        twist: Some(("head", "nose", [0.0, 0.0, 1.0])),
+    },
+    Rule {
+        segment: "left_shoulder",
+        from: &["left_shoulder"],
+        to: "left_elbow",
+        rest: [0.0, -1.0, 0.0],
+        twist: Some(("left_elbow", "left_wrist", [0.0, 0.0, 1.0])),
+    },
+    Rule {
+        segment: "left_elbow",
+        from: &["left_elbow"],
+        to: "left_wrist",
+        rest: [0.0, -1.0, 0.0],
+        twist: None,
+    },
+    Rule {
+        segment: "left_wrist",
+        from: &["left_wrist"],
+        to: "left_hand",
+        rest: [0.0, -0.095, 0.01],
+        twist: None,
+    },
+    Rule {
+        segment: "right_shoulder",
+        from: &["right_shoulder"],
+        to: "right_elbow",
+        rest: [0.0, -1.0, 0.0],
+        twist: Some(("right_elbow", "right_wrist", [0.0, 0.0, 1.0])),
+    },
+    Rule {
+        segment: "right_elbow",
+        from: &["right_elbow"],
+        to: "right_wrist",
+        rest: [0.0, -1.0, 0.0],
+        twist: None,
+    },
+    Rule {
+        segment: "right_wrist",
+        from: &["right_wrist"],
+        to: "right_hand",
+        rest: [0.0, -0.095, 0.01],
+        twist: None,
+    },
+    Rule {
+        segment: "left_hip",
+        from: &["left_hip"],
+        to: "left_knee",
+        rest: [0.0, -1.0, 0.0],
+        twist: Some(("left_knee", "left_ankle", [0.0, 0.0, -1.0])),
+    },
+    Rule {
+        segment: "left_knee",
+        from: &["left_knee"],
+        to: "left_ankle",
+        rest: [0.0, -1.0, 0.0],
+        twist: None,
+    },
+    Rule {
+        segment: "left_ankle",
+        from: &["left_ankle"],
+        to: "left_toe",
+        rest: [0.0, -0.29, 0.96],
+        twist: None,
+    },
+    Rule {
+        segment: "right_hip",
+        from: &["right_hip"],
+        to: "right_knee",
+        rest: [0.0, -1.0, 0.0],
+        twist: Some(("right_knee", "right_ankle", [0.0, 0.0, -1.0])),
+    },
+    Rule {
+        segment: "right_knee",
+        from: &["right_knee"],
+        to: "right_ankle",
+        rest: [0.0, -1.0, 0.0],
+        twist: None,
+    },
+    Rule {
+        segment: "right_ankle",
+        from: &["right_ankle"],
+        to: "right_toe",
+        rest: [0.0, -0.29, 0.96],
+        twist: None,
+    },
 ];
 
 /// A recording retargeted onto the avatar: joint angles per recording frame.
@@ -242,16 +438,31 @@ pub struct Retargeted {
 /// The pelvis frame (origin, and columns: the avatar's x, y, z axes in recording coordinates) of frame
 /// `f`: for a hierarchical recording its root's rotation times the frame found in its zero pose; for a
 /// 2D track the image plane; else from the positions of the hips and the spine.
-pub fn pelvis_frame(r: &Recording, m: &Mapping, f: usize, plane: Plane) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+pub fn pelvis_frame(
+    r: &Recording,
+    m: &Mapping,
+    f: usize,
+    plane: Plane,
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
     frame_basis(r, m, f, plane)
 }
 
-fn frame_basis(r: &Recording, m: &Mapping, f: usize, plane: Plane) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+fn frame_basis(
+    r: &Recording,
+    m: &Mapping,
+    f: usize,
+    plane: Plane,
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
     if let (Some(roots), Some(rest)) = (&r.root_rotation, &r.rest)
         && !r.planar
     {
         let frames = vec![rest.iter().map(|p| Some(*p)).collect::<Vec<_>>()];
-        let zero = Recording { frames, root_rotation: None, rest: None, ..r.clone() };
+        let zero = Recording {
+            frames,
+            root_rotation: None,
+            rest: None,
+            ..r.clone()
+        };
         let (_, basis0) = frame_basis(&zero, m, 0, plane)?;
         let at = |name: &str| m.landmarks.get(name).and_then(|&j| r.frames[f][j]);
         let mid = |a: &str, b: &str| Some((at(a)? + at(b)?) / 2.0);
@@ -260,13 +471,30 @@ fn frame_basis(r: &Recording, m: &Mapping, f: usize, plane: Plane) -> Option<(Ve
     }
     let at = |name: &str| m.landmarks.get(name).and_then(|&j| r.frames[f][j]);
     let mid = |a: &str, b: &str| Some((at(a)? + at(b)?) / 2.0);
-    let lateral = at("left_hip").zip(at("right_hip")).map(|(l, rr)| l - rr).or_else(|| at("left_shoulder").zip(at("right_shoulder")).map(|(l, rr)| l - rr));
-    let origin = at("pelvis").or_else(|| mid("left_hip", "right_hip")).or_else(|| mid("left_shoulder", "right_shoulder"))?;
-    let upper = at("neck").or_else(|| mid("left_shoulder", "right_shoulder")).or_else(|| at("head")).or_else(|| at("waist"));
+    let lateral = at("left_hip")
+        .zip(at("right_hip"))
+        .map(|(l, rr)| l - rr)
+        .or_else(|| {
+            at("left_shoulder")
+                .zip(at("right_shoulder"))
+                .map(|(l, rr)| l - rr)
+        });
+    let origin = at("pelvis")
+        .or_else(|| mid("left_hip", "right_hip"))
+        .or_else(|| mid("left_shoulder", "right_shoulder"))?;
+    let upper = at("neck")
+        .or_else(|| mid("left_shoulder", "right_shoulder"))
+        .or_else(|| at("head"))
+        .or_else(|| at("waist"));
     if r.planar {
         // 2D: the image plane; up from the body when it shows it, else image-up
-        let mut up = upper.map(|u| u - origin).filter(|u| u.norm() > 1e-9).unwrap_or(Vector3::y());
-        if up.norm() < 1e-9 || matches!(plane, Plane::Sagittal | Plane::SagittalFacingLeft) && upper.is_none() {
+        let mut up = upper
+            .map(|u| u - origin)
+            .filter(|u| u.norm() > 1e-9)
+            .unwrap_or(Vector3::y());
+        if up.norm() < 1e-9
+            || matches!(plane, Plane::Sagittal | Plane::SagittalFacingLeft) && upper.is_none()
+        {
             up = Vector3::y();
         }
         let up = up.normalize();
@@ -275,7 +503,16 @@ fn frame_basis(r: &Recording, m: &Mapping, f: usize, plane: Plane) -> Option<(Ve
             origin,
             match plane {
                 Plane::Frontal => {
-                    let l = lateral.filter(|l| l.norm() > 1e-9).map(|l| if l.dot(&across) >= 0.0 { across } else { -across }).unwrap_or(across);
+                    let l = lateral
+                        .filter(|l| l.norm() > 1e-9)
+                        .map(|l| {
+                            if l.dot(&across) >= 0.0 {
+                                across
+                            } else {
+                                -across
+                            }
+                        })
+                        .unwrap_or(across);
                     // columns: the avatar's x (left), y (up), z (forward, toward the camera)
                     Matrix3::from_columns(&[l, up, Vector3::z()])
                 }
@@ -293,12 +530,18 @@ fn frame_basis(r: &Recording, m: &Mapping, f: usize, plane: Plane) -> Option<(Ve
 
 /// The rotation taking unit vector `a` to unit vector `b` by the shortest arc.
 fn arc(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
-    Rotation3::rotation_between(a, b).map(|r| r.into_inner()).unwrap_or_else(|| {
-        // opposite: half a turn about any perpendicular axis
-        let perp = if a.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-        let axis = Unit::new_normalize(a.cross(&perp));
-        Rotation3::from_axis_angle(&axis, std::f64::consts::PI).into_inner()
-    })
+    Rotation3::rotation_between(a, b)
+        .map(|r| r.into_inner())
+        .unwrap_or_else(|| {
+            // opposite: half a turn about any perpendicular axis
+            let perp = if a.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
+            let axis = Unit::new_normalize(a.cross(&perp));
+            Rotation3::from_axis_angle(&axis, std::f64::consts::PI).into_inner()
+        })
 }
 
 /// An orthonormal frame from a primary direction and a secondary one (its component across the first).
@@ -319,7 +562,9 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
     let mut angles = Vec::with_capacity(r.frames.len());
     let has = |name: &str| m.landmarks.contains_key(name);
     for rule in &RULES {
-        let Some(s) = skeleton.segment_index(rule.segment) else { continue };
+        let Some(s) = skeleton.segment_index(rule.segment) else {
+            continue;
+        };
         let seg = &skeleton.segments[s];
         if has(rule.to) && rule.from.iter().any(|f| has(f)) {
             for (slot, &d) in seg.dofs.iter().enumerate() {
@@ -342,18 +587,29 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             let mut local = basis.transpose() * (p - origin);
             if side_view {
                 // a side view cannot tell left from right by position: each side is put on its own side
-                local.x = if name.starts_with("left_") { 0.15 } else if name.starts_with("right_") { -0.15 } else { 0.0 };
+                local.x = if name.starts_with("left_") {
+                    0.15
+                } else if name.starts_with("right_") {
+                    -0.15
+                } else {
+                    0.0
+                };
             }
             Some(local)
         };
         let mut world: Vec<Matrix3<f64>> = vec![Matrix3::identity(); skeleton.segments.len()];
         for (s, seg) in skeleton.segments.iter().enumerate() {
-            let parent = seg.parent.map(|p| world[p]).unwrap_or_else(Matrix3::identity);
+            let parent = seg
+                .parent
+                .map(|p| world[p])
+                .unwrap_or_else(Matrix3::identity);
             world[s] = parent;
             let Some(rule) = RULES.iter().find(|rule| rule.segment == seg.name) else {
                 continue;
             };
-            let (Some(from), Some(to)) = (rule.from.iter().find_map(|f| at(f)), at(rule.to)) else { continue };
+            let (Some(from), Some(to)) = (rule.from.iter().find_map(|f| at(f)), at(rule.to)) else {
+                continue;
+            };
             let bone = to - from;
             if bone.norm() < 1e-9 {
                 continue;
@@ -366,19 +622,34 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
                 let seen = parent.transpose() * bone;
                 let u = rest - axis * axis.dot(&rest);
                 let v = seen - axis * axis.dot(&seen);
-                let angle = axis.dot(&u.cross(&v)).atan2(u.dot(&v)).clamp(skeleton.dofs[d].min, skeleton.dofs[d].max);
+                let angle = axis
+                    .dot(&u.cross(&v))
+                    .atan2(u.dot(&v))
+                    .clamp(skeleton.dofs[d].min, skeleton.dofs[d].max);
                 q[d] = angle;
                 world[s] = parent * axis_rotation(&axis, angle);
                 continue;
             }
-            let twist = rule.twist.and_then(|(a, b, rest2)| Some((at(b)? - at(a)?, Vector3::from(rest2))));
-            let target = match twist.and_then(|(v, rest2)| Some((frame(&bone, &v)?, frame(&rest, &rest2)?))) {
+            let twist = rule
+                .twist
+                .and_then(|(a, b, rest2)| Some((at(b)? - at(a)?, Vector3::from(rest2))));
+            let target = match twist
+                .and_then(|(v, rest2)| Some((frame(&bone, &v)?, frame(&rest, &rest2)?)))
+            {
                 // the second direction must be clearly across the bone (an elbow bent by 15° or more)
-                Some((a, a0)) if twist.is_some_and(|(v, _)| v.normalize().cross(&bone).norm() > 0.26) => a * a0.transpose(),
+                Some((a, a0))
+                    if twist.is_some_and(|(v, _)| v.normalize().cross(&bone).norm() > 0.26) =>
+                {
+                    a * a0.transpose()
+                }
                 _ => arc(&(parent * rest), &bone) * parent,
             };
             let rel = parent.transpose() * target;
-            let axes = [&skeleton.dofs[seg.dofs[0]].axis, &skeleton.dofs[seg.dofs[1]].axis, &skeleton.dofs[seg.dofs[2]].axis];
+            let axes = [
+                &skeleton.dofs[seg.dofs[0]].axis,
+                &skeleton.dofs[seg.dofs[1]].axis,
+                &skeleton.dofs[seg.dofs[2]].axis,
+            ];
             let e = decompose(&rel, axes);
             let mut r_rel = Matrix3::identity();
             for k in 0..3 {
@@ -391,24 +662,42 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
         }
         angles.push(q);
     }
-    Retargeted { angles, mapped, frame_time: r.frame_time }
+    Retargeted {
+        angles,
+        mapped,
+        frame_time: r.frame_time,
+    }
 }
 
 /// Angles per 10 ms tick for one repetition: the clip from `start` to `end` (s) played at `speed`,
 /// `repeat` times in a row — or, for a loop (`wrap`), `repeat` whole loops from `start`, wrapping
 /// around the clip's end; linear interpolation between frames.
-pub fn resample(t: &Retargeted, start: f64, end: Option<f64>, speed: f64, repeat: u32, wrap: bool, tick: f64) -> Vec<Vec<f64>> {
+pub fn resample(
+    t: &Retargeted,
+    start: f64,
+    end: Option<f64>,
+    speed: f64,
+    repeat: u32,
+    wrap: bool,
+    tick: f64,
+) -> Vec<Vec<f64>> {
     let frames = t.angles.len();
     let clip_end = (frames.saturating_sub(1)) as f64 * t.frame_time;
     if wrap && clip_end > 0.0 {
-        let per = ((clip_end / speed) * repeat.max(1) as f64 / tick).round().max(1.0) as usize;
+        let per = ((clip_end / speed) * repeat.max(1) as f64 / tick)
+            .round()
+            .max(1.0) as usize;
         return (0..per)
             .map(|k| {
                 let x = ((start + k as f64 * tick * speed) % clip_end) / t.frame_time;
                 let i = (x.floor() as usize).min(frames - 1);
                 let j = (i + 1).min(frames - 1);
                 let w = x - i as f64;
-                t.angles[i].iter().zip(&t.angles[j]).map(|(a, b)| a + (b - a) * w).collect()
+                t.angles[i]
+                    .iter()
+                    .zip(&t.angles[j])
+                    .map(|(a, b)| a + (b - a) * w)
+                    .collect()
             })
             .collect();
     }
@@ -424,9 +713,48 @@ pub fn resample(t: &Retargeted, start: f64, end: Option<f64>, speed: f64, repeat
             let i = (x.floor() as usize).min(frames - 1);
             let j = (i + 1).min(frames - 1);
             let w = x - i as f64;
-            out.push(t.angles[i].iter().zip(&t.angles[j]).map(|(a, b)| a + (b - a) * w).collect());
+            out.push(
+                t.angles[i]
+                    .iter()
+                    .zip(&t.angles[j])
+                    .map(|(a, b)| a + (b - a) * w)
+                    .collect(),
+            );
         }
     }
+    out
+}
+
+/// Frames a played recording with moves from and back to `rest`: a minimum-jerk move of
+/// `transition` seconds into the first tick's posture, a quarter of that still, the recording, a quarter
+/// still, and the move back followed by a quarter still. `transition = 0` returns the ticks unchanged.
+pub fn from_and_to_rest(
+    ticks: &[Vec<f64>],
+    rest: &[f64],
+    transition: f64,
+    tick: f64,
+) -> Vec<Vec<f64>> {
+    let (Some(first), Some(last)) = (ticks.first(), ticks.last()) else {
+        return Vec::new();
+    };
+    let moving = (transition / tick).round() as usize;
+    if moving == 0 {
+        return ticks.to_vec();
+    }
+    let still = moving / 4;
+    // s(u) = 10u³ − 15u⁴ + 6u⁵: zero velocity and acceleration at both ends
+    let min_jerk = |u: f64| u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    let blend = |a: &[f64], b: &[f64], u: f64| -> Vec<f64> {
+        let s = min_jerk(u);
+        a.iter().zip(b).map(|(x, y)| x + (y - x) * s).collect()
+    };
+    let mut out = Vec::with_capacity(ticks.len() + 2 * (moving + 2 * still));
+    out.extend((1..=moving).map(|k| blend(rest, first, k as f64 / moving as f64)));
+    out.extend(std::iter::repeat_n(first.clone(), still));
+    out.extend_from_slice(ticks);
+    out.extend(std::iter::repeat_n(last.clone(), still));
+    out.extend((1..=moving).map(|k| blend(last, rest, k as f64 / moving as f64)));
+    out.extend(std::iter::repeat_n(rest.to_vec(), still));
     out
 }
 
@@ -436,16 +764,48 @@ mod tests {
     use crate::body::kinematics::{Placement, forward};
 
     #[test]
+    fn recordings_start_and_end_at_rest() {
+        let ticks: Vec<Vec<f64>> = (0..50).map(|k| vec![1.0 + 0.01 * k as f64, -0.5]).collect();
+        let rest = [0.0, 0.0];
+        let framed = from_and_to_rest(&ticks, &rest, 0.2, 0.01);
+        assert_eq!(framed.len(), 50 + 2 * 20 + 3 * 5);
+        assert!(
+            framed[0][0].abs() < 2e-3,
+            "starts next to rest: {:?}",
+            framed[0]
+        );
+        assert_eq!(framed[19], ticks[0]);
+        assert_eq!(framed[25], ticks[0]);
+        assert_eq!(framed[25 + 49], ticks[49]);
+        assert_eq!(framed.last().unwrap(), &rest.to_vec());
+        // the moves are smooth: no tick moves more than 1.875 × the mean step of a move
+        for w in framed.windows(2) {
+            assert!((w[1][0] - w[0][0]).abs() < 1.875 * 1.5 / 20.0 + 1e-9);
+        }
+        assert_eq!(from_and_to_rest(&ticks, &rest, 0.0, 0.01), ticks);
+    }
+
+    #[test]
     fn names_are_read_as_side_and_part() {
         assert_eq!(side_and_part("LeftForeArm"), (Side::Left, "forearm".into()));
-        assert_eq!(side_and_part("mixamorig:RightUpLeg"), (Side::Right, "upleg".into()));
+        assert_eq!(
+            side_and_part("mixamorig:RightUpLeg"),
+            (Side::Right, "upleg".into())
+        );
         assert_eq!(side_and_part("LShoulder"), (Side::Left, "shoulder".into()));
         assert_eq!(side_and_part("left_elbow"), (Side::Left, "elbow".into()));
-        assert_eq!(side_and_part("ShoulderRight"), (Side::Right, "shoulder".into()));
+        assert_eq!(
+            side_and_part("ShoulderRight"),
+            (Side::Right, "shoulder".into())
+        );
         assert_eq!(side_and_part("thigh_l"), (Side::Left, "thigh".into()));
         assert_eq!(side_and_part("lShldr"), (Side::Left, "shldr".into()));
         assert_eq!(side_and_part("Head_end"), (Side::Middle, "headend".into()));
-        assert_eq!(side_and_part("LowerBack"), (Side::Middle, "lowerback".into()), "not `L` + owerBack");
+        assert_eq!(
+            side_and_part("LowerBack"),
+            (Side::Middle, "lowerback".into()),
+            "not `L` + owerBack"
+        );
         assert_eq!(side_and_part("MidHip"), (Side::Middle, "midhip".into()));
     }
 
@@ -456,12 +816,49 @@ mod tests {
         let pts = pose.observed_points(&s);
         let rest = forward(&s, &Placement::at_x(3.0), &vec![0.0; 65]).observed_points(&s);
         let names: Vec<String> = s.observed_point_names();
-        let pick = ["pelvis", "left_hip", "right_hip", "waist", "neck", "head", "head_top", "nose", "left_shoulder", "left_elbow", "left_wrist", "left_middle_1", "right_shoulder", "right_elbow", "right_wrist", "right_middle_1", "left_knee", "left_ankle", "left_toe", "right_knee", "right_ankle", "right_toe"];
-        let idx: Vec<usize> = pick.iter().map(|p| names.iter().position(|n| n == p).unwrap()).collect();
+        let pick = [
+            "pelvis",
+            "left_hip",
+            "right_hip",
+            "waist",
+            "neck",
+            "head",
+            "head_top",
+            "nose",
+            "left_shoulder",
+            "left_elbow",
+            "left_wrist",
+            "left_middle_1",
+            "right_shoulder",
+            "right_elbow",
+            "right_wrist",
+            "right_middle_1",
+            "left_knee",
+            "left_ankle",
+            "left_toe",
+            "right_knee",
+            "right_ankle",
+            "right_toe",
+        ];
+        let idx: Vec<usize> = pick
+            .iter()
+            .map(|p| names.iter().position(|n| n == p).unwrap())
+            .collect();
         Recording {
             format: super::super::recording::Format::Bvh,
             source: "avatar".into(),
-            joints: pick.iter().map(|p| if *p == "left_middle_1" { "LeftFingerBase".into() } else if *p == "right_middle_1" { "RightFingerBase".into() } else { p.to_string() }).collect(),
+            joints: pick
+                .iter()
+                .map(|p| {
+                    if *p == "left_middle_1" {
+                        "LeftFingerBase".into()
+                    } else if *p == "right_middle_1" {
+                        "RightFingerBase".into()
+                    } else {
+                        p.to_string()
+                    }
+                })
+                .collect(),
             parents: vec![None; pick.len()],
             frame_time: 0.01,
             frames: vec![idx.iter().map(|&i| Some(pts[i])).collect()],
@@ -477,9 +874,16 @@ mod tests {
         let s = Skeleton::humanoid();
         let mut q = vec![0.0; 65];
         for (name, deg) in [
-            ("left_shoulder.flexion", 60.0), ("left_shoulder.abduction", 20.0), ("left_shoulder.rotation", 30.0), ("left_elbow.flexion", 70.0),
-            ("right_hip.flexion", 40.0), ("right_knee.flexion", 50.0), ("waist.rotation", 15.0), ("waist.flexion", 10.0),
-            ("head.flexion", 15.0), ("right_elbow.flexion", 20.0),
+            ("left_shoulder.flexion", 60.0),
+            ("left_shoulder.abduction", 20.0),
+            ("left_shoulder.rotation", 30.0),
+            ("left_elbow.flexion", 70.0),
+            ("right_hip.flexion", 40.0),
+            ("right_knee.flexion", 50.0),
+            ("waist.rotation", 15.0),
+            ("waist.flexion", 10.0),
+            ("head.flexion", 15.0),
+            ("right_elbow.flexion", 20.0),
         ] {
             q[s.dof_index(name).unwrap()] = f64::to_radians(deg);
         }
@@ -487,10 +891,25 @@ mod tests {
         let m = map(&r, &BTreeMap::new()).unwrap();
         assert_eq!(m.landmarks["left_hand"], r.joint("LeftFingerBase").unwrap());
         let t = retarget(&r, &m, &s, Plane::Frontal);
-        for name in ["left_shoulder.flexion", "left_shoulder.abduction", "left_shoulder.rotation", "left_elbow.flexion", "right_hip.flexion", "right_knee.flexion", "waist.rotation", "waist.flexion", "head.flexion"] {
+        for name in [
+            "left_shoulder.flexion",
+            "left_shoulder.abduction",
+            "left_shoulder.rotation",
+            "left_elbow.flexion",
+            "right_hip.flexion",
+            "right_knee.flexion",
+            "waist.rotation",
+            "waist.flexion",
+            "head.flexion",
+        ] {
             let d = s.dof_index(name).unwrap();
             assert!(t.mapped[d], "{name} mapped");
-            assert!((t.angles[0][d] - q[d]).abs() < 0.02, "{name}: {} vs {}", t.angles[0][d].to_degrees(), q[d].to_degrees());
+            assert!(
+                (t.angles[0][d] - q[d]).abs() < 0.02,
+                "{name}: {} vs {}",
+                t.angles[0][d].to_degrees(),
+                q[d].to_degrees()
+            );
         }
         // the fingers are not in the recording: at rest, unmapped
         let f = s.dof_index("left_index_2.flexion").unwrap();
@@ -502,9 +921,15 @@ mod tests {
         let r = from_avatar(&vec![0.0; 65]);
         let mut o = BTreeMap::new();
         o.insert("nope".to_string(), "left_elbow".to_string());
-        assert_eq!(map(&r, &o).unwrap_err(), MappingError::MissingJoint("nope".into()));
+        assert_eq!(
+            map(&r, &o).unwrap_err(),
+            MappingError::MissingJoint("nope".into())
+        );
         let mut o = BTreeMap::new();
         o.insert("neck".to_string(), "collarbone".to_string());
-        assert!(matches!(map(&r, &o), Err(MappingError::UnknownLandmark { .. })));
+        assert!(matches!(
+            map(&r, &o),
+            Err(MappingError::UnknownLandmark { .. })
+        ));
     }
 }

@@ -327,7 +327,7 @@ pub fn recorded_demonstration(
         let pad = 0.05;
         let mut chart = ChartBuilder::on(&top)
             .caption(
-                "Demonstration: hands (*), elbows (.) and shoulders, the line links the shoulders",
+                "Demonstration: hands (x), elbows (.), shoulders (black, linked); left arm blue, right orange",
                 (FONT, 18),
             )
             .margin(10)
@@ -375,12 +375,23 @@ pub fn recorded_demonstration(
             }
         }
         let len = repro.len();
+        let (lo, hi) = muscles
+            .iter()
+            .flat_map(|&m| repro.iter().map(move |r| r[m]))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        let (lo, hi) = if lo.is_finite() {
+            ((lo - 0.02).max(0.0), (hi + 0.02).min(1.0))
+        } else {
+            (0.0, 1.0)
+        };
         let mut chart = ChartBuilder::on(&bottom)
             .caption("Imitator's motor neurons during replication", (FONT, 18))
             .margin(10)
             .x_label_area_size(28)
             .y_label_area_size(40)
-            .build_cartesian_2d(0.0..(len as f64 * dt).max(dt), 0.0..1.0)
+            .build_cartesian_2d(0.0..(len as f64 * dt).max(dt), lo..hi.max(lo + 0.05))
             .map_err(err)?;
         chart
             .configure_mesh()

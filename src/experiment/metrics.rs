@@ -107,9 +107,15 @@ pub fn segment_motion(angles: &[Vec<f64>], mask: &[bool]) -> Vec<usize> {
         if !(speed[t] <= speed[t - 1] && speed[t] < speed[t + 1]) {
             continue;
         }
-        let (a, b) = (t.saturating_sub(MOTION_NEIGHBOURHOOD), (t + MOTION_NEIGHBOURHOOD + 1).min(n));
+        let (a, b) = (
+            t.saturating_sub(MOTION_NEIGHBOURHOOD),
+            (t + MOTION_NEIGHBOURHOOD + 1).min(n),
+        );
         let local = speed[a..b].iter().cloned().fold(0.0, f64::max);
-        if speed[t] < 0.5 * local && local > 0.2 * peak && onsets.last().is_none_or(|&o| t >= o + MOTION_MIN_STEP) {
+        if speed[t] < 0.5 * local
+            && local > 0.2 * peak
+            && onsets.last().is_none_or(|&o| t >= o + MOTION_MIN_STEP)
+        {
             onsets.push(t);
         }
     }
@@ -255,7 +261,10 @@ pub fn measure(
 ) -> Measures {
     let (d_on, r_on) = match segmentation {
         Segmentation::Motor(rate) => (onsets(&demo.pattern, rate), onsets(&repro.pattern, rate)),
-        Segmentation::Motion => (segment_motion(&demo.angles, mask), segment_motion(&repro.angles, mask)),
+        Segmentation::Motion => (
+            segment_motion(&demo.angles, mask),
+            segment_motion(&repro.angles, mask),
+        ),
     };
     let dofs = involved(&demo.angles, mask);
     let d_post = if d_on.is_empty() {
@@ -412,7 +421,13 @@ mod tests {
         let p = [[1.0, 0.0], [0.2, 0.5], [0.8, 1.0]];
         let d = series(&[20, 60, 110], 160, &p);
         let r = series(&[30, 70, 120], 170, &p);
-        let m = measure(&d, &r, &[true, true], Segmentation::Motor(ONSET_RATE), false);
+        let m = measure(
+            &d,
+            &r,
+            &[true, true],
+            Segmentation::Motor(ONSET_RATE),
+            false,
+        );
         assert_eq!((m.steps_demonstrated, m.steps_reproduced), (3, 3));
         assert_eq!(m.order_correct, 1.0);
         assert_eq!(m.onset_timing_error, Some(0.0));
@@ -426,14 +441,26 @@ mod tests {
         let d = series(&[20, 60, 110], 160, &p);
         // reproduced in the order 0, 2, 1 with intervals 40 and 60
         let r = series(&[20, 60, 120], 170, &[p[0], p[2], p[1]]);
-        let m = measure(&d, &r, &[true, true], Segmentation::Motor(ONSET_RATE), false);
+        let m = measure(
+            &d,
+            &r,
+            &[true, true],
+            Segmentation::Motor(ONSET_RATE),
+            false,
+        );
         assert_eq!(m.steps_reproduced, 3);
         assert!((m.order_correct - 2.0 / 3.0).abs() < 1e-12);
         // timing over consecutive aligned demonstrated steps: only (0 → 2)? no: 0 and 1 are consecutive
         // only if both aligned; LCS is [0, 1] or [0, 2]
         assert!(m.onset_timing_error.is_some() || m.order_correct < 1.0);
         let r2 = series(&[20, 80, 130], 170, &p);
-        let m2 = measure(&d, &r2, &[true, true], Segmentation::Motor(ONSET_RATE), false);
+        let m2 = measure(
+            &d,
+            &r2,
+            &[true, true],
+            Segmentation::Motor(ONSET_RATE),
+            false,
+        );
         // intervals 60 and 50 against 40 and 50
         assert!((m2.onset_timing_error.unwrap() - (20.0 / 40.0 + 0.0) / 2.0).abs() < 1e-12);
     }

@@ -156,8 +156,14 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
     let model = world.resource::<BodyModel>();
     let demonstration = world.get_resource::<crate::demonstration::Demonstration>();
     let recorded = demonstration.is_some_and(|d| d.playback.is_some());
-    let mask = demonstration.map(|d| d.measured_dofs(model.skeleton.dof_count())).unwrap_or_else(|| vec![true; model.skeleton.dof_count()]);
-    let segmentation = if recorded { metrics::Segmentation::Motion } else { metrics::Segmentation::Motor(metrics::ONSET_RATE) };
+    let mask = demonstration
+        .map(|d| d.measured_dofs(model.skeleton.dof_count()))
+        .unwrap_or_else(|| vec![true; model.skeleton.dof_count()]);
+    let segmentation = if recorded {
+        metrics::Segmentation::Motion
+    } else {
+        metrics::Segmentation::Motor(metrics::ONSET_RATE)
+    };
     let m = metrics::measure(&demo, &repro, &mask, segmentation, recorded);
     let (pm_links, pm_nodes) = learned_pm(app);
     let (cb_links, cb_units) = learned_cerebellum(app);
@@ -429,6 +435,68 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     Ok(out)
 }
 
+/// Shoulders, elbows and wrists (left then right) of the avatar at each row of `angles`, seen in
+/// `plane`: (horizontal, up) in metres.
+pub fn arm_points(
+    sk: &crate::body::skeleton::Skeleton,
+    angles: &[Vec<f64>],
+    plane: crate::demonstration::retarget::Plane,
+) -> Vec<[(f64, f64); 6]> {
+    use crate::demonstration::retarget::Plane;
+    let joints: Vec<Option<usize>> = [
+        "left_shoulder",
+        "left_elbow",
+        "left_wrist",
+        "right_shoulder",
+        "right_elbow",
+        "right_wrist",
+    ]
+    .iter()
+    .map(|n| sk.segment_index(n))
+    .collect();
+    let placement = crate::body::kinematics::Placement::at_x(0.0);
+    angles
+        .iter()
+        .map(|q| {
+            let pose = crate::body::kinematics::forward(sk, &placement, q);
+            let mut out = [(0.0, 0.0); 6];
+            for (k, j) in joints.iter().enumerate() {
+                if let Some(&s) = j.as_ref() {
+                    let p = pose.origin[s];
+                    out[k] = match plane {
+                        Plane::Frontal => (p.x, p.y),
+                        Plane::Sagittal => (p.z, p.y),
+                        Plane::SagittalFacingLeft => (-p.z, p.y),
+                    };
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// The `count` channels of `pattern` with the widest range, in index order.
+pub fn most_active(pattern: &[Vec<f64>], count: usize) -> Vec<usize> {
+    let Some(width) = pattern.first().map(Vec::len) else {
+        return Vec::new();
+    };
+    let mut ranked: Vec<(usize, f64)> = (0..width)
+        .map(|i| {
+            let (lo, hi) = pattern
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r[i]), hi.max(r[i]))
+                });
+            (i, hi - lo)
+        })
+        .filter(|&(_, r)| r > metrics::INVOLVED_ACTIVITY)
+        .collect();
+    ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut chosen: Vec<usize> = ranked.iter().take(count).map(|&(i, _)| i).collect();
+    chosen.sort_unstable();
+    chosen
+}
+
 /// The figures of a finished run into `dir`.
 pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Result<(), String> {
     let model = app.world().resource::<BodyModel>().clone();
@@ -453,7 +521,32 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
         &demo_postures,
         &repro_postures,
     )?;
-    if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
+    let recorded = app
+        .world()
+        .get_resource::<crate::demonstration::Demonstration>()
+        .and_then(|d| d.playback.as_ref().map(|p| p.plane.unwrap_or_default()));
+    if let Some(plane) = recorded {
+        // Fig. 6: a recording has no motor neurons of its own, so the figure shows where its arms were
+        // and what the imitator's motor neurons did
+        let points = arm_points(sk, &demo.angles, plane);
+        let names = sk.muscle_names();
+        let r0 = m
+            .reproduced_onsets
+            .first()
+            .copied()
+            .unwrap_or(0)
+            .saturating_sub(20);
+        let replication = repro.pattern.get(r0..).unwrap_or(&[]).to_vec();
+        let muscles = most_active(&replication, 10);
+        super::figures::recorded_demonstration(
+            &dir.join("fig6_demonstration.png"),
+            &points,
+            &names,
+            &muscles,
+            &replication,
+            TICK_SECONDS,
+        )?;
+    } else if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
         let names = sk.muscle_names();
         let mut ranked: Vec<(usize, f64)> = (0..names.len())
             .map(|i| {
