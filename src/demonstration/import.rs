@@ -11,6 +11,56 @@ use super::retarget::{self, Plane};
 use crate::body::skeleton::Skeleton;
 use crate::scene::{DemonstrationSpec, RecordingSpec, SCENE_FORMAT_VERSION, Scene};
 
+/// The recording's path as the scene should hold it: relative to the scene's folder (so the two can
+/// move together), or absolute when they share no folder.
+pub fn path_from_scene(recording: &Path, scene: &Path) -> String {
+    let absolute = |p: &Path| std::path::absolute(p).ok().map(|p| normalise(&p));
+    let (Some(target), Some(scene_dir)) = (
+        absolute(recording),
+        scene
+            .parent()
+            .map(|d| {
+                if d.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    d
+                }
+            })
+            .and_then(absolute),
+    ) else {
+        return recording.display().to_string();
+    };
+    let t: Vec<_> = target.components().collect();
+    let b: Vec<_> = scene_dir.components().collect();
+    let common = t.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common <= 1 {
+        return target.display().to_string();
+    }
+    let mut rel = std::path::PathBuf::new();
+    for _ in common..b.len() {
+        rel.push("..");
+    }
+    for c in &t[common..] {
+        rel.push(c);
+    }
+    rel.display().to_string()
+}
+
+/// `a/./b/../c` → `a/c` (without touching the file system).
+fn normalise(p: &Path) -> std::path::PathBuf {
+    let mut out = std::path::PathBuf::new();
+    for c in p.components() {
+        match c {
+            std::path::Component::CurDir => {}
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
 /// Options of `mimesis import`.
 #[derive(Clone, Debug, Default)]
 pub struct ImportOptions {
@@ -169,9 +219,10 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
             name: format!("Recording: {stem}"),
             description: format!("Imported from {} ({})", path.display(), r.format.name()),
             seed: 1,
-            parameters: BTreeMap::new(),
+            // a person's movements are smooth: slower motor neurons make the imitator's smooth too
+            parameters: BTreeMap::from([("motor_time_constant".to_string(), 0.15)]),
             demonstration: DemonstrationSpec::Recording(RecordingSpec {
-                path: path.display().to_string(),
+                path: path_from_scene(path, scene_path),
                 start: 0.0,
                 end: None,
                 speed: 1.0,
@@ -194,7 +245,9 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
         )
         .map_err(|e| e.to_string())?;
         let text = format!(
-            "// Written by `mimesis import {}`\n{text}\n",
+            "// Written by `mimesis import {}`: the recording played once, observed three times.\n\
+             // `motor_time_constant` 0.15 s: slower motor neurons than the scripted sequences' (0.02 s)\n\
+             // make the imitator's moves as smooth as a person's. Paths are relative to this file.\n{text}\n",
             path.display()
         );
         crate::fsutil::write_atomic(scene_path, text.as_bytes())
@@ -202,4 +255,30 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
         let _ = writeln!(out, "wrote the scene {}", scene_path.display());
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recordings_are_named_from_the_scene() {
+        let base = std::env::current_dir().unwrap();
+        assert_eq!(
+            path_from_scene(&base.join("assets/mocap/a.bvh"), &base.join("scenes/a.ron")),
+            "../assets/mocap/a.bvh"
+        );
+        assert_eq!(
+            path_from_scene(&base.join("x/a.bvh"), &base.join("x/a.ron")),
+            "a.bvh"
+        );
+        assert_eq!(
+            path_from_scene(Path::new("a.bvh"), Path::new("a.ron")),
+            "a.bvh"
+        );
+        assert_eq!(
+            path_from_scene(Path::new("./m/../a.bvh"), Path::new("s/a.ron")),
+            "../a.bvh"
+        );
+    }
 }

@@ -190,8 +190,43 @@ pub fn parse_csv(file: &str, text: &str) -> Result<Recording, RecordingError> {
             format!("{} frame(s): a track needs at least two", samples.len()),
         ));
     }
-    let frame_time = (times[times.len() - 1] - times[0]) / (times.len() - 1) as f64;
+    // frames the tracker dropped: a gap of k frame times holds k − 1 missing frames, filled below
+    let mut steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let typical = steps[steps.len() / 2];
     let mut warnings = Vec::new();
+    let mut dropped = Vec::new();
+    let mut filled_times = vec![times[0]];
+    let mut filled_samples = vec![samples[0].clone()];
+    for k in 1..times.len() {
+        let gap = ((times[k] - times[k - 1]) / typical).round() as usize;
+        if gap >= 2 {
+            if gap > 1000 {
+                return Err(RecordingError::whole(
+                    file,
+                    format!(
+                        "frame {} comes {} frame times after the previous one",
+                        frame_ids[k], gap
+                    ),
+                ));
+            }
+            dropped.push(format!("{} after frame {}", gap - 1, frame_ids[k - 1]));
+            for g in 1..gap {
+                filled_times.push(times[k - 1] + g as f64 * typical);
+                filled_samples.push(vec![None; joints.len()]);
+            }
+        }
+        filled_times.push(times[k]);
+        filled_samples.push(samples[k].clone());
+    }
+    if !dropped.is_empty() {
+        warnings.push(format!(
+            "missing frames ({}): interpolated",
+            dropped.join(", ")
+        ));
+    }
+    let (times, samples) = (filled_times, filled_samples);
+    let frame_time = (times[times.len() - 1] - times[0]) / (times.len() - 1) as f64;
     if times
         .windows(2)
         .any(|w| ((w[1] - w[0]) - frame_time).abs() > 0.05 * frame_time)
@@ -372,6 +407,30 @@ mod tests {
         // the low-confidence elbow of frame 1 is interpolated
         assert!((r.frames[1][1].unwrap().x - 0.3).abs() < 1e-12);
         assert_eq!(r.warnings.len(), 1);
+    }
+
+    #[test]
+    fn dropped_frames_are_restored_by_interpolation() {
+        // frame 2 is missing (and so is its time): restored half-way, with a warning naming the gap
+        let text = "frame,time,joint,x,y\n0,0.00,LWrist,0.0,1.0\n1,0.04,LWrist,0.1,1.0\n3,0.12,LWrist,0.3,1.0\n4,0.16,LWrist,0.4,1.0\n";
+        let r = parse_csv("k.csv", text).unwrap();
+        assert_eq!(r.frames.len(), 5);
+        assert!((r.frame_time - 0.04).abs() < 1e-12);
+        assert!((r.frames[2][0].unwrap().x - 0.2).abs() < 1e-12);
+        assert!(
+            r.warnings.iter().any(|w| w.contains("1 after frame 1")),
+            "{:?}",
+            r.warnings
+        );
+        // NaN coordinates are missing samples, interpolated with a warning
+        let text = "frame,time,joint,x,y\n0,0.00,LWrist,0.0,1.0\n1,0.04,LWrist,NaN,NaN\n2,0.08,LWrist,0.2,1.0\n";
+        let r = parse_csv("k.csv", text).unwrap();
+        assert!((r.frames[1][0].unwrap().x - 0.1).abs() < 1e-12);
+        assert!(
+            r.warnings.iter().any(|w| w.contains("1 missing samples")),
+            "{:?}",
+            r.warnings
+        );
     }
 
     #[test]

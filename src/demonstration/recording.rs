@@ -236,3 +236,106 @@ pub fn interpolate_missing(r: &mut Recording) -> usize {
     }
     filled
 }
+
+#[cfg(test)]
+mod fuzz {
+    //! No input makes a loader, the mapping or the retargeting panic; every refusal names the file.
+    use super::*;
+    use proptest::prelude::*;
+    use std::collections::BTreeMap;
+
+    const BVH: &str = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT LeftUpLeg\n {\n  OFFSET 9 -5 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  JOINT LeftLeg\n  {\n   OFFSET 0 -42 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n   End Site\n   {\n    OFFSET 0 -41 0\n   }\n  }\n }\n JOINT Spine\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  JOINT LeftArm\n  {\n   OFFSET 14 15 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n   JOINT LeftForeArm\n   {\n    OFFSET 27 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n     OFFSET 25 0 0\n    }\n   }\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.04\n0 90 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n0 90 0 0 0 0 10 0 0 20 0 0 0 0 0 0 0 0 30 0 0\n";
+    const CSV: &str = "frame,time,joint,x,y,confidence\n0,0,LShoulder,0.2,1.4,0.9\n0,0,LElbow,0.2,1.1,0.9\n0,0,LWrist,0.2,0.85,0.9\n0,0,RShoulder,-0.2,1.4,0.9\n1,0.04,LShoulder,0.2,1.4,0.9\n1,0.04,LElbow,0.25,1.1,0.9\n1,0.04,LWrist,0.4,1.0,0.9\n1,0.04,RShoulder,-0.2,1.4,0.9\n";
+
+    fn deepmimic() -> String {
+        let q = "1,0,0,0";
+        let frame = format!("[0.0333,0,0.85,0,{q},{q},{q},{q},0.3,{q},{q},0.5,{q},0,{q},{q},0]");
+        format!("{{\"Loop\": \"none\", \"Frames\": [{frame},\n{frame}]}}")
+    }
+
+    /// Parse `text` as `format`; a success must map and retarget to finite angles.
+    fn exercise(format: Format, name: &str, text: &str) -> Result<(), TestCaseError> {
+        let parsed = match format {
+            Format::Bvh => crate::demonstration::bvh::parse(name, text),
+            Format::DeepMimic => crate::demonstration::deepmimic::parse(name, text),
+            Format::KeypointsCsv => crate::demonstration::keypoints::parse_csv(name, text),
+            Format::OpenPose => crate::demonstration::keypoints::parse_openpose_frames(
+                name,
+                &[
+                    (name.to_string(), text.to_string()),
+                    (name.to_string(), text.to_string()),
+                ],
+                25.0,
+            ),
+        };
+        match parsed {
+            Ok(mut r) => {
+                interpolate_missing(&mut r);
+                if let Ok(m) = crate::demonstration::retarget::map(&r, &BTreeMap::new()) {
+                    let sk = crate::body::skeleton::Skeleton::humanoid();
+                    let plane = crate::demonstration::retarget::Plane::Frontal;
+                    let t = crate::demonstration::retarget::retarget(&r, &m, &sk, plane);
+                    prop_assert!(t.angles.iter().flatten().all(|a| a.is_finite()));
+                }
+            }
+            Err(e) => prop_assert!(e.to_string().starts_with(name), "{}", e),
+        }
+        Ok(())
+    }
+
+    fn sources() -> [(Format, String); 3] {
+        [
+            (Format::Bvh, BVH.to_string()),
+            (Format::DeepMimic, deepmimic()),
+            (Format::KeypointsCsv, CSV.to_string()),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+        #[test]
+        fn garbage_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..300), which in 0usize..4) {
+            let text = String::from_utf8_lossy(&bytes);
+            let format = [Format::Bvh, Format::DeepMimic, Format::KeypointsCsv, Format::OpenPose][which];
+            exercise(format, "g.rec", &text)?;
+        }
+
+        #[test]
+        fn mutations_never_panic(which in 0usize..3, edits in prop::collection::vec((any::<usize>(), any::<u8>(), 0u8..3), 1..6)) {
+            let (format, text) = sources()[which].clone();
+            let mut bytes = text.into_bytes();
+            for (pos, byte, kind) in edits {
+                if bytes.is_empty() { break; }
+                let pos = pos % bytes.len();
+                match kind {
+                    0 => bytes[pos] = byte,
+                    1 => { bytes.remove(pos); }
+                    // a digit, a sign or a point in a number: the values change, not only the syntax
+                    _ => bytes[pos] = b"0123456789-.e"[byte as usize % 13],
+                }
+            }
+            exercise(format, "m.rec", &String::from_utf8_lossy(&bytes))?;
+        }
+
+        #[test]
+        fn truncations_never_panic(which in 0usize..3, cut in 0usize..3000) {
+            let (format, text) = sources()[which].clone();
+            let cut = cut % text.len();
+            exercise(format, "t.rec", &text[..cut])?;
+        }
+    }
+
+    #[test]
+    fn the_fuzzed_sources_are_valid() {
+        for (format, text) in sources() {
+            exercise(format, "v.rec", &text).unwrap();
+            let ok = match format {
+                Format::Bvh => crate::demonstration::bvh::parse("v", &text).is_ok(),
+                Format::DeepMimic => crate::demonstration::deepmimic::parse("v", &text).is_ok(),
+                _ => crate::demonstration::keypoints::parse_csv("v", &text).is_ok(),
+            };
+            assert!(ok, "{format:?}");
+        }
+    }
+}

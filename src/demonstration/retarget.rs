@@ -97,9 +97,21 @@ const PARTS: [(&str, &[&str]); 15] = [
             "spine1",
             "torso",
             "spinemid",
+            "spine01",
+            "abdomenlower",
         ],
     ),
-    ("neck", &["neck", "neckbase", "neck1", "spineshoulder"]),
+    (
+        "neck",
+        &[
+            "neck",
+            "neckbase",
+            "neck1",
+            "neck01",
+            "necklower",
+            "spineshoulder",
+        ],
+    ),
     ("head", &["head"]),
     (
         "head_top",
@@ -108,23 +120,51 @@ const PARTS: [(&str, &[&str]); 15] = [
     ("nose", &["nose"]),
     (
         "shoulder",
-        &["arm", "upperarm", "shldr", "humerus", "shoulder"],
+        &[
+            "arm",
+            "upperarm",
+            "shldr",
+            "shldrbend",
+            "humerus",
+            "shoulder",
+        ],
     ),
-    ("elbow", &["forearm", "lowerarm", "elbow", "radius"]),
-    ("wrist", &["hand", "wrist"]),
+    (
+        "elbow",
+        &["forearm", "lowerarm", "forearmbend", "elbow", "radius"],
+    ),
+    // a recording that names both a wrist and a hand (keypoint sets) has its wrist at "wrist"; one
+    // that names only a hand (BVH: the hand bone starts at the wrist) has it at "hand"
+    ("wrist", &["wrist", "hand"]),
     (
         "hand",
-        &["fingerbase", "handend", "middle1", "handtip", "fingers"],
+        &[
+            "fingerbase",
+            "handend",
+            "middle1",
+            "handtip",
+            "fingers",
+            "hand",
+        ],
     ),
     (
         "hip",
-        &["upleg", "upperleg", "thigh", "femur", "hip", "hipjoint"],
+        &[
+            "upleg",
+            "upperleg",
+            "thigh",
+            "thighbend",
+            "femur",
+            "hip",
+            "hipjoint",
+        ],
     ),
     (
         "knee",
         &["leg", "lowerleg", "shin", "knee", "calf", "tibia"],
     ),
-    ("ankle", &["foot", "ankle"]),
+    // likewise: "ankle" when named, else the foot bone (which starts at the ankle)
+    ("ankle", &["ankle", "foot"]),
     (
         "toe",
         &[
@@ -135,6 +175,9 @@ const PARTS: [(&str, &[&str]); 15] = [
             "foottoe",
             "toebaseend",
             "footend",
+            "ball",
+            "footindex",
+            "foot",
         ],
     ),
     ("heel", &["heel"]),
@@ -258,6 +301,8 @@ pub fn map(
                 .joints
                 .iter()
                 .enumerate()
+                // one joint gives one landmark: the first in this table that can use it
+                .filter(|(j, _)| !landmarks.values().any(|v| v == j))
                 .filter_map(|(j, name)| {
                     let (s, part) = side_and_part(name);
                     (s == side)
@@ -914,6 +959,297 @@ mod tests {
         // the fingers are not in the recording: at rest, unmapped
         let f = s.dof_index("left_index_2.flexion").unwrap();
         assert!(!t.mapped[f] && t.angles[0][f] == 0.0);
+    }
+
+    /// A recording with these joint names (positions do not matter to the mapping).
+    fn named(names: &[&str]) -> Recording {
+        Recording {
+            format: super::super::recording::Format::KeypointsCsv,
+            source: "names".into(),
+            joints: names.iter().map(|n| n.to_string()).collect(),
+            parents: vec![None; names.len()],
+            frame_time: 0.04,
+            frames: vec![vec![Some(Vector3::zeros()); names.len()]],
+            planar: false,
+            root_rotation: None,
+            rest: None,
+            warnings: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn common_naming_conventions_map_onto_the_avatar() {
+        // (convention, joint names, expected landmark ← joint)
+        let cases: [(&str, &[&str], &[(&str, &str)]); 9] = [
+            (
+                "CMU / cgspeed BVH",
+                &[
+                    "Hips",
+                    "LHipJoint",
+                    "LeftUpLeg",
+                    "LeftLeg",
+                    "LeftFoot",
+                    "LeftToeBase",
+                    "LowerBack",
+                    "Spine",
+                    "Spine1",
+                    "Neck",
+                    "Neck1",
+                    "Head",
+                    "LeftShoulder",
+                    "LeftArm",
+                    "LeftForeArm",
+                    "LeftHand",
+                    "LeftFingerBase",
+                ],
+                &[
+                    ("pelvis", "Hips"),
+                    ("left_hip", "LeftUpLeg"),
+                    ("left_knee", "LeftLeg"),
+                    ("left_ankle", "LeftFoot"),
+                    ("left_toe", "LeftToeBase"),
+                    ("waist", "Spine"),
+                    ("neck", "Neck"),
+                    ("left_shoulder", "LeftArm"),
+                    ("left_elbow", "LeftForeArm"),
+                    ("left_wrist", "LeftHand"),
+                    ("left_hand", "LeftFingerBase"),
+                ],
+            ),
+            (
+                "Mixamo",
+                &[
+                    "mixamorig:Hips",
+                    "mixamorig:Spine",
+                    "mixamorig:Spine1",
+                    "mixamorig:Neck",
+                    "mixamorig:Head",
+                    "mixamorig:HeadTop_End",
+                    "mixamorig:RightShoulder",
+                    "mixamorig:RightArm",
+                    "mixamorig:RightForeArm",
+                    "mixamorig:RightHand",
+                    "mixamorig:RightUpLeg",
+                    "mixamorig:RightLeg",
+                    "mixamorig:RightFoot",
+                    "mixamorig:RightToeBase",
+                ],
+                &[
+                    ("pelvis", "mixamorig:Hips"),
+                    ("head_top", "mixamorig:HeadTop_End"),
+                    ("right_shoulder", "mixamorig:RightArm"),
+                    ("right_elbow", "mixamorig:RightForeArm"),
+                    ("right_wrist", "mixamorig:RightHand"),
+                    ("right_knee", "mixamorig:RightLeg"),
+                    ("right_ankle", "mixamorig:RightFoot"),
+                    ("right_toe", "mixamorig:RightToeBase"),
+                ],
+            ),
+            (
+                "DeepMimic",
+                &[
+                    "root",
+                    "chest",
+                    "neck",
+                    "right_hip",
+                    "right_knee",
+                    "right_ankle",
+                    "right_shoulder",
+                    "right_elbow",
+                    "right_wrist",
+                ],
+                &[
+                    ("pelvis", "root"),
+                    ("waist", "chest"),
+                    ("right_hip", "right_hip"),
+                    ("right_ankle", "right_ankle"),
+                    ("right_shoulder", "right_shoulder"),
+                    ("right_wrist", "right_wrist"),
+                ],
+            ),
+            (
+                "OpenPose BODY_25",
+                &[
+                    "Nose",
+                    "Neck",
+                    "RShoulder",
+                    "RElbow",
+                    "RWrist",
+                    "LShoulder",
+                    "LElbow",
+                    "LWrist",
+                    "MidHip",
+                    "RHip",
+                    "RKnee",
+                    "RAnkle",
+                    "LHip",
+                    "LKnee",
+                    "LAnkle",
+                    "LBigToe",
+                    "LHeel",
+                ],
+                &[
+                    ("nose", "Nose"),
+                    ("pelvis", "MidHip"),
+                    ("left_shoulder", "LShoulder"),
+                    ("left_elbow", "LElbow"),
+                    ("left_wrist", "LWrist"),
+                    ("right_knee", "RKnee"),
+                    ("left_toe", "LBigToe"),
+                    ("left_heel", "LHeel"),
+                ],
+            ),
+            (
+                "Kinect v2",
+                &[
+                    "SpineBase",
+                    "SpineMid",
+                    "Neck",
+                    "Head",
+                    "ShoulderLeft",
+                    "ElbowLeft",
+                    "WristLeft",
+                    "HandLeft",
+                    "HipLeft",
+                    "KneeLeft",
+                    "AnkleLeft",
+                    "FootLeft",
+                    "SpineShoulder",
+                ],
+                &[
+                    ("pelvis", "SpineBase"),
+                    ("waist", "SpineMid"),
+                    ("left_shoulder", "ShoulderLeft"),
+                    ("left_wrist", "WristLeft"),
+                    ("left_hand", "HandLeft"),
+                    ("left_ankle", "AnkleLeft"),
+                    ("left_toe", "FootLeft"),
+                ],
+            ),
+            (
+                "SMPL",
+                &[
+                    "pelvis",
+                    "left_hip",
+                    "left_knee",
+                    "spine1",
+                    "left_ankle",
+                    "left_foot",
+                    "neck",
+                    "left_collar",
+                    "head",
+                    "left_shoulder",
+                    "left_elbow",
+                    "left_wrist",
+                    "left_hand",
+                ],
+                &[
+                    ("pelvis", "pelvis"),
+                    ("left_ankle", "left_ankle"),
+                    ("left_toe", "left_foot"),
+                    ("left_shoulder", "left_shoulder"),
+                    ("left_wrist", "left_wrist"),
+                    ("left_hand", "left_hand"),
+                ],
+            ),
+            (
+                "3ds Max Biped",
+                &[
+                    "Bip01 Pelvis",
+                    "Bip01 Spine",
+                    "Bip01 Neck",
+                    "Bip01 Head",
+                    "Bip01 L UpperArm",
+                    "Bip01 L Forearm",
+                    "Bip01 L Hand",
+                    "Bip01 L Thigh",
+                    "Bip01 L Calf",
+                    "Bip01 L Foot",
+                    "Bip01 L Toe0",
+                ],
+                &[
+                    ("pelvis", "Bip01 Pelvis"),
+                    ("left_shoulder", "Bip01 L UpperArm"),
+                    ("left_elbow", "Bip01 L Forearm"),
+                    ("left_wrist", "Bip01 L Hand"),
+                    ("left_hip", "Bip01 L Thigh"),
+                    ("left_knee", "Bip01 L Calf"),
+                    ("left_ankle", "Bip01 L Foot"),
+                ],
+            ),
+            (
+                "Unreal mannequin",
+                &[
+                    "pelvis",
+                    "spine_01",
+                    "spine_02",
+                    "neck_01",
+                    "head",
+                    "clavicle_l",
+                    "upperarm_l",
+                    "lowerarm_l",
+                    "hand_l",
+                    "thigh_l",
+                    "calf_l",
+                    "foot_l",
+                    "ball_l",
+                ],
+                &[
+                    ("pelvis", "pelvis"),
+                    ("waist", "spine_01"),
+                    ("neck", "neck_01"),
+                    ("left_shoulder", "upperarm_l"),
+                    ("left_elbow", "lowerarm_l"),
+                    ("left_wrist", "hand_l"),
+                    ("left_knee", "calf_l"),
+                    ("left_toe", "ball_l"),
+                ],
+            ),
+            (
+                "Blender Rigify / Poser",
+                &[
+                    "DEF-spine",
+                    "DEF-upper_arm.L",
+                    "DEF-forearm.L",
+                    "DEF-hand.L",
+                    "DEF-thigh.L",
+                    "DEF-shin.L",
+                    "DEF-foot.L",
+                    "DEF-toe.L",
+                    "rShldr",
+                    "rForeArm",
+                    "rHand",
+                ],
+                &[
+                    ("waist", "DEF-spine"),
+                    ("left_shoulder", "DEF-upper_arm.L"),
+                    ("left_elbow", "DEF-forearm.L"),
+                    ("left_knee", "DEF-shin.L"),
+                    ("left_toe", "DEF-toe.L"),
+                    ("right_shoulder", "rShldr"),
+                    ("right_elbow", "rForeArm"),
+                    ("right_wrist", "rHand"),
+                ],
+            ),
+        ];
+        for (convention, names, expected) in cases {
+            let r = named(names);
+            let m = map(&r, &BTreeMap::new()).unwrap();
+            for (landmark, joint) in expected {
+                let got = m.landmarks.get(*landmark).map(|&j| r.joints[j].as_str());
+                assert_eq!(got, Some(*joint), "{convention}: {landmark}");
+            }
+            // no joint gives two landmarks
+            let mut used: Vec<usize> = m.landmarks.values().copied().collect();
+            used.sort_unstable();
+            used.dedup();
+            assert_eq!(
+                used.len(),
+                m.landmarks.len(),
+                "{convention}: {:?}",
+                m.landmarks
+            );
+        }
     }
 
     #[test]

@@ -7,5 +7,6 @@ mod drama_ecs;
 mod imitation;
 mod lab_flow;
 mod lab_window;
+mod mocap;
 mod persistence;
 mod run_cli;
