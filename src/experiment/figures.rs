@@ -108,8 +108,12 @@ fn stick_figure(
     Ok(())
 }
 
+/// Steps per row of [`snapshots`].
+pub const SNAPSHOTS_PER_ROW: usize = 8;
+
 /// Figs. 3–5: both avatars at each step's posture, demonstration on top, reproduction below; a front
-/// and a side view per step.
+/// and a side view per step; [`SNAPSHOTS_PER_ROW`] steps per row. With no reproduction (an imported
+/// recording's postures) only the demonstration's rows are drawn.
 pub fn snapshots(
     path: &Path,
     skeleton: &Skeleton,
@@ -117,27 +121,36 @@ pub fn snapshots(
     demo: &[Vec<f64>],
     repro: &[Vec<f64>],
 ) -> Result<(), String> {
-    let cols = demo.len().max(repro.len()).max(1);
+    let steps = demo.len().max(repro.len()).max(1);
+    let cols = steps.min(SNAPSHOTS_PER_ROW);
+    let blocks = steps.div_ceil(SNAPSHOTS_PER_ROW);
+    let rows_per_block = if repro.is_empty() { 1 } else { 2 };
     let cell_w = 380u32;
     let cell_h = 320u32;
-    save_png(path, cols as u32 * cell_w, 2 * cell_h + 40, |root| {
+    let height = (blocks * rows_per_block) as u32 * cell_h + 40;
+    save_png(path, cols as u32 * cell_w, height, |root| {
         let (top, body) = root.split_vertically(40);
         top.titled(title, (FONT, 22)).map_err(err)?;
-        let rows = body.split_evenly((2, cols));
-        for (r, postures) in [demo, repro].iter().enumerate() {
-            let (label, color) = if r == 0 {
-                ("imitatee (demonstration)", RGBColor(40, 80, 170))
-            } else {
-                ("imitator (reproduction)", RGBColor(190, 70, 30))
-            };
-            for c in 0..cols {
-                let cell = &rows[r * cols + c];
-                let caption = format!("step {} — {label}", c + 1);
-                let inner = cell.titled(&caption, (FONT, 13)).map_err(err)?;
-                if let Some(angles) = postures.get(c) {
+        let cells = body.split_evenly((blocks * rows_per_block, cols));
+        let series: Vec<(&[Vec<f64>], &str, RGBColor)> = if repro.is_empty() {
+            vec![(demo, "", RGBColor(40, 80, 170))]
+        } else {
+            vec![
+                (demo, " — imitatee (demonstration)", RGBColor(40, 80, 170)),
+                (repro, " — imitator (reproduction)", RGBColor(190, 70, 30)),
+            ]
+        };
+        for b in 0..blocks {
+            for (r, (postures, label, color)) in series.iter().enumerate() {
+                for c in 0..cols {
+                    let step = b * SNAPSHOTS_PER_ROW + c;
+                    let Some(angles) = postures.get(step) else { continue };
+                    let cell = &cells[(b * rows_per_block + r) * cols + c];
+                    let caption = format!("step {}{label}", step + 1);
+                    let inner = cell.titled(&caption, (FONT, 13)).map_err(err)?;
                     let halves = inner.split_evenly((1, 2));
-                    stick_figure(&halves[0], skeleton, angles, true, color)?;
-                    stick_figure(&halves[1], skeleton, angles, false, color)?;
+                    stick_figure(&halves[0], skeleton, angles, true, *color)?;
+                    stick_figure(&halves[1], skeleton, angles, false, *color)?;
                 }
             }
         }
