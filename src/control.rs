@@ -19,7 +19,7 @@ use crate::brain::vision::Vision;
 use crate::demonstration::Demonstration;
 use crate::experiment::recorder::Recorder;
 use crate::neural::Layer;
-use crate::params::{PARAMETERS, Params};
+use crate::params::Params;
 use crate::rng::SimRng;
 use crate::scene::Scene;
 use crate::schedule::{SimClock, SimControl, TICK_SECONDS};
@@ -396,9 +396,4 @@ pub fn open_scene(world: &mut World, scene: Scene, path: &Path) -> Result<(), St
     status.scene = Some(scene);
     status.scene_path = Some(path.to_path_buf());
     Ok(())
-}
-
-/// Names of the tunable parameters, for front ends.
-pub fn parameter_names() -> impl Iterator<Item = &'static str> {
-    PARAMETERS.iter().map(|p| p.name)
 }

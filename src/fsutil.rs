@@ -121,7 +121,7 @@ mod tests {
             0.9f64.powi(77),
             1.0,
             0.0,
-            123456789.123456789,
+            123_456_789.123_456_79,
         ] {
             assert_eq!(fmt_f64(v).parse::<f64>().unwrap().to_bits(), v.to_bits());
         }

@@ -167,3 +167,6 @@ impl LayersRead<'_, '_> {
             .unwrap_or_default()
     }
 }
+
+/// Four reusable buffers a system keeps between ticks (in a `Local`), to avoid allocating every tick.
+pub type ScratchBuffers = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);

@@ -196,7 +196,7 @@ pub fn save(path: &Path, file: &SaveFile) -> Result<(), SaveError> {
 fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
     let pretty = ron::ser::PrettyConfig::default();
     let value = |v: &dyn erased::Ser| -> std::io::Result<String> { v.ron(&pretty) };
-    writeln!(w, "// Mimesis saved network (see README: Save files)")?;
+    writeln!(w, "// Mimesis saved network (see README: Saved networks)")?;
     writeln!(w, "(")?;
     writeln!(w, "    format_version: {},", f.format_version)?;
     writeln!(w, "    skeleton: {},", value(&f.skeleton)?)?;

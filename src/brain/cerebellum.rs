@@ -88,6 +88,87 @@ pub fn competition(
     keep
 }
 
+/// Pulses the unit of each onset while watching (and the first unit when the drive starts a replay);
+/// after the DRAMA step, the firing unit inhibits the others.
+pub struct CerebellumPlugin;
+
+impl Plugin for CerebellumPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(
+            FixedUpdate,
+            cerebellum_inputs.in_set(super::AssociateSystems::Cerebellum),
+        )
+        .add_systems(
+            FixedUpdate,
+            cerebellum_competition.in_set(super::CommandSystems::Cerebellum),
+        );
+    }
+}
+
+fn cerebellum_inputs(
+    mut commands: Commands,
+    drive: Res<super::drive::Drive>,
+    attention: Query<&super::attention::Attention>,
+    mut cb_q: Query<(Entity, &mut crate::drama::DramaNetwork, &mut Cerebellum)>,
+    mut layers: crate::neural::Layers,
+) {
+    let Ok((entity, mut network, mut cb)) = cb_q.single_mut() else {
+        return;
+    };
+    let Ok(attention) = attention.single() else {
+        return;
+    };
+    let cb = &mut *cb;
+    layers.activities(entity, &mut cb.previous);
+    let mut x = vec![0.0; network.connections.units()];
+    cb.onset_unit = None;
+    network.learning_gate = false;
+    if drive.observing() {
+        network.learning_gate = attention.open;
+        if attention.event == Some(super::attention::AttentionEvent::Onset) {
+            let k = cb.occurrence.min(CAPACITY - 1);
+            cb.occurrence += 1;
+            if k >= network.connections.units() {
+                let e =
+                    crate::drama::add_unit(&mut commands, entity, &mut network, format!("cb_{k}"));
+                commands.entity(e).insert(crate::neural::Input(1.0));
+                cb.pm.add_lower();
+                cb.previous.push(0.0);
+            } else {
+                x[k] = 1.0;
+            }
+            cb.onset_unit = Some(k);
+        }
+    } else if drive.replay_pulse && !x.is_empty() {
+        x[0] = 1.0;
+        cb.onset_unit = Some(0);
+    }
+    if drive.new_trial {
+        cb.current = None;
+    }
+    layers.set_inputs(entity, &x);
+}
+
+fn cerebellum_competition(
+    drive: Res<super::drive::Drive>,
+    mut cb_q: Query<(Entity, &mut Cerebellum)>,
+    mut layers: crate::neural::Layers,
+) {
+    let Ok((entity, mut cb)) = cb_q.single_mut() else {
+        return;
+    };
+    let mut y = layers.activity_vec(entity);
+    let cb = &mut *cb;
+    cb.current = competition(
+        &mut y,
+        &cb.previous,
+        cb.onset_unit,
+        cb.current,
+        drive.motor_output(),
+    );
+    layers.set_activities(entity, &y);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,85 +279,4 @@ mod tests {
         let fired = replay(&mut net, 600);
         assert_eq!(fired.len(), 2, "{fired:?}");
     }
-}
-
-/// Pulses the unit of each onset while watching (and the first unit when the drive starts a replay);
-/// after the DRAMA step, the firing unit inhibits the others.
-pub struct CerebellumPlugin;
-
-impl Plugin for CerebellumPlugin {
-    fn build(&self, app: &mut App) {
-        app.add_systems(
-            FixedUpdate,
-            cerebellum_inputs.in_set(super::AssociateSystems::Cerebellum),
-        )
-        .add_systems(
-            FixedUpdate,
-            cerebellum_competition.in_set(super::CommandSystems::Cerebellum),
-        );
-    }
-}
-
-fn cerebellum_inputs(
-    mut commands: Commands,
-    drive: Res<super::drive::Drive>,
-    attention: Query<&super::attention::Attention>,
-    mut cb_q: Query<(Entity, &mut crate::drama::DramaNetwork, &mut Cerebellum)>,
-    mut layers: crate::neural::Layers,
-) {
-    let Ok((entity, mut network, mut cb)) = cb_q.single_mut() else {
-        return;
-    };
-    let Ok(attention) = attention.single() else {
-        return;
-    };
-    let cb = &mut *cb;
-    layers.activities(entity, &mut cb.previous);
-    let mut x = vec![0.0; network.connections.units()];
-    cb.onset_unit = None;
-    network.learning_gate = false;
-    if drive.observing() {
-        network.learning_gate = attention.open;
-        if attention.event == Some(super::attention::AttentionEvent::Onset) {
-            let k = cb.occurrence.min(CAPACITY - 1);
-            cb.occurrence += 1;
-            if k >= network.connections.units() {
-                let e =
-                    crate::drama::add_unit(&mut commands, entity, &mut network, format!("cb_{k}"));
-                commands.entity(e).insert(crate::neural::Input(1.0));
-                cb.pm.add_lower();
-                cb.previous.push(0.0);
-            } else {
-                x[k] = 1.0;
-            }
-            cb.onset_unit = Some(k);
-        }
-    } else if drive.replay_pulse && !x.is_empty() {
-        x[0] = 1.0;
-        cb.onset_unit = Some(0);
-    }
-    if drive.new_trial {
-        cb.current = None;
-    }
-    layers.set_inputs(entity, &x);
-}
-
-fn cerebellum_competition(
-    drive: Res<super::drive::Drive>,
-    mut cb_q: Query<(Entity, &mut Cerebellum)>,
-    mut layers: crate::neural::Layers,
-) {
-    let Ok((entity, mut cb)) = cb_q.single_mut() else {
-        return;
-    };
-    let mut y = layers.activity_vec(entity);
-    let cb = &mut *cb;
-    cb.current = competition(
-        &mut y,
-        &cb.previous,
-        cb.onset_unit,
-        cb.current,
-        drive.motor_output(),
-    );
-    layers.set_activities(entity, &y);
 }

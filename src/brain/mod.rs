@@ -126,15 +126,16 @@ pub fn spawn_brain(
             commanding: false,
         },
     ));
-    let pm = premotor::spawn_premotor(&mut commands, sk, params.premotor());
+    premotor::spawn_premotor(&mut commands, sk, params.premotor());
     let cb =
         crate::drama::spawn_network(&mut commands, "cerebellum", params.cerebellum(), 0, |k| {
             format!("cb_{k}")
         });
-    let mut cerebellum = cerebellum::Cerebellum::default();
-    cerebellum.pm = crate::drama::Projection::new(0, spinal_cord::PRIMITIVES.len());
+    let cerebellum = cerebellum::Cerebellum {
+        pm: crate::drama::Projection::new(0, spinal_cord::PRIMITIVES.len()),
+        ..Default::default()
+    };
     commands.entity(cb).insert(cerebellum);
-    let _ = pm;
     if let Some(avatars) = avatars {
         for avatar in [avatars.imitatee, avatars.imitator] {
             let posture = spawn_layer(

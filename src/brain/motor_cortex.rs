@@ -96,9 +96,8 @@ impl Plugin for MotorCortexPlugin {
                 recognize_layer1
                     .in_set(TickSystems::Recognize)
                     .in_set(RecognizeSystems::MotorCortex),
-                command_layer2
-                    .in_set(TickSystems::Command)
-                    .in_set(super::CommandSystems::MotorCortex),
+                // (CommandSystems lie inside TickSystems::Command)
+                command_layer2.in_set(super::CommandSystems::MotorCortex),
             ),
         );
     }
@@ -127,7 +126,7 @@ fn command_layer2(
     m1: Query<&MotorCortex>,
     cords: Query<&SpinalCord>,
     mut layers: Layers,
-    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
+    mut scratch: Local<crate::neural::ScratchBuffers>,
 ) {
     let Ok(m1) = m1.single() else { return };
     let (inputs, layer, cells, triggers) = &mut *scratch;

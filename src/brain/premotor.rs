@@ -46,7 +46,7 @@ use bevy::prelude::*;
 use crate::body::skeleton::Skeleton;
 use crate::drama::kernel::{Connections, Projection};
 use crate::drama::{DramaNetwork, add_unit};
-use crate::neural::{Input, NeuronOf};
+use crate::neural::Input;
 
 use super::spinal_cord::{PRIMITIVES, synergy, walking_offsets};
 use super::temporal_cortex::cells;
@@ -266,6 +266,7 @@ pub fn winner_take_all(activity: &mut [f64], input: &[f64]) -> Option<usize> {
 }
 
 /// Recruit a node for a posture: the recognised one, a free one, or (pool full) the nearest.
+#[allow(clippy::too_many_arguments)]
 pub fn recruit(
     commands: &mut Commands,
     pm_entity: Entity,
@@ -314,15 +315,148 @@ pub fn node_label(pm: &Premotor, node: usize) -> String {
     }
 }
 
-/// Helper used by systems: current input of every PM node (for WTA ties).
-pub fn inputs_of(q: &Query<(&NeuronOf, &Input)>, n: usize) -> Vec<f64> {
-    let mut v = vec![0.0; n];
-    for (of, x) in q {
-        if of.index < n {
-            v[of.index] = x.0;
+/// Drives PM — its posture node at each posture event while watching, the nodes the cerebellum recalls
+/// while replaying — then keeps one winner, learns the projections, and reads the posture out to M1.
+pub struct PremotorPlugin;
+
+impl Plugin for PremotorPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(
+            FixedUpdate,
+            premotor_inputs.in_set(super::AssociateSystems::Premotor),
+        )
+        .add_systems(
+            FixedUpdate,
+            premotor_learning.in_set(super::CommandSystems::Premotor),
+        )
+        .add_systems(
+            FixedUpdate,
+            premotor_readout.in_set(super::CommandSystems::Readout),
+        );
+    }
+}
+
+type PmQuery<'w, 's> = Query<'w, 's, (Entity, &'static mut DramaNetwork, &'static mut Premotor)>;
+type CbQuery<'w, 's> =
+    Query<'w, 's, (Entity, &'static mut super::cerebellum::Cerebellum), Without<Premotor>>;
+
+#[allow(clippy::too_many_arguments)]
+fn premotor_inputs(
+    mut commands: Commands,
+    drive: Res<super::drive::Drive>,
+    params: Res<crate::params::Params>,
+    attention: Query<&super::attention::Attention>,
+    m1: Query<&super::motor_cortex::MotorCortex>,
+    mut pm_q: PmQuery,
+    mut cb_q: CbQuery,
+    mut layers: crate::neural::Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+) {
+    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, mut cb))) =
+        (pm_q.single_mut(), cb_q.single_mut())
+    else {
+        return;
+    };
+    let (Ok(attention), Ok(m1)) = (attention.single(), m1.single()) else {
+        return;
+    };
+    let (layer1, cells_v, cb_y) = &mut *scratch;
+    pm.posture_event = None;
+    network.learning_gate = false;
+    let mut x = vec![0.0; pm.kinds.len()];
+    if drive.observing() && attention.event == Some(super::attention::AttentionEvent::Posture) {
+        layers.activities(m1.layer1, layer1);
+        super::motor_cortex::principal(layer1, cells_v);
+        let (node, spawned) = recruit(
+            &mut commands,
+            pm_e,
+            &mut network,
+            &mut pm,
+            &mut cb,
+            cells_v,
+            params.epsilon,
+            params.theta,
+        );
+        x.resize(pm.kinds.len(), 0.0);
+        x[node] = 1.0;
+        if let Some(e) = spawned {
+            commands.entity(e).insert(Input(1.0));
+        }
+        pm.posture_event = Some(node);
+        network.learning_gate = true;
+    } else if drive.motor_output() {
+        layers.activities(cb_e, cb_y);
+        for (p, xp) in x.iter_mut().enumerate() {
+            *xp = crate::drama::kernel::retrieval_sum(
+                cb.pm.up.incoming(p),
+                cb_y,
+                params.epsilon,
+                params.theta,
+            );
         }
     }
-    v
+    layers.set_inputs(pm_e, &x);
+}
+
+fn premotor_learning(
+    params: Res<crate::params::Params>,
+    m1: Query<&super::motor_cortex::MotorCortex>,
+    mut pm_q: PmQuery,
+    mut cb_q: CbQuery,
+    mut layers: crate::neural::Layers,
+    mut scratch: Local<crate::neural::ScratchBuffers>,
+) {
+    let (Ok((pm_e, _, mut pm)), Ok((cb_e, mut cb))) = (pm_q.single_mut(), cb_q.single_mut()) else {
+        return;
+    };
+    let Ok(m1) = m1.single() else { return };
+    let (y, x, layer1, cells_v) = &mut *scratch;
+    layers.activities(pm_e, y);
+    layers.inputs(pm_e, x);
+    if y.iter().filter(|&&v| v > 0.0).count() > 1 {
+        winner_take_all(y, x);
+        layers.set_activities(pm_e, y);
+    }
+    if pm.posture_event.is_some() {
+        layers.activities(m1.layer1, layer1);
+        super::motor_cortex::principal(layer1, cells_v);
+        pm.m1.learn(cells_v, x, y, params.increment);
+        let cb_y = layers.activity_vec(cb_e);
+        cb.pm.learn(&cb_y, x, y, params.increment);
+    }
+}
+
+fn premotor_readout(
+    drive: Res<super::drive::Drive>,
+    params: Res<crate::params::Params>,
+    pm_q: Query<(Entity, &Premotor)>,
+    mut m1: Query<&mut super::motor_cortex::MotorCortex>,
+    mut layers: crate::neural::Layers,
+    mut scratch: Local<crate::neural::ScratchBuffers>,
+) {
+    let (Ok((pm_e, pm)), Ok(mut m1)) = (pm_q.single(), m1.single_mut()) else {
+        return;
+    };
+    let (y, amplitudes, layer2, triggers) = &mut *scratch;
+    layers.activities(pm_e, y);
+    let n3 = layers.len(m1.layer2);
+    layer2.clear();
+    layer2.resize(n3, 0.0);
+    m1.commanding = false;
+    triggers.clear();
+    triggers.resize(PRIMITIVES.len(), 0.0);
+    if drive.motor_output() {
+        m1.commanding = readout(pm, y, params.theta, amplitudes);
+        if m1.commanding {
+            for (d, pair) in amplitudes.chunks(2).enumerate() {
+                layer2[3 * d] = pair[0];
+                layer2[3 * d + 1] = pair[1];
+            }
+        }
+        trigger_readout(pm, y, triggers);
+    }
+    layers.set_inputs(m1.layer2, layer2);
+    layers.set_inputs(m1.triggers, triggers);
 }
 
 #[cfg(test)]
@@ -463,148 +597,4 @@ mod tests {
         assert_eq!(w, Some(3));
         assert_eq!(y, vec![0.0, 0.0, 0.0, 1.0]);
     }
-}
-
-/// Drives PM — its posture node at each posture event while watching, the nodes the cerebellum recalls
-/// while replaying — then keeps one winner, learns the projections, and reads the posture out to M1.
-pub struct PremotorPlugin;
-
-impl Plugin for PremotorPlugin {
-    fn build(&self, app: &mut App) {
-        app.add_systems(
-            FixedUpdate,
-            premotor_inputs.in_set(super::AssociateSystems::Premotor),
-        )
-        .add_systems(
-            FixedUpdate,
-            premotor_learning.in_set(super::CommandSystems::Premotor),
-        )
-        .add_systems(
-            FixedUpdate,
-            premotor_readout.in_set(super::CommandSystems::Readout),
-        );
-    }
-}
-
-type PmQuery<'w, 's> = Query<'w, 's, (Entity, &'static mut DramaNetwork, &'static mut Premotor)>;
-type CbQuery<'w, 's> =
-    Query<'w, 's, (Entity, &'static mut super::cerebellum::Cerebellum), Without<Premotor>>;
-
-#[allow(clippy::too_many_arguments)]
-fn premotor_inputs(
-    mut commands: Commands,
-    drive: Res<super::drive::Drive>,
-    params: Res<crate::params::Params>,
-    attention: Query<&super::attention::Attention>,
-    m1: Query<&super::motor_cortex::MotorCortex>,
-    mut pm_q: PmQuery,
-    mut cb_q: CbQuery,
-    mut layers: crate::neural::Layers,
-    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
-) {
-    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, mut cb))) =
-        (pm_q.single_mut(), cb_q.single_mut())
-    else {
-        return;
-    };
-    let (Ok(attention), Ok(m1)) = (attention.single(), m1.single()) else {
-        return;
-    };
-    let (layer1, cells_v, cb_y) = &mut *scratch;
-    pm.posture_event = None;
-    network.learning_gate = false;
-    let mut x = vec![0.0; pm.kinds.len()];
-    if drive.observing() && attention.event == Some(super::attention::AttentionEvent::Posture) {
-        layers.activities(m1.layer1, layer1);
-        super::motor_cortex::principal(layer1, cells_v);
-        let (node, spawned) = recruit(
-            &mut commands,
-            pm_e,
-            &mut network,
-            &mut pm,
-            &mut cb,
-            cells_v,
-            params.epsilon,
-            params.theta,
-        );
-        x.resize(pm.kinds.len(), 0.0);
-        x[node] = 1.0;
-        if let Some(e) = spawned {
-            commands.entity(e).insert(Input(1.0));
-        }
-        pm.posture_event = Some(node);
-        network.learning_gate = true;
-    } else if drive.motor_output() {
-        layers.activities(cb_e, cb_y);
-        for (p, xp) in x.iter_mut().enumerate() {
-            *xp = crate::drama::kernel::retrieval_sum(
-                cb.pm.up.incoming(p),
-                cb_y,
-                params.epsilon,
-                params.theta,
-            );
-        }
-    }
-    layers.set_inputs(pm_e, &x);
-}
-
-fn premotor_learning(
-    params: Res<crate::params::Params>,
-    m1: Query<&super::motor_cortex::MotorCortex>,
-    mut pm_q: PmQuery,
-    mut cb_q: CbQuery,
-    mut layers: crate::neural::Layers,
-    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
-) {
-    let (Ok((pm_e, _, mut pm)), Ok((cb_e, mut cb))) = (pm_q.single_mut(), cb_q.single_mut()) else {
-        return;
-    };
-    let Ok(m1) = m1.single() else { return };
-    let (y, x, layer1, cells_v) = &mut *scratch;
-    layers.activities(pm_e, y);
-    layers.inputs(pm_e, x);
-    if y.iter().filter(|&&v| v > 0.0).count() > 1 {
-        winner_take_all(y, x);
-        layers.set_activities(pm_e, y);
-    }
-    if pm.posture_event.is_some() {
-        layers.activities(m1.layer1, layer1);
-        super::motor_cortex::principal(layer1, cells_v);
-        pm.m1.learn(cells_v, x, y, params.increment);
-        let cb_y = layers.activity_vec(cb_e);
-        cb.pm.learn(&cb_y, x, y, params.increment);
-    }
-}
-
-fn premotor_readout(
-    drive: Res<super::drive::Drive>,
-    params: Res<crate::params::Params>,
-    pm_q: Query<(Entity, &Premotor)>,
-    mut m1: Query<&mut super::motor_cortex::MotorCortex>,
-    mut layers: crate::neural::Layers,
-    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)>,
-) {
-    let (Ok((pm_e, pm)), Ok(mut m1)) = (pm_q.single(), m1.single_mut()) else {
-        return;
-    };
-    let (y, amplitudes, layer2, triggers) = &mut *scratch;
-    layers.activities(pm_e, y);
-    let n3 = layers.len(m1.layer2);
-    layer2.clear();
-    layer2.resize(n3, 0.0);
-    m1.commanding = false;
-    triggers.clear();
-    triggers.resize(PRIMITIVES.len(), 0.0);
-    if drive.motor_output() {
-        m1.commanding = readout(pm, y, params.theta, amplitudes);
-        if m1.commanding {
-            for (d, pair) in amplitudes.chunks(2).enumerate() {
-                layer2[3 * d] = pair[0];
-                layer2[3 * d + 1] = pair[1];
-            }
-        }
-        trigger_readout(pm, y, triggers);
-    }
-    layers.set_inputs(m1.layer2, layer2);
-    layers.set_inputs(m1.triggers, triggers);
 }

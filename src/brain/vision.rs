@@ -71,6 +71,7 @@ impl Plugin for VisionPlugin {
     }
 }
 
+#[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 fn observe_imitatee(
     model: Res<BodyModel>,
     params: Res<Params>,

@@ -43,7 +43,7 @@ struct Clip {
 
 fn quat(file: &str, frame: usize, v: &[f64]) -> Result<Matrix3<f64>, RecordingError> {
     let q = Quaternion::new(v[0], v[1], v[2], v[3]);
-    if !(q.norm() > 1e-6) {
+    if q.norm().is_nan() || q.norm() <= 1e-6 {
         return Err(RecordingError::at_frame(
             file,
             frame,

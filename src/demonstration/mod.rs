@@ -21,7 +21,7 @@ use bevy::prelude::*;
 
 use crate::body::{Avatar, Avatars, BodyModel, JointState, Kinematic};
 use crate::brain::drive::{Drive, Phase};
-use crate::brain::spinal_cord::{PRIMITIVES, RestState, SpinalCord, hold_angle, primitive_index};
+use crate::brain::spinal_cord::{PRIMITIVES, SpinalCord, hold_angle, primitive_index};
 use crate::neural::Layers;
 use crate::scene::{MotorProgram, RecordingSpec};
 use crate::schedule::{SimClock, TICK_SECONDS, TickSystems};
@@ -185,6 +185,7 @@ fn perform(
 
 /// A recording drives the imitatee's joints directly while observing, and holds its first posture
 /// otherwise (so that observing starts without a jump).
+#[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 fn play_recording(
     mut commands: Commands,
     clock: Res<SimClock>,
@@ -192,7 +193,6 @@ fn play_recording(
     model: Res<BodyModel>,
     demonstration: Option<Res<Demonstration>>,
     avatars: Option<Res<Avatars>>,
-    rest: Option<Res<RestState>>,
     avatar_q: Query<(&Avatar, Has<Kinematic>)>,
     mut joints: Query<&mut JointState>,
 ) {
@@ -210,7 +210,6 @@ fn play_recording(
     }
     let sk = &model.skeleton;
     let n = playback.ticks.len();
-    let _ = rest;
     let (now, next): (Vec<f64>, Vec<f64>) = if drive.phase == Phase::Observe {
         let t = (drive.repetition_tick(&clock) as usize).min(n - 1);
         (

@@ -697,8 +697,7 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             ];
             let e = decompose(&rel, axes);
             let mut r_rel = Matrix3::identity();
-            for k in 0..3 {
-                let d = seg.dofs[k];
+            for (k, &d) in seg.dofs.iter().enumerate().take(3) {
                 let a = e[k].clamp(skeleton.dofs[d].min, skeleton.dofs[d].max);
                 q[d] = a;
                 r_rel *= axis_rotation(&skeleton.dofs[d].axis, a);
@@ -980,7 +979,8 @@ mod tests {
     #[test]
     fn common_naming_conventions_map_onto_the_avatar() {
         // (convention, joint names, expected landmark ← joint)
-        let cases: [(&str, &[&str], &[(&str, &str)]); 9] = [
+        type Case<'a> = (&'a str, &'a [&'a str], &'a [(&'a str, &'a str)]);
+        let cases: [Case; 9] = [
             (
                 "CMU / cgspeed BVH",
                 &[

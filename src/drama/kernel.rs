@@ -796,7 +796,7 @@ mod tests {
             }
         }
         let early_bound = (1.1f64.ln() / 0.95f64.ln().abs()).ceil() as i32;
-        let t = fired.expect("replayed") as i32;
+        let t = fired.expect("replayed");
         assert!(
             t <= gap && t >= gap - early_bound,
             "fired at {t}, learned {gap}"

@@ -123,13 +123,13 @@ pub fn step_networks(
         s.next.clear();
         s.next.resize(n, 0.0);
         for &e in members.entities() {
-            if let Ok((of, y, x, decay)) = units.get(e) {
-                if of.index < n {
-                    s.previous[of.index] = y.0;
-                    s.input[of.index] = x.0;
-                    if let Some(d) = decay {
-                        s.decay[of.index] = d.0;
-                    }
+            if let Ok((of, y, x, decay)) = units.get(e)
+                && of.index < n
+            {
+                s.previous[of.index] = y.0;
+                s.input[of.index] = x.0;
+                if let Some(d) = decay {
+                    s.decay[of.index] = d.0;
                 }
             }
         }
@@ -151,10 +151,10 @@ pub fn step_networks(
             );
         }
         for &e in members.entities() {
-            if let Ok((of, mut y, _, _)) = units.get_mut(e) {
-                if of.index < n {
-                    y.0 = s.next[of.index];
-                }
+            if let Ok((of, mut y, _, _)) = units.get_mut(e)
+                && of.index < n
+            {
+                y.0 = s.next[of.index];
             }
         }
     }

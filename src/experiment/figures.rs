@@ -144,7 +144,9 @@ pub fn snapshots(
             for (r, (postures, label, color)) in series.iter().enumerate() {
                 for c in 0..cols {
                     let step = b * SNAPSHOTS_PER_ROW + c;
-                    let Some(angles) = postures.get(step) else { continue };
+                    let Some(angles) = postures.get(step) else {
+                        continue;
+                    };
                     let cell = &cells[(b * rows_per_block + r) * cols + c];
                     let caption = format!("step {}{label}", step + 1);
                     let inner = cell.titled(&caption, (FONT, 13)).map_err(err)?;
@@ -160,6 +162,7 @@ pub fn snapshots(
 
 /// Fig. 7: motor-neuron activity of the imitatee (dashed) and the imitator (solid) for `muscles`
 /// (indices into the 130 motor neurons), both aligned at their first onsets.
+#[allow(clippy::too_many_arguments)]
 pub fn motor_neurons(
     path: &Path,
     names: &[String],

@@ -283,3 +283,28 @@ fn a_million_ticks_of_observing_and_reproducing_stay_finite_and_bounded() {
         "still imitating after a million ticks: {m:?}"
     );
 }
+
+#[test]
+fn the_shipped_save_reproduces_sequence_one() {
+    let dir = scratch_dir("shipped-save");
+    let out = mimesis(
+        &[
+            "run",
+            "sequence1",
+            "--load",
+            "saves/example_sequence1.ron",
+            "--out",
+            &dir.display().to_string(),
+        ],
+        &repo(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["order_correct"].as_f64(), Some(1.0), "{m}");
+    assert_eq!(m["steps_reproduced"], m["steps_demonstrated"], "{m}");
+}
