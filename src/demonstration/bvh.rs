@@ -285,10 +285,24 @@ fn parse_joint(
     if joints.len() >= MAX_JOINTS {
         return Err(lx.err(format!("more than {MAX_JOINTS} joints")));
     }
-    let name = lx.next("a joint name")?.to_string();
-    if name == "{" {
+    // the name is the rest of the keyword's line: names may hold spaces (`Bip01 L Thigh`)
+    let keyword_line = lx
+        .at
+        .checked_sub(1)
+        .and_then(|k| lx.tokens.get(k))
+        .map(|t| t.0);
+    let mut words = Vec::new();
+    while let Some(&(line, t)) = lx.tokens.get(lx.at) {
+        if Some(line) != keyword_line || t == "{" {
+            break;
+        }
+        words.push(t);
+        lx.at += 1;
+    }
+    if words.is_empty() {
         return Err(lx.err("a joint has no name"));
     }
+    let name = words.join(" ");
     lx.expect("{")?;
     lx.expect("OFFSET")?;
     let offset = Vector3::new(
@@ -414,6 +428,26 @@ mod tests {
             "{spine:?}"
         );
         assert!(r.warnings.is_empty());
+    }
+
+    #[test]
+    fn names_with_spaces_lower_case_channels_and_crlf() {
+        let text = SMALL
+            .replace("ROOT Hips", "ROOT Bip01 Pelvis")
+            .replace("JOINT Spine", "JOINT Bip01 Spine {")
+            .replace(" {\n  OFFSET 0 10 0", "\n  OFFSET 0 10 0")
+            .replace(
+                "Xrotation Yrotation Zrotation",
+                "XROTATION yrotation Zrotation",
+            )
+            .replace("End Site", "End site")
+            .replace('\n', "\r\n");
+        let r = parse("b.bvh", &text).unwrap();
+        assert_eq!(
+            r.joints,
+            vec!["Bip01 Pelvis", "Bip01 Spine", "Bip01 Spine_end"]
+        );
+        assert_eq!(r.frames.len(), 2);
     }
 
     #[test]

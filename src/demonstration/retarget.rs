@@ -110,6 +110,8 @@ const PARTS: [(&str, &[&str]); 15] = [
             "neck01",
             "necklower",
             "spineshoulder",
+            "spineend",
+            "chestend",
         ],
     ),
     ("head", &["head"]),
@@ -135,7 +137,7 @@ const PARTS: [(&str, &[&str]); 15] = [
     ),
     // a recording that names both a wrist and a hand (keypoint sets) has its wrist at "wrist"; one
     // that names only a hand (BVH: the hand bone starts at the wrist) has it at "hand"
-    ("wrist", &["wrist", "hand"]),
+    ("wrist", &["wrist", "hand", "forearmend", "lowerarmend"]),
     (
         "hand",
         &[
@@ -164,7 +166,18 @@ const PARTS: [(&str, &[&str]); 15] = [
         &["leg", "lowerleg", "shin", "knee", "calf", "tibia"],
     ),
     // likewise: "ankle" when named, else the foot bone (which starts at the ankle)
-    ("ankle", &["ankle", "foot"]),
+    // (and, with no foot, the end site of the shin)
+    (
+        "ankle",
+        &[
+            "ankle",
+            "foot",
+            "calfend",
+            "shinend",
+            "lowerlegend",
+            "legend",
+        ],
+    ),
     (
         "toe",
         &[
