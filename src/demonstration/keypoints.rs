@@ -6,7 +6,8 @@
 //!   or a joint absent from a frame, is a missing sample.
 //! * OpenPose BODY_25: a folder of per-frame JSON files (`*_keypoints.json`, sorted by name), each with
 //!   `people[0].pose_keypoints_2d` = 25 × (x, y, confidence) in image pixels (y pointing down); the frame
-//!   rate is given by the scene (or `--fps`).
+//!   rate is given by the scene (or `--fps`). OpenPose's older COCO model (18 keypoints, and the older
+//!   key `pose_keypoints`) reads too.
 
 use std::path::Path;
 
@@ -42,6 +43,28 @@ pub const BODY_25: [&str; 25] = [
     "RSmallToe",
     "RHeel",
 ];
+/// OpenPose's older COCO model (18 keypoints), in order.
+pub const COCO_18: [&str; 18] = [
+    "Nose",
+    "Neck",
+    "RShoulder",
+    "RElbow",
+    "RWrist",
+    "LShoulder",
+    "LElbow",
+    "LWrist",
+    "RHip",
+    "RKnee",
+    "RAnkle",
+    "LHip",
+    "LKnee",
+    "LAnkle",
+    "REye",
+    "LEye",
+    "REar",
+    "LEar",
+];
+
 /// Largest number of frames or joints read.
 pub const MAX_FRAMES: usize = 1_000_000;
 pub const MAX_JOINTS: usize = 256;
@@ -294,8 +317,10 @@ pub fn parse_openpose_frames(
             format!("frame rate {fps} must be in (0, 1000]"),
         ));
     }
-    let mut frames = Vec::with_capacity(files.len());
+    let mut frames: Vec<Vec<Option<Vector3<f64>>>> = Vec::with_capacity(files.len());
     let mut empty = 0;
+    // BODY_25 or COCO (18 keypoints), fixed by the first frame with a person in it
+    let mut model: Option<&'static [&'static str]> = None;
     for (k, (name, text)) in files.iter().enumerate() {
         let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
             RecordingError::at(
@@ -309,32 +334,44 @@ pub fn parse_openpose_frames(
             .get("people")
             .and_then(|p| p.as_array())
             .ok_or_else(|| RecordingError::at_frame(name, k, "no `people` array"))?;
-        let mut frame = vec![None; BODY_25.len()];
+        let mut frame = Vec::new();
         if let Some(person) = people.first() {
             let kp = person
                 .get("pose_keypoints_2d")
+                .or_else(|| person.get("pose_keypoints"))
                 .and_then(|p| p.as_array())
                 .ok_or_else(|| {
                     RecordingError::at_frame(name, k, "no `pose_keypoints_2d` for the first person")
                 })?;
-            if kp.len() != 3 * BODY_25.len() {
-                return Err(RecordingError::at_frame(
-                    name,
-                    k,
-                    format!(
-                        "{} keypoint numbers; BODY_25 has {}",
-                        kp.len(),
-                        3 * BODY_25.len()
-                    ),
-                ));
-            }
+            let names: &'static [&'static str] = match (model, kp.len()) {
+                (Some(m), n) if n == 3 * m.len() => m,
+                (None, 75) => &BODY_25,
+                (None, 54) => &COCO_18,
+                (m, n) => {
+                    let expected = match m {
+                        Some(m) => format!(
+                            "the earlier frames' {} ({} keypoints)",
+                            3 * m.len(),
+                            m.len()
+                        ),
+                        None => "75 (BODY_25) or 54 (COCO)".to_string(),
+                    };
+                    return Err(RecordingError::at_frame(
+                        name,
+                        k,
+                        format!("{n} keypoint numbers; expected {expected}"),
+                    ));
+                }
+            };
+            model = Some(names);
+            frame = vec![None; names.len()];
             for (j, slot) in frame.iter_mut().enumerate() {
                 let get = |i: usize| kp[3 * j + i].as_f64();
                 let (Some(x), Some(y), Some(c)) = (get(0), get(1), get(2)) else {
                     return Err(RecordingError::at_frame(
                         name,
                         k,
-                        format!("keypoint {} ({}) is not three numbers", j, BODY_25[j]),
+                        format!("keypoint {} ({}) is not three numbers", j, names[j]),
                     ));
                 };
                 // OpenPose writes 0, 0, 0 for a joint it did not find; image y points down
@@ -353,6 +390,9 @@ pub fn parse_openpose_frames(
             format!("{} frame(s): a track needs at least two", frames.len()),
         ));
     }
+    let Some(names) = model else {
+        return Err(RecordingError::whole(source, "nobody in any frame"));
+    };
     let mut warnings = Vec::new();
     if empty > 0 {
         warnings.push(format!("{empty} frames with nobody in them"));
@@ -360,7 +400,7 @@ pub fn parse_openpose_frames(
     finish(
         source,
         Format::OpenPose,
-        BODY_25.iter().map(|s| s.to_string()).collect(),
+        names.iter().map(|s| s.to_string()).collect(),
         1.0 / fps,
         frames,
         warnings,
@@ -472,5 +512,34 @@ mod tests {
         ];
         let e = parse_openpose_frames("dir", &bad, 25.0).unwrap_err();
         assert!(e.to_string().contains("f0.json (frame 0)"), "{e}");
+        // the older COCO model (18 keypoints, older key name) reads too; mixing models does not
+        let coco = |x: f64| {
+            let mut kp = vec![0.0; 54];
+            kp[3 * 5] = x;
+            kp[3 * 5 + 1] = 100.0;
+            kp[3 * 5 + 2] = 0.8;
+            format!("{{\"people\":[{{\"pose_keypoints\":{kp:?}}}]}}")
+        };
+        let files = vec![
+            ("c0.json".to_string(), coco(10.0)),
+            ("c1.json".to_string(), coco(11.0)),
+        ];
+        let r = parse_openpose_frames("dir", &files, 25.0).unwrap();
+        assert_eq!(r.joints.len(), 18);
+        assert_eq!(r.joints[5], "LShoulder");
+        assert_eq!(r.frames[1][5], Some(Vector3::new(11.0, -100.0, 0.0)));
+        let mixed = vec![
+            ("c0.json".to_string(), coco(10.0)),
+            ("f1.json".to_string(), frame(12.0)),
+        ];
+        let e = parse_openpose_frames("dir", &mixed, 25.0).unwrap_err();
+        assert!(e.to_string().contains("f1.json (frame 1)"), "{e}");
+        let nobody = vec![("e0.json".to_string(), "{\"people\":[]}".to_string()); 2];
+        assert!(
+            parse_openpose_frames("dir", &nobody, 25.0)
+                .unwrap_err()
+                .to_string()
+                .contains("nobody")
+        );
     }
 }

@@ -150,7 +150,7 @@ pub fn detect(path: &Path, head: &str) -> Option<Format> {
                 Some(Format::Bvh)
             } else if t.starts_with('{') && head.contains("\"Frames\"") {
                 Some(Format::DeepMimic)
-            } else if t.starts_with('{') && head.contains("pose_keypoints_2d") {
+            } else if t.starts_with('{') && head.contains("pose_keypoints") {
                 Some(Format::OpenPose)
             } else if t.starts_with("frame,") {
                 Some(Format::KeypointsCsv)
