@@ -103,9 +103,12 @@ pub struct Streams {
 
 impl Streams {
     /// Create `motor_neurons.csv` and `joints.csv` in `dir` with their headers.
-    pub fn create(dir: &Path, model: &BodyModel) -> std::io::Result<Self> {
+    /// Both streams, each opening with `# ` and `about` (the run's scene and seed), then its header.
+    pub fn create(dir: &Path, model: &BodyModel, about: &str) -> std::io::Result<Self> {
         let mut motor = BufWriter::new(File::create(dir.join("motor_neurons.csv"))?);
         let mut joints = BufWriter::new(File::create(dir.join("joints.csv"))?);
+        writeln!(motor, "# {about}")?;
+        writeln!(joints, "# {about}")?;
         let muscles = model.skeleton.muscle_names();
         let mut h = String::from("time");
         for role in [Role::Imitatee, Role::Imitator] {

@@ -365,7 +365,13 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     if let Some(dir) = &options.out {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-        let streams = Streams::create(dir, app.world().resource::<BodyModel>())
+        let about = format!(
+            "mimesis {} run of {file} (\"{}\"), seed {}",
+            env!("CARGO_PKG_VERSION"),
+            scene.name,
+            scene.seed
+        );
+        let streams = Streams::create(dir, app.world().resource::<BodyModel>(), &about)
             .map_err(|e| format!("{}: {e}", dir.display()))?;
         app.world_mut().resource_mut::<Recorder>().streams = Some(streams);
     }
@@ -413,7 +419,8 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     let (metrics, measures) = measure(&mut app, &name, scene.seed);
     let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
     if let Some(dir) = &options.out {
-        write_figures(&mut app, &measures, &scene.name, dir)?;
+        let title = format!("{} (seed {})", scene.name, scene.seed);
+        write_figures(&mut app, &measures, &title, dir)?;
         let mut recorder = app.world_mut().resource_mut::<Recorder>();
         if let Some(s) = recorder.streams.as_mut() {
             s.finish().map_err(|e| format!("{}: {e}", dir.display()))?;

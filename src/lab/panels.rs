@@ -72,6 +72,8 @@ pub struct UiState {
     scene_choice: String,
     dialog: Option<(DialogPurpose, Task<Option<rfd::FileHandle>>)>,
     fps: f64,
+    /// The outcome of the UI's own last action (a CSV export): text, and whether it failed.
+    notice: Option<(String, bool)>,
 }
 
 impl Default for UiState {
@@ -88,6 +90,7 @@ impl Default for UiState {
             cycles: 1,
             step_count: 1,
             show_help: false,
+            notice: None,
             muscles: [
                 "left_shoulder.abduction.flexor",
                 "left_elbow.flexion.flexor",
@@ -239,7 +242,21 @@ fn panels(
                     state.network_path = path.display().to_string();
                     commands.write(SimCommand::LoadNetwork(path));
                 }
-                DialogPurpose::ExportCsv(kind) => export_csv(&path, kind, state, &recorder, &model),
+                DialogPurpose::ExportCsv(kind) => {
+                    let about = status
+                        .scene
+                        .as_ref()
+                        .map(|s| format!("mimesis lab: scene \"{}\", seed {}", s.name, s.seed))
+                        .unwrap_or_else(|| "mimesis lab".into());
+                    state.notice = Some(
+                        match export_csv(&path, kind, state, &recorder, &model, &about) {
+                            Ok(rows) => {
+                                (format!("exported {rows} rows to {}", path.display()), false)
+                            }
+                            Err(e) => (e, true),
+                        },
+                    );
+                }
             }
         }
     }
@@ -325,7 +342,7 @@ fn panels(
                 ui.separator();
                 network(ui, state, &mut commands, &status, &scene_stem, &pm, &cb);
                 ui.separator();
-                status_log(ui, &status);
+                status_log(ui, state, &status);
             });
         })
         .response
@@ -658,7 +675,14 @@ fn network(
     }
 }
 
-fn status_log(ui: &mut egui::Ui, status: &ControlStatus) {
+fn status_log(ui: &mut egui::Ui, state: &UiState, status: &ControlStatus) {
+    if let Some((text, failed)) = &state.notice {
+        if *failed {
+            ui.colored_label(egui::Color32::from_rgb(240, 90, 80), text);
+        } else {
+            ui.label(text);
+        }
+    }
     for line in status.log.iter().rev().take(6) {
         if line.error {
             ui.colored_label(egui::Color32::from_rgb(240, 90, 80), &line.text);
@@ -1074,11 +1098,12 @@ fn export_csv(
     state: &UiState,
     recorder: &Recorder,
     model: &BodyModel,
-) {
+    about: &str,
+) -> Result<usize, String> {
     let h = &recorder.history;
     let names = model.skeleton.muscle_names();
     let cell_names = crate::brain::temporal_cortex::cell_names(&model.skeleton);
-    let mut out = String::from("time");
+    let mut out = format!("# {about}\ntime");
     match kind {
         PlotKind::Motor => {
             for &m in &state.muscles {
@@ -1115,9 +1140,9 @@ fn export_csv(
         }
         out.push('\n');
     }
-    if let Err(e) = crate::fsutil::write_atomic(path, out.as_bytes()) {
-        error!("{}: {e}", path.display());
-    }
+    crate::fsutil::write_atomic(path, out.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(h.len())
 }
 
 /// "imitatee" and "imitator" above each avatar's head, on the 3D view.

@@ -15,6 +15,7 @@ use crate::common::{mimesis, repo, scratch_dir};
 
 fn rows_from(csv: &str, from_time: f64) -> Vec<String> {
     csv.lines()
+        .filter(|l| !l.starts_with('#'))
         .skip(1)
         .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() >= from_time)
         .map(String::from)

@@ -49,7 +49,13 @@ fn run_writes_metrics_traces_and_figures() {
     }
     assert_eq!(metrics["seed"], 1);
     let mn = fs::read_to_string(dir.join("motor_neurons.csv")).unwrap();
-    let header = mn.lines().next().unwrap();
+    // a comment line with the scene and the seed, then the header
+    let about = mn.lines().next().unwrap();
+    assert!(
+        about.starts_with("# mimesis") && about.contains("seed 1"),
+        "{about}"
+    );
+    let header = mn.lines().nth(1).unwrap();
     assert!(
         header.starts_with("time,imitatee.waist.flexion.flexor,"),
         "{}",
@@ -58,7 +64,8 @@ fn run_writes_metrics_traces_and_figures() {
     assert_eq!(header.split(',').count(), 1 + 260);
     assert!(header.contains("imitator.right_little_3.flexion.extensor"));
     let joints = fs::read_to_string(dir.join("joints.csv")).unwrap();
-    assert_eq!(joints.lines().next().unwrap().split(',').count(), 1 + 130);
+    assert!(joints.lines().next().unwrap().contains("seed 1"));
+    assert_eq!(joints.lines().nth(1).unwrap().split(',').count(), 1 + 130);
     assert!(mn.lines().count() > 2000, "one row per tick");
     for png in [
         "snapshots.png",
