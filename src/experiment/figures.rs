@@ -56,6 +56,15 @@ pub fn save_png(
     crate::fsutil::write_atomic(path, &png).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// A figure's title, with the run it came from (scene and seed) beneath it in grey.
+fn heading(area: &Area, title: &str, origin: &str) -> Result<(), String> {
+    let below = area.titled(title, (FONT, 20)).map_err(err)?;
+    below
+        .titled(origin, (FONT, 14).into_font().color(&RGBColor(90, 90, 90)))
+        .map_err(err)?;
+    Ok(())
+}
+
 fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
@@ -172,17 +181,18 @@ pub fn motor_neurons(
     demo_start: usize,
     repro_start: usize,
     dt: f64,
+    origin: &str,
 ) -> Result<(), String> {
     let n = muscles.len().max(1);
     let cols = 2usize;
     let rows = n.div_ceil(cols);
     save_png(path, 1200, 60 + rows as u32 * 150, |root| {
         let (top, body) = root.split_vertically(60);
-        top.titled(
+        heading(
+            &top,
             "Motor neurons: imitatee (dashed) and imitator (solid), aligned at the first onsets",
-            (FONT, 20),
-        )
-        .map_err(err)?;
+            origin,
+        )?;
         let cells = body.split_evenly((rows, cols));
         let len = demo
             .len()
@@ -227,14 +237,15 @@ pub fn connectivity(
     skeleton: &Skeleton,
     before: &Premotor,
     after: &Premotor,
+    origin: &str,
 ) -> Result<(), String> {
-    save_png(path, 1400, 520, |root| {
-        let (top, body) = root.split_vertically(40);
-        top.titled(
+    save_png(path, 1400, 540, |root| {
+        let (top, body) = root.split_vertically(60);
+        heading(
+            &top,
             "M1–PM connectivity: before learning (innate) and after learning",
-            (FONT, 22),
-        )
-        .map_err(err)?;
+            origin,
+        )?;
         let halves = body.split_evenly((1, 2));
         for (half, pm, label) in [(&halves[0], before, "before"), (&halves[1], after, "after")] {
             draw_connectivity(half, skeleton, pm, label)?;
@@ -320,8 +331,15 @@ pub fn recorded_demonstration(
     muscles: &[usize],
     repro: &[Vec<f64>],
     dt: f64,
+    origin: &str,
 ) -> Result<(), String> {
-    save_png(path, 1000, 900, |root| {
+    save_png(path, 1000, 950, |root| {
+        let (head, root) = root.split_vertically(50);
+        heading(
+            &head,
+            "Fig. 6: the recorded demonstration and its replication",
+            origin,
+        )?;
         let (top, bottom) = root.split_vertically(440);
         let (mut x0, mut x1, mut y0, mut y1) = (
             f64::INFINITY,

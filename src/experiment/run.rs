@@ -552,6 +552,7 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
             &muscles,
             &replication,
             TICK_SECONDS,
+            title,
         )?;
     } else if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
         let names = sk.muscle_names();
@@ -581,12 +582,19 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
             d0.saturating_sub(20),
             r0.saturating_sub(20),
             TICK_SECONDS,
+            title,
         )?;
     }
     let before = crate::brain::premotor::innate_wiring(sk);
     let mut q = app.world_mut().query::<&Premotor>();
     if let Some(after) = q.iter(app.world()).next() {
-        super::figures::connectivity(&dir.join("fig8_connectivity.png"), sk, &before, after)?;
+        super::figures::connectivity(
+            &dir.join("fig8_connectivity.png"),
+            sk,
+            &before,
+            after,
+            title,
+        )?;
     }
     Ok(())
 }
@@ -670,7 +678,19 @@ pub fn sweep_command(
             cells.push(acc);
         }
     }
-    let mut out = String::from(
+    let seed_list: Vec<String> = seeds.iter().map(|s| s.to_string()).collect();
+    let mut out = format!(
+        "mimesis {} sweep of {file} (\"{}\"), seeds {}{}\n\n",
+        env!("CARGO_PKG_VERSION"),
+        base.name,
+        seed_list.join(", "),
+        if set.is_empty() {
+            String::new()
+        } else {
+            format!(", with {}", set.join(" "))
+        }
+    );
+    out.push_str(
         "| ε | noise (mm) | runs | order_correct | reproduced / demonstrated | onset_timing_error | posture_rmse_deg | motor_correlation | PM nodes | all criteria met |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for c in &cells {

@@ -139,3 +139,46 @@ fn check_validates_scenes() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("bad.ron:2:"), "{err}");
 }
+
+#[test]
+fn sweep_prints_a_table_of_mean_metrics_with_its_seeds() {
+    let dir = scratch_dir("sweep");
+    let scene = repo().join("scenes/sequence1.ron");
+    let out = mimesis(
+        &[
+            "sweep",
+            scene.to_str().unwrap(),
+            "--epsilon",
+            "0.05,0.1",
+            "--noise",
+            "0",
+            "--seeds",
+            "4,5",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let first = stdout.lines().next().unwrap();
+    assert!(
+        first.starts_with("mimesis ") && first.ends_with("seeds 4, 5"),
+        "{first}"
+    );
+    let rows: Vec<Vec<&str>> = stdout
+        .lines()
+        .filter(|l| l.starts_with("| 0."))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{stdout}");
+    for (row, epsilon) in rows.iter().zip(["0.05", "0.1"]) {
+        assert_eq!(row[1], epsilon);
+        assert_eq!(row[3], "2", "two seeds per cell");
+        // clean input at these ε: sequence 1 is reproduced in full on both seeds
+        assert_eq!(row[4], "1.000", "{stdout}");
+        assert_eq!(row[10], "2/2", "{stdout}");
+    }
+}
