@@ -556,21 +556,7 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
         )?;
     } else if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
         let names = sk.muscle_names();
-        let mut ranked: Vec<(usize, f64)> = (0..names.len())
-            .map(|i| {
-                let (lo, hi) = demo
-                    .pattern
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
-                        (lo.min(r[i]), hi.max(r[i]))
-                    });
-                (i, hi - lo)
-            })
-            .filter(|&(_, r)| r > metrics::INVOLVED_ACTIVITY)
-            .collect();
-        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let mut muscles: Vec<usize> = ranked.iter().take(12).map(|&(i, _)| i).collect();
-        muscles.sort_unstable();
+        let muscles = most_active(&demo.pattern, 12);
         let d0 = m.demonstrated_onsets.first().copied().unwrap_or(0);
         let r0 = m.reproduced_onsets.first().copied().unwrap_or(0);
         super::figures::motor_neurons(

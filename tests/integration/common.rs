@@ -24,3 +24,15 @@ pub fn mimesis(args: &[&str], cwd: &Path) -> Output {
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
+
+/// Run the `mimesis` binary and require it to succeed (its stderr is the failure message).
+pub fn mimesis_ok(args: &[&str], cwd: &Path) -> Output {
+    let out = mimesis(args, cwd);
+    assert!(
+        out.status.success(),
+        "mimesis {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}

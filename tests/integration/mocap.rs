@@ -8,7 +8,7 @@ use mimesis::body::skeleton::Skeleton;
 use mimesis::demonstration::recording::{self, Format};
 use mimesis::demonstration::retarget::{self, Plane};
 
-use crate::common::{mimesis, repo, scratch_dir};
+use crate::common::{mimesis, mimesis_ok, repo, scratch_dir};
 
 /// The real clips: the copies in `assets/mocap/`, and the shared originals when they are present.
 fn shipped_clips() -> Vec<PathBuf> {
@@ -537,12 +537,7 @@ fn bad_recordings_are_refused_with_their_place() {
     // an off-by-one frame count is only a warning
     let path = dir.join("offbyone.bvh");
     std::fs::write(&path, good.replace("Frames: 3", "Frames: 4")).unwrap();
-    let out = mimesis(&["import", &path.display().to_string()], &dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = mimesis_ok(&["import", &path.display().to_string()], &dir);
     assert!(
         String::from_utf8_lossy(&out.stdout)
             .to_lowercase()
@@ -654,7 +649,7 @@ fn import_writes_a_scene_that_runs_from_anywhere() {
     let dir = scratch_dir("mocap-scene-out");
     let scene = dir.join("scenes/punch.ron");
     std::fs::create_dir_all(scene.parent().unwrap()).unwrap();
-    let out = mimesis(
+    mimesis_ok(
         &[
             "import",
             "assets/mocap/deepmimic_humanoid3d_punch.txt",
@@ -663,20 +658,10 @@ fn import_writes_a_scene_that_runs_from_anywhere() {
         ],
         &repo(),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = std::fs::read_to_string(&scene).unwrap();
     assert!(text.contains("deepmimic_humanoid3d_punch.txt"), "{text}");
     // run from an unrelated folder: the recording is found from the scene
-    let out = mimesis(&["run", &scene.display().to_string(), "--out", "out"], &dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    mimesis_ok(&["run", &scene.display().to_string(), "--out", "out"], &dir);
     let metrics: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("out/metrics.json")).unwrap()).unwrap();
     assert!(
@@ -694,14 +679,9 @@ fn import_writes_a_scene_that_runs_from_anywhere() {
 #[test]
 fn sequence_two_from_a_real_person_is_learned_and_reproduced() {
     let dir = scratch_dir("mocap-sequence2");
-    let out = mimesis(
+    mimesis_ok(
         &["run", "sequence2", "--out", &dir.display().to_string()],
         &repo(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let m: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();

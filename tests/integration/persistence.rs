@@ -11,7 +11,7 @@ use mimesis::experiment::run::{build_app, measure, run_plan};
 use mimesis::neural::Activity;
 use mimesis::scene::Scene;
 
-use crate::common::{mimesis, repo, scratch_dir};
+use crate::common::{mimesis, mimesis_ok, repo, scratch_dir};
 
 fn rows_from(csv: &str, from_time: f64) -> Vec<String> {
     csv.lines()
@@ -288,7 +288,7 @@ fn a_million_ticks_of_observing_and_reproducing_stay_finite_and_bounded() {
 #[test]
 fn the_shipped_save_reproduces_sequence_one() {
     let dir = scratch_dir("shipped-save");
-    let out = mimesis(
+    mimesis_ok(
         &[
             "run",
             "sequence1",
@@ -298,11 +298,6 @@ fn the_shipped_save_reproduces_sequence_one() {
             &dir.display().to_string(),
         ],
         &repo(),
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let m: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();

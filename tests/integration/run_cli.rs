@@ -1,13 +1,13 @@
 //! `mimesis run` and `mimesis check` from the outside.
 
-use crate::common::{mimesis, repo, scratch_dir};
+use crate::common::{mimesis, mimesis_ok, repo, scratch_dir};
 use std::fs;
 
 #[test]
 fn run_writes_metrics_traces_and_figures() {
     let dir = scratch_dir("run-out");
     let scene = repo().join("scenes/sequence1.ron");
-    let out = mimesis(
+    let out = mimesis_ok(
         &[
             "run",
             scene.to_str().unwrap(),
@@ -16,11 +16,6 @@ fn run_writes_metrics_traces_and_figures() {
             "--timing",
         ],
         &dir,
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let ratio: f64 = stdout
@@ -144,7 +139,7 @@ fn check_validates_scenes() {
 fn sweep_prints_a_table_of_mean_metrics_with_its_seeds() {
     let dir = scratch_dir("sweep");
     let scene = repo().join("scenes/sequence1.ron");
-    let out = mimesis(
+    let out = mimesis_ok(
         &[
             "sweep",
             scene.to_str().unwrap(),
@@ -156,11 +151,6 @@ fn sweep_prints_a_table_of_mean_metrics_with_its_seeds() {
             "4,5",
         ],
         &dir,
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let first = stdout.lines().next().unwrap();
