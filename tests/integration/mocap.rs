@@ -48,11 +48,24 @@ fn every_shipped_bvh_and_deepmimic_clip_imports() {
             "{name} is shipped in assets/mocap"
         );
     }
+    // the further whole-body clips of ../shared/data/mocap, when it is there
+    let shared: BTreeMap<&str, (usize, f64)> = BTreeMap::from([
+        ("deepmimic_humanoid3d_backflip.txt", (29, 1.0 / 16.0)),
+        ("deepmimic_humanoid3d_cartwheel.txt", (164, 1.0 / 60.0)),
+        ("deepmimic_humanoid3d_crawl.txt", (177, 1.0 / 60.0)),
+        ("deepmimic_humanoid3d_getup_faceup.txt", (227, 1.0 / 60.0)),
+        ("deepmimic_humanoid3d_jump.txt", (107, 1.0 / 60.0)),
+        ("deepmimic_humanoid3d_kick.txt", (47, 1.0 / 30.0)),
+        ("deepmimic_humanoid3d_spin.txt", (107, 1.0 / 24.0)),
+    ]);
     let skeleton = Skeleton::humanoid();
     for clip in &clips {
         let r = recording::load(clip, None).unwrap_or_else(|e| panic!("{e}"));
         let name = clip.file_name().unwrap().to_string_lossy().to_string();
-        let (frames, frame_time) = expected[name.as_str()];
+        let Some(&(frames, frame_time)) = expected.get(name.as_str()).or(shared.get(name.as_str()))
+        else {
+            panic!("{name}: a clip this test does not know yet (add its frames and rate)");
+        };
         assert_eq!(r.frames.len(), frames, "{name}");
         assert!(
             (r.frame_time - frame_time).abs() < 1e-4,
