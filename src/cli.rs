@@ -204,16 +204,14 @@ pub fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             };
-            let options = crate::demonstration::import::ImportOptions {
+            let options = crate::experiment::import::ImportOptions {
                 fps,
                 plane,
                 scene_out,
                 keypoints_out,
                 snapshots,
             };
-            report(crate::demonstration::import::import_command(
-                &file, &options,
-            ))
+            report(crate::experiment::import::import_command(&file, &options))
         }
         Some(Command::SaveLargest { file }) => report(
             crate::persist::save(&file, &crate::persist::largest_network())

@@ -8,21 +8,14 @@
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
-use bevy::ecs::system::RunSystemOnce;
 use bevy::prelude::*;
 
-use crate::body::{Avatar, BodyModel};
-use crate::brain::attention::Attention;
-use crate::brain::drive::{Drive, DriveRequest, Phase, PhaseStep};
-use crate::brain::motor_cortex::MotorCortex;
-use crate::brain::vision::Vision;
 use crate::demonstration::Demonstration;
-use crate::experiment::recorder::Recorder;
-use crate::neural::Layer;
+use crate::experiment::stage::{self, CurrentScene};
 use crate::params::Params;
-use crate::rng::SimRng;
+use crate::plan::{Drive, DriveRequest, Phase};
 use crate::scene::Scene;
-use crate::schedule::{SimClock, SimControl, TICK_SECONDS};
+use crate::schedule::{SimClock, SimControl};
 
 /// What a front end can ask of the simulation.
 #[derive(Message, Clone, Debug, PartialEq)]
@@ -70,9 +63,6 @@ pub struct StatusLine {
 #[derive(Resource, Debug, Default)]
 pub struct ControlStatus {
     pub log: VecDeque<StatusLine>,
-    /// The scene loaded, and where from.
-    pub scene: Option<Scene>,
-    pub scene_path: Option<PathBuf>,
     /// The last network file saved or loaded.
     pub network_path: Option<PathBuf>,
     /// Simulated seconds per real second.
@@ -166,17 +156,13 @@ fn ticks_to_phase_ends(world: &World, n: u32) -> u64 {
         .saturating_sub(drive.elapsed(clock))
         .max(1);
     if drive.following_plan {
-        for step in drive
+        for &step in drive
             .plan
             .iter()
             .skip(drive.next_step)
             .take(n.saturating_sub(1) as usize)
         {
-            ahead += match *step {
-                PhaseStep::Observe { repetitions } => drive.repetition_ticks * repetitions as u64,
-                PhaseStep::Rest { seconds } => (seconds / TICK_SECONDS).round() as u64,
-                PhaseStep::Reproduce { cycles } => drive.reproduce_ticks(cycles),
-            };
+            ahead += drive.step_ticks(step);
         }
     }
     ahead
@@ -266,15 +252,17 @@ fn apply(world: &mut World, command: SimCommand) {
         }
         SimCommand::SaveNetwork(path) => save_network(world, &path),
         SimCommand::LoadNetwork(path) => load_network(world, &path),
-        SimCommand::OpenScene(path) => match Scene::load(&path) {
-            Ok(scene) => match open_scene(world, scene, &path) {
-                Ok(()) => world
-                    .resource_mut::<ControlStatus>()
-                    .info(format!("opened {}", path.display())),
-                Err(e) => world.resource_mut::<ControlStatus>().error(e),
-            },
-            Err(e) => world.resource_mut::<ControlStatus>().error(e.to_string()),
-        },
+        SimCommand::OpenScene(path) => {
+            match Scene::load(&path).and_then(|scene| stage::prepare(scene, &path, &[])) {
+                Ok(staging) => {
+                    stage::install(world, staging);
+                    world
+                        .resource_mut::<ControlStatus>()
+                        .info(format!("opened {}", path.display()));
+                }
+                Err(e) => world.resource_mut::<ControlStatus>().error(e.to_string()),
+            }
+        }
     }
 }
 
@@ -290,24 +278,10 @@ fn learned_units(world: &mut World) -> usize {
 }
 
 fn save_network(world: &mut World, path: &Path) {
-    let origin = {
-        let status = world.resource::<ControlStatus>();
-        status.scene.as_ref().map(|s| crate::persist::SceneOrigin {
-            name: s.name.clone(),
-            path: status
-                .scene_path
-                .as_ref()
-                .map(|p| p.display().to_string())
-                .unwrap_or_default(),
-            seed: s.seed,
-            text: status
-                .scene_path
-                .as_ref()
-                .and_then(|p| std::fs::read_to_string(p).ok())
-                .unwrap_or_default(),
-        })
-    };
-    let result = match crate::brain::snapshot_networks(world, origin) {
+    let origin = world
+        .get_resource::<CurrentScene>()
+        .map(CurrentScene::origin);
+    let result = match crate::persist::take(world, origin) {
         Some(file) => crate::persist::save(path, &file).map_err(|e| e.to_string()),
         None => Err("no network to save".to_string()),
     };
@@ -324,9 +298,7 @@ fn save_network(world: &mut World, path: &Path) {
 fn load_network(world: &mut World, path: &Path) {
     match crate::persist::load(path) {
         Ok(file) => {
-            world.insert_resource(file.parameters.clone());
-            let params = file.parameters.clone();
-            crate::brain::install_networks(world, crate::persist::restore(&file), &params);
+            crate::persist::install(world, &file);
             let mut status = world.resource_mut::<ControlStatus>();
             status.info(format!(
                 "loaded {} ({} PM nodes, {} cerebellar units); Reproduce replays it",
@@ -338,62 +310,4 @@ fn load_network(world: &mut World, path: &Path) {
         }
         Err(e) => world.resource_mut::<ControlStatus>().error(e.to_string()),
     }
-}
-
-/// Replace the running scene: new parameters, seed, demonstration and plan; fresh avatars and brain.
-pub fn open_scene(world: &mut World, scene: Scene, path: &Path) -> Result<(), String> {
-    let file = path.display().to_string();
-    let params = scene.params(&file).map_err(|e| e.to_string())?;
-    let model = world.get_resource_or_init::<BodyModel>().clone();
-    let demonstration = scene
-        .demonstration(&file, &model.skeleton)
-        .map_err(|e| e.to_string())?;
-    // Despawn everything the simulation spawned.
-    let mut doomed = Vec::new();
-    for e in world
-        .query_filtered::<Entity, Or<(
-            With<Avatar>,
-            With<Layer>,
-            With<Vision>,
-            With<Attention>,
-            With<MotorCortex>,
-        )>>()
-        .iter(world)
-    {
-        doomed.push(e);
-    }
-    for e in doomed {
-        if let Ok(entity) = world.get_entity_mut(e) {
-            entity.despawn();
-        }
-    }
-    let keep_history = world
-        .get_resource::<Recorder>()
-        .map(|r| r.keep_history)
-        .unwrap_or(false);
-    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
-    drive.request = Some(DriveRequest::RunPlan);
-    world.insert_resource(params);
-    world.insert_resource(SimRng::seeded(scene.seed));
-    world.insert_resource(demonstration);
-    world.insert_resource(drive);
-    world.insert_resource(SimClock::default());
-    world.insert_resource(Recorder {
-        keep_history,
-        ..Default::default()
-    });
-    crate::body::spawn_avatars(world);
-    world
-        .run_system_once(crate::brain::spawn_brain)
-        .map_err(|e| e.to_string())?;
-    world
-        .run_system_once(crate::brain::spinal_cord::rest_motor_neurons)
-        .map_err(|e| e.to_string())?;
-    world
-        .run_system_once(crate::body::update_kinematics)
-        .map_err(|e| e.to_string())?;
-    let mut status = world.resource_mut::<ControlStatus>();
-    status.scene = Some(scene);
-    status.scene_path = Some(path.to_path_buf());
-    Ok(())
 }

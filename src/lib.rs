@@ -17,9 +17,11 @@ pub mod lab;
 pub mod neural;
 pub mod params;
 pub mod persist;
+pub mod plan;
 pub mod rng;
 pub mod scene;
 pub mod schedule;
+pub mod scope;
 
 use bevy::prelude::*;
 
@@ -33,6 +35,7 @@ impl Plugin for SimulationPlugins {
             schedule::TickSchedulePlugin,
             drama::DramaPlugin,
             body::BodyPlugin,
+            body::spinal_cord::SpinalCordPlugin,
             brain::BrainPlugin,
             demonstration::DemonstrationPlugin,
         ));

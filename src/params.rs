@@ -1,12 +1,12 @@
 //! Every tunable parameter in one place: its default (the paper's value where the paper gives one), its
 //! valid range, its unit and the name used by scenes, `--set name=value` and the lab's controls. One
-//! [`Params`] resource holds the live values; every module reads it.
+//! [`Params`] resource holds the live values. The ranges are defined here once ([`PARAMETERS`]) and
+//! every check uses them: the lab's sliders, [`Params::set`], scene validation and loading a save.
+//! What each module derives from the values (the muscles' constants, the DRAMA networks' parameters)
+//! is derived where it is used, below.
 
 use bevy::prelude::Resource;
 use serde::{Deserialize, Serialize};
-
-use crate::body::muscles::MuscleParams;
-use crate::drama::kernel::DramaParams;
 
 /// Static description of one parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -171,41 +171,6 @@ impl Params {
             copy.set(p.name, self.get(p.name).unwrap())?;
         }
         Ok(())
-    }
-
-    /// The muscle constants.
-    pub fn muscles(&self) -> MuscleParams {
-        MuscleParams {
-            k_e: self.k_e,
-            k_f: self.k_f,
-            kp_e: self.kp_e,
-            kp_f: self.kp_f,
-            alpha: self.alpha,
-            mass_scale: self.mass_scale,
-            gravity: self.gravity,
-        }
-    }
-
-    /// DRAMA parameters of the cerebellum.
-    pub fn cerebellum(&self) -> DramaParams {
-        DramaParams {
-            epsilon: self.epsilon,
-            theta: self.theta,
-            increment: self.increment,
-            floor: self.cerebellum_floor,
-            decay: self.cerebellum_decay,
-        }
-    }
-
-    /// DRAMA parameters of the premotor cortex and its projections.
-    pub fn premotor(&self) -> DramaParams {
-        DramaParams {
-            epsilon: self.epsilon,
-            theta: self.theta,
-            increment: self.increment,
-            floor: 0.01,
-            decay: self.premotor_decay,
-        }
     }
 }
 

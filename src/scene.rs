@@ -27,10 +27,12 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::body::primitives::{PRIMITIVES, primitive_index, synergy};
 use crate::body::skeleton::Skeleton;
-use crate::brain::drive::PhaseStep;
-use crate::brain::spinal_cord::{PRIMITIVES, primitive_index, synergy};
+pub use crate::demonstration::RecordingSpec;
+use crate::demonstration::{MotorProgram, ProgramStep};
 use crate::params::Params;
+use crate::plan::PhaseStep;
 
 /// The scene format this build writes and reads.
 pub const SCENE_FORMAT_VERSION: u32 = 1;
@@ -60,57 +62,6 @@ pub enum DemonstrationSpec {
     Program(ProgramSpec),
     /// A motion recording played on the imitatee's joints.
     Recording(RecordingSpec),
-}
-
-/// A recorded demonstration.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RecordingSpec {
-    /// The recording (BVH, DeepMimic clip, keypoint CSV, or a folder of OpenPose frames); relative
-    /// paths are looked up from the working folder, then from the scene's folder and its parent.
-    pub path: String,
-    /// Part of the clip used (s).
-    #[serde(default)]
-    pub start: f64,
-    #[serde(default)]
-    pub end: Option<f64>,
-    /// Playback speed (1: as recorded).
-    #[serde(default = "one")]
-    pub speed: f64,
-    /// Times the clip (or its part) is played in a row to make one repetition (for short loops).
-    #[serde(default = "one_u32")]
-    pub repeat: u32,
-    /// The clip is a loop: playback wraps around its end, so a repetition may start anywhere in it
-    /// (`start`) and last `repeat` loops.
-    #[serde(default)]
-    pub wrap: bool,
-    /// Frame rate of an OpenPose folder (its frames carry no time).
-    #[serde(default)]
-    pub fps: Option<f64>,
-    /// The plane a 2D track was seen in.
-    #[serde(default)]
-    pub plane: crate::demonstration::retarget::Plane,
-    /// Overrides of the joint mapping: recording joint → avatar landmark.
-    #[serde(default)]
-    pub retarget: BTreeMap<String, String>,
-    /// Seconds the imitatee takes to move from its rest posture into the recording's first frame
-    /// before playing it, and back to rest after its last frame (each followed by a quarter of that
-    /// still), so that every repetition starts and ends at rest as a scripted one does; 0 plays the
-    /// recording alone.
-    #[serde(default = "default_transition")]
-    pub transition: f64,
-}
-
-fn default_transition() -> f64 {
-    0.5
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-fn one_u32() -> u32 {
-    1
 }
 
 /// A scripted motor program.
@@ -147,26 +98,6 @@ pub struct SceneError {
     /// `:line:column` when known, else empty or a description of the place.
     pub location: String,
     pub message: String,
-}
-
-/// A compiled program step.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ProgramStep {
-    pub at: f64,
-    pub label: String,
-    /// The imitatee's whole commanded posture after this step (rad per DOF).
-    pub posture: Vec<f64>,
-    /// Primitive indices to trigger.
-    pub primitives: Vec<usize>,
-    /// DOF this step changes.
-    pub moves: Vec<usize>,
-}
-
-/// A compiled motor program.
-#[derive(Clone, Debug, PartialEq)]
-pub struct MotorProgram {
-    pub repetition_seconds: f64,
-    pub steps: Vec<ProgramStep>,
 }
 
 impl Scene {

@@ -5,8 +5,8 @@
 //! sample the imitatee's joint positions; attention gates the flow; the temporal cortex recognises joint
 //! angles; M1 layer 1 encodes them; PM and the cerebellum (DRAMA) learn or recall; M1 layer 2 commands;
 //! the spinal cord drives the motor neurons; the muscles turn activation into spring-damper drives; the
-//! body integrates its dynamics in [`SUBSTEPS`] substeps of 1 ms (dynamics → kinematics, see
-//! [`crate::body`]); the recorder writes the tick.
+//! body integrates its dynamics in [`SUBSTEPS`] substeps of 1 ms (dynamics → kinematics); the
+//! recorder writes the tick.
 
 use std::time::Duration;
 
@@ -34,6 +34,9 @@ pub enum TickSystems {
     Attend,
     /// Temporal cortex and M1 layer 1: joint angles and their cells.
     Recognize,
+    /// A new trial (a repetition of the demonstration, or a reproduction) starts afresh: each module
+    /// resets its own state; parameters reach the networks.
+    Trial,
     /// Inputs and learning gates of PM and the cerebellum.
     Associate,
     /// Every DRAMA network steps (eqs. 1–4).
@@ -110,6 +113,7 @@ impl Plugin for TickSchedulePlugin {
                     Observe,
                     Attend,
                     Recognize,
+                    Trial,
                     Associate,
                     Drama,
                     Command,

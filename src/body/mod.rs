@@ -10,7 +10,10 @@
 
 pub mod kinematics;
 pub mod muscles;
+pub mod pose;
+pub mod primitives;
 pub mod skeleton;
+pub mod spinal_cord;
 
 use std::sync::Arc;
 
@@ -19,6 +22,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::params::Params;
 use crate::schedule::{SUBSTEPS, TICK_SECONDS, TickSystems};
+use crate::scope::SceneScoped;
 use kinematics::{Placement, Pose};
 use muscles::{BodyScratch, DofScale, Drive};
 use skeleton::Skeleton;
@@ -125,15 +129,14 @@ impl Avatars {
     }
 }
 
-/// Spawns the imitatee and the imitator side by side at startup, and runs their muscles, dynamics and
-/// kinematics every tick.
+/// Runs both avatars' muscles, dynamics and kinematics every tick (the avatars are spawned by
+/// [`spawn_avatars`], which a scene's installation calls).
 pub struct BodyPlugin;
 
 impl Plugin for BodyPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<BodyModel>()
             .init_resource::<Params>()
-            .add_systems(PreStartup, spawn_avatars)
             .add_systems(
                 FixedUpdate,
                 update_muscle_drives.in_set(TickSystems::Muscles),
@@ -161,6 +164,7 @@ pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Enti
     let root = world
         .spawn((
             Name::new(role.name()),
+            SceneScoped,
             Transform::from_xyz(
                 placement.origin.x as f32,
                 placement.origin.y as f32,
@@ -312,6 +316,37 @@ pub fn update_kinematics(
                 if *p != new {
                     *p = new;
                 }
+            }
+        }
+    }
+}
+
+/// Every avatar's segment poses from its joint angles, outside the tick (after the avatars are put at
+/// rest): what [`update_kinematics`] does every tick.
+pub fn pose_avatars(world: &mut World) {
+    let model = world.resource::<BodyModel>().clone();
+    let sk = &model.skeleton;
+    let avatars: Vec<(Vec<Entity>, Placement)> = world
+        .query::<&Avatar>()
+        .iter(world)
+        .map(|a| (a.segments.clone(), a.placement))
+        .collect();
+    let mut angles = vec![0.0; sk.dof_count()];
+    for (segments, placement) in avatars {
+        for (s, seg) in sk.segments.iter().enumerate() {
+            if let Some(j) = world.get::<JointState>(segments[s]) {
+                for (slot, &d) in seg.dofs.iter().enumerate() {
+                    angles[d] = j.angle[slot];
+                }
+            }
+        }
+        let pose = kinematics::forward(sk, &placement, &angles);
+        for (i, &e) in segments.iter().enumerate() {
+            if let Some(mut p) = world.get_mut::<SegmentPose>(e) {
+                *p = SegmentPose {
+                    origin: pose.origin[i],
+                    rotation: pose.rotation[i],
+                };
             }
         }
     }

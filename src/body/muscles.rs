@@ -92,6 +92,21 @@ impl Default for MuscleParams {
     }
 }
 
+impl crate::params::Params {
+    /// The muscle constants of these parameters.
+    pub fn muscles(&self) -> MuscleParams {
+        MuscleParams {
+            k_e: self.k_e,
+            k_f: self.k_f,
+            kp_e: self.kp_e,
+            kp_f: self.kp_f,
+            alpha: self.alpha,
+            mass_scale: self.mass_scale,
+            gravity: self.gravity,
+        }
+    }
+}
+
 /// The per-DOF constants derived from the body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DofScale {

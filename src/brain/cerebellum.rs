@@ -41,10 +41,23 @@
 
 use bevy::prelude::*;
 
-use crate::drama::kernel::Projection;
+use crate::drama::kernel::{DramaParams, Projection};
 
 /// Largest number of cerebellar units (occurrences per repetition).
 pub const CAPACITY: usize = 256;
+
+impl crate::params::Params {
+    /// DRAMA parameters of the cerebellum and its projection with PM.
+    pub fn cerebellum(&self) -> DramaParams {
+        DramaParams {
+            epsilon: self.epsilon,
+            theta: self.theta,
+            increment: self.increment,
+            floor: self.cerebellum_floor,
+            decay: self.cerebellum_decay,
+        }
+    }
+}
 
 /// The cerebellum's state beyond its DRAMA network, on the network entity.
 #[derive(Component, Debug, Clone, Default)]
@@ -89,7 +102,8 @@ pub fn competition(
 }
 
 /// Pulses the unit of each onset while watching (and the first unit when the drive starts a replay);
-/// after the DRAMA step, the firing unit inhibits the others.
+/// after the DRAMA step, the firing unit inhibits the others; at each posture PM learns, the cerebellum's
+/// projection with PM learns it too.
 pub struct CerebellumPlugin;
 
 impl Plugin for CerebellumPlugin {
@@ -101,8 +115,37 @@ impl Plugin for CerebellumPlugin {
         .add_systems(
             FixedUpdate,
             cerebellum_competition.in_set(super::CommandSystems::Cerebellum),
+        )
+        .add_systems(
+            FixedUpdate,
+            learn_projection.in_set(super::CommandSystems::Projection),
         );
     }
+}
+
+/// The cerebellum ↔ PM projection, its one writer: it grows with PM's node pool, and on PM's posture
+/// event every active cerebellar unit learns its link with the driven PM node in both directions
+/// (eqs. 3–4; the unit of the movement's onset, decayed over the attention window, is the one active).
+fn learn_projection(
+    pm_q: Query<(Entity, &super::premotor::Premotor)>,
+    mut cb_q: Query<(Entity, &crate::drama::DramaNetwork, &mut Cerebellum)>,
+    layers: crate::neural::Layers,
+    mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+) {
+    let (Ok((pm_e, pm)), Ok((cb_e, network, mut cb))) = (pm_q.single(), cb_q.single_mut()) else {
+        return;
+    };
+    while cb.pm.up.units() < pm.kinds.len() {
+        cb.pm.add_upper();
+    }
+    if pm.posture_event.is_none() {
+        return;
+    }
+    let (cb_y, pm_x, pm_y) = &mut *scratch;
+    layers.activities(cb_e, cb_y);
+    layers.inputs(pm_e, pm_x);
+    layers.activities(pm_e, pm_y);
+    cb.pm.learn(cb_y, pm_x, pm_y, network.params.increment);
 }
 
 fn cerebellum_inputs(

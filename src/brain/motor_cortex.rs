@@ -21,8 +21,9 @@
 
 use bevy::prelude::*;
 
-use super::spinal_cord::SpinalCord;
+use super::premotor::PremotorReadout;
 use super::temporal_cortex::{RecognizeSystems, TemporalCortex};
+use crate::body::spinal_cord::SpinalCord;
 use crate::body::{Avatars, BodyModel};
 use crate::neural::Layers;
 use crate::schedule::TickSystems;
@@ -118,28 +119,38 @@ fn recognize_layer1(
     layers.set_activities(m1.layer1, layer);
 }
 
-/// Layer 2: PM's readout (already in the layer's inputs) through the trios; when commanding, the
-/// imitator's spinal postural interneurons take the posture and the trigger neurons fire their primitive.
+/// Layer 2: PM's readout through the trios (M1 lays it out, three neurons per DOF); when PM commands a
+/// posture, the imitator's spinal postural interneurons take it and the trigger neurons fire their
+/// primitive.
+#[allow(clippy::too_many_arguments)]
 fn command_layer2(
     model: Res<BodyModel>,
     avatars: Option<Res<Avatars>>,
-    m1: Query<&MotorCortex>,
+    mut m1: Query<&mut MotorCortex>,
+    pm: Query<&PremotorReadout>,
     cords: Query<&SpinalCord>,
     mut layers: Layers,
     mut scratch: Local<crate::neural::ScratchBuffers>,
 ) {
-    let Ok(m1) = m1.single() else { return };
-    let (inputs, layer, cells, triggers) = &mut *scratch;
-    layers.inputs(m1.layer2, inputs);
-    if inputs.len() != 3 * model.skeleton.dof_count() {
+    let (Ok(mut m1), Ok(readout)) = (m1.single_mut(), pm.single()) else {
         return;
+    };
+    let dofs = model.skeleton.dof_count();
+    let (inputs, layer, cells, drives) = &mut *scratch;
+    m1.commanding = readout.commanding;
+    drives.clear();
+    if readout.commanding {
+        drives.extend_from_slice(&readout.cells);
     }
-    // inputs hold the two principal drives per DOF at trio positions 0 and 1
-    let drives: Vec<f64> = inputs.chunks(3).flat_map(|t| [t[0], t[1]]).collect();
-    run_layer(&drives, layer);
+    drives.resize(2 * dofs, 0.0);
+    // the layer's inputs: the two principal drives of each trio (its interneuron has none)
+    inputs.clear();
+    inputs.extend(drives.chunks(2).flat_map(|p| [p[0], p[1], 0.0]));
+    layers.set_inputs(m1.layer2, inputs);
+    run_layer(drives, layer);
     layers.set_activities(m1.layer2, layer);
-    layers.inputs(m1.triggers, triggers);
-    layers.set_activities(m1.triggers, triggers);
+    layers.set_inputs(m1.triggers, &readout.triggers);
+    layers.set_activities(m1.triggers, &readout.triggers);
     let Some(cord) = avatars.and_then(|a| cords.get(a.imitator).ok()) else {
         return;
     };
@@ -147,8 +158,8 @@ fn command_layer2(
         principal(layer, cells);
         layers.set_activities(cord.posture, cells);
     }
-    if triggers.iter().any(|&t| t > 0.0) {
-        layers.set_inputs(cord.commands, triggers);
+    if readout.triggers.iter().any(|&t| t > 0.0) {
+        layers.set_inputs(cord.commands, &readout.triggers);
     }
 }
 

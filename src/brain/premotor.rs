@@ -43,18 +43,42 @@
 
 use bevy::prelude::*;
 
+use crate::body::pose::cells;
+use crate::body::primitives::{PRIMITIVES, synergy, walking_offsets};
 use crate::body::skeleton::Skeleton;
-use crate::drama::kernel::{Connections, Projection};
+use crate::drama::kernel::{Connections, DramaParams, Projection};
 use crate::drama::{DramaNetwork, add_unit};
 use crate::neural::Input;
-
-use super::spinal_cord::{PRIMITIVES, synergy, walking_offsets};
-use super::temporal_cortex::cells;
 
 /// Largest number of PM nodes (innate included).
 pub const CAPACITY: usize = 256;
 /// A cell is part of a posture when its amplitude reaches this (0.05 × 180° = 9°).
 pub const SIGNIFICANT: f64 = 0.05;
+
+/// PM's floor: a posture node is active only while driven, so any activity it keeps is a memory.
+pub const FLOOR: f64 = 0.01;
+
+impl crate::params::Params {
+    /// DRAMA parameters of the premotor cortex and its projections.
+    pub fn premotor(&self) -> DramaParams {
+        DramaParams {
+            epsilon: self.epsilon,
+            theta: self.theta,
+            increment: self.increment,
+            floor: FLOOR,
+            decay: self.premotor_decay,
+        }
+    }
+}
+
+/// What PM commands this tick (written by PM's readout, read by M1 layer 2): each M1 cell's amplitude
+/// (two per DOF, the ± cell code), whether a posture is commanded, and the primitives' triggers.
+#[derive(Component, Debug, Clone, Default, PartialEq)]
+pub struct PremotorReadout {
+    pub cells: Vec<f64>,
+    pub commanding: bool,
+    pub triggers: Vec<f64>,
+}
 
 /// What a PM node is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -265,18 +289,16 @@ pub fn winner_take_all(activity: &mut [f64], input: &[f64]) -> Option<usize> {
     best
 }
 
-/// Recruit a node for a posture: the recognised one, a free one, or (pool full) the nearest.
-#[allow(clippy::too_many_arguments)]
+/// Recruit a node for a posture: the recognised one, a free one, or (pool full) the nearest. ε and θ
+/// are the network's.
 pub fn recruit(
     commands: &mut Commands,
     pm_entity: Entity,
     network: &mut DramaNetwork,
     pm: &mut Premotor,
-    cerebellum: &mut super::cerebellum::Cerebellum,
     cells: &[f64],
-    epsilon: f64,
-    theta: f64,
 ) -> (usize, Option<Entity>) {
+    let (epsilon, theta) = (network.params.epsilon, network.params.theta);
     if let Some(node) = recognize(pm, cells, epsilon, theta) {
         return (node, None);
     }
@@ -289,21 +311,18 @@ pub fn recruit(
     let e = add_unit(commands, pm_entity, network, format!("pm_{index}"));
     pm.m1.add_upper();
     pm.kinds.push(NodeKind::Learned);
-    cerebellum.pm.add_upper();
     (index, Some(e))
 }
 
 /// Spawn PM with its innate nodes; returns the network entity.
-pub fn spawn_premotor(
-    commands: &mut Commands,
-    skeleton: &Skeleton,
-    params: crate::drama::DramaParams,
-) -> Entity {
+pub fn spawn_premotor(commands: &mut Commands, skeleton: &Skeleton, params: DramaParams) -> Entity {
     let pm = innate_wiring(skeleton);
     let network = crate::drama::spawn_network(commands, "premotor", params, pm.kinds.len(), |k| {
         format!("pm_{}", PRIMITIVES[k])
     });
-    commands.entity(network).insert(pm);
+    commands
+        .entity(network)
+        .insert((pm, PremotorReadout::default()));
     network
 }
 
@@ -337,23 +356,30 @@ impl Plugin for PremotorPlugin {
 }
 
 type PmQuery<'w, 's> = Query<'w, 's, (Entity, &'static mut DramaNetwork, &'static mut Premotor)>;
-type CbQuery<'w, 's> =
-    Query<'w, 's, (Entity, &'static mut super::cerebellum::Cerebellum), Without<Premotor>>;
+type CbQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static DramaNetwork,
+        &'static super::cerebellum::Cerebellum,
+    ),
+    Without<Premotor>,
+>;
 
 #[allow(clippy::too_many_arguments)]
 fn premotor_inputs(
     mut commands: Commands,
     drive: Res<super::drive::Drive>,
-    params: Res<crate::params::Params>,
     attention: Query<&super::attention::Attention>,
     m1: Query<&super::motor_cortex::MotorCortex>,
     mut pm_q: PmQuery,
-    mut cb_q: CbQuery,
+    cb_q: CbQuery,
     mut layers: crate::neural::Layers,
     mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
 ) {
-    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, mut cb))) =
-        (pm_q.single_mut(), cb_q.single_mut())
+    let (Ok((pm_e, mut network, mut pm)), Ok((cb_e, cb_net, cb))) =
+        (pm_q.single_mut(), cb_q.single())
     else {
         return;
     };
@@ -367,16 +393,7 @@ fn premotor_inputs(
     if drive.observing() && attention.event == Some(super::attention::AttentionEvent::Posture) {
         layers.activities(m1.layer1, layer1);
         super::motor_cortex::principal(layer1, cells_v);
-        let (node, spawned) = recruit(
-            &mut commands,
-            pm_e,
-            &mut network,
-            &mut pm,
-            &mut cb,
-            cells_v,
-            params.epsilon,
-            params.theta,
-        );
+        let (node, spawned) = recruit(&mut commands, pm_e, &mut network, &mut pm, cells_v);
         x.resize(pm.kinds.len(), 0.0);
         x[node] = 1.0;
         if let Some(e) = spawned {
@@ -385,28 +402,28 @@ fn premotor_inputs(
         pm.posture_event = Some(node);
         network.learning_gate = true;
     } else if drive.motor_output() {
+        // the cerebellum recalls postures through its projection, by its own window and threshold
         layers.activities(cb_e, cb_y);
         for (p, xp) in x.iter_mut().enumerate() {
             *xp = crate::drama::kernel::retrieval_sum(
                 cb.pm.up.incoming(p),
                 cb_y,
-                params.epsilon,
-                params.theta,
+                cb_net.params.epsilon,
+                cb_net.params.theta,
             );
         }
     }
     layers.set_inputs(pm_e, &x);
 }
 
+/// Winner-take-all among PM nodes, and the M1 projection learns the posture event (eqs. 3–4).
 fn premotor_learning(
-    params: Res<crate::params::Params>,
     m1: Query<&super::motor_cortex::MotorCortex>,
     mut pm_q: PmQuery,
-    mut cb_q: CbQuery,
     mut layers: crate::neural::Layers,
     mut scratch: Local<crate::neural::ScratchBuffers>,
 ) {
-    let (Ok((pm_e, _, mut pm)), Ok((cb_e, mut cb))) = (pm_q.single_mut(), cb_q.single_mut()) else {
+    let Ok((pm_e, network, mut pm)) = pm_q.single_mut() else {
         return;
     };
     let Ok(m1) = m1.single() else { return };
@@ -420,43 +437,33 @@ fn premotor_learning(
     if pm.posture_event.is_some() {
         layers.activities(m1.layer1, layer1);
         super::motor_cortex::principal(layer1, cells_v);
-        pm.m1.learn(cells_v, x, y, params.increment);
-        let cb_y = layers.activity_vec(cb_e);
-        cb.pm.learn(&cb_y, x, y, params.increment);
+        pm.m1.learn(cells_v, x, y, network.params.increment);
     }
 }
 
+/// PM's readout while the drive lets the imitator move: the posture the active node commands and the
+/// primitives its innate nodes trigger.
 fn premotor_readout(
     drive: Res<super::drive::Drive>,
-    params: Res<crate::params::Params>,
-    pm_q: Query<(Entity, &Premotor)>,
-    mut m1: Query<&mut super::motor_cortex::MotorCortex>,
-    mut layers: crate::neural::Layers,
-    mut scratch: Local<crate::neural::ScratchBuffers>,
+    mut pm_q: Query<(Entity, &DramaNetwork, &Premotor, &mut PremotorReadout)>,
+    layers: crate::neural::LayersRead,
 ) {
-    let (Ok((pm_e, pm)), Ok(mut m1)) = (pm_q.single(), m1.single_mut()) else {
+    let Ok((pm_e, network, pm, mut out)) = pm_q.single_mut() else {
         return;
     };
-    let (y, amplitudes, layer2, triggers) = &mut *scratch;
-    layers.activities(pm_e, y);
-    let n3 = layers.len(m1.layer2);
-    layer2.clear();
-    layer2.resize(n3, 0.0);
-    m1.commanding = false;
-    triggers.clear();
-    triggers.resize(PRIMITIVES.len(), 0.0);
+    let out = &mut *out;
+    let y = layers.activities(pm_e);
+    out.commanding = false;
+    out.cells.clear();
+    out.triggers.clear();
+    out.triggers.resize(PRIMITIVES.len(), 0.0);
     if drive.motor_output() {
-        m1.commanding = readout(pm, y, params.theta, amplitudes);
-        if m1.commanding {
-            for (d, pair) in amplitudes.chunks(2).enumerate() {
-                layer2[3 * d] = pair[0];
-                layer2[3 * d + 1] = pair[1];
-            }
-        }
-        trigger_readout(pm, y, triggers);
+        out.commanding = readout(pm, &y, network.params.theta, &mut out.cells);
+        trigger_readout(pm, &y, &mut out.triggers);
     }
-    layers.set_inputs(m1.layer2, layer2);
-    layers.set_inputs(m1.triggers, triggers);
+    if !out.commanding {
+        out.cells.clear();
+    }
 }
 
 #[cfg(test)]

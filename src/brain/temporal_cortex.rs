@@ -21,15 +21,13 @@
 //! numerically by the tests); [`UNOBSERVABLE_DOF`] is therefore empty.
 //!
 //! # The cells
-//! Two cells per DOF — one per direction (`+` toward the upper limit, `−` toward the lower) — with
-//! activity `clamp(±q/π, 0, 1)` ([`CELL_SCALE`]): the larger the angle, the stronger the cell, on one
-//! scale for every joint. A direction with no range (the elbow cannot hyperextend) has a cell that never
-//! fires, so a 1-DOF joint shows one or two cells and a 3-DOF joint up to six, as the paper's footnote
-//! says.
+//! Two cells per DOF, `clamp(±q/π, 0, 1)`: the ± angle code of [`crate::body::pose`], which M1, PM and
+//! both spinal cords share (one implementation, below both avatars' sides).
 
 use bevy::prelude::*;
 use nalgebra::{Matrix3, Vector3};
 
+use crate::body::pose::{cells, decompose};
 use crate::body::skeleton::Skeleton;
 use crate::body::{BodyModel, kinematics};
 use crate::neural::Layers;
@@ -83,28 +81,6 @@ pub fn kabsch(pairs: &[(Vector3<f64>, Vector3<f64>)]) -> Matrix3<f64> {
     let correction =
         Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, if d == 0.0 { 1.0 } else { d }));
     v * correction * u.transpose()
-}
-
-/// Principal axis index (0, 1, 2) and sign of a signed principal axis.
-fn principal(axis: &Vector3<f64>) -> (usize, f64) {
-    let k = (0..3)
-        .max_by(|&a, &b| axis[a].abs().total_cmp(&axis[b].abs()))
-        .unwrap();
-    (k, axis[k].signum())
-}
-
-/// Angles (q1, q2, q3) with `R = Rot(a1, q1)·Rot(a2, q2)·Rot(a3, q3)` for three distinct signed principal
-/// axes (Tait–Bryan decomposition, middle angle in [−90°, 90°]).
-pub fn decompose(r: &Matrix3<f64>, axes: [&Vector3<f64>; 3]) -> [f64; 3] {
-    let (i, si) = principal(axes[0]);
-    let (j, sj) = principal(axes[1]);
-    let (k, sk) = principal(axes[2]);
-    // parity of the permutation (i, j, k): +1 for cyclic orders
-    let e = if (i + 1) % 3 == j { 1.0 } else { -1.0 };
-    let b = (e * r[(i, k)]).clamp(-1.0, 1.0).asin();
-    let a = (-e * r[(j, k)]).atan2(r[(k, k)]);
-    let c = (-e * r[(i, j)]).atan2(r[(i, i)]);
-    [a * si, b * sj, c * sk]
 }
 
 /// Scratch for [`recover_angles`].
@@ -172,50 +148,6 @@ pub fn recover_angles(
             scratch.rotation[s] = parent_rot;
         }
     }
-}
-
-/// Number of TC cells: two per DOF (`+`, `−`).
-pub fn cell_count(skeleton: &Skeleton) -> usize {
-    2 * skeleton.dof_count()
-}
-
-/// Cell names: `left_elbow.flexion+`, `left_elbow.flexion-`.
-pub fn cell_names(skeleton: &Skeleton) -> Vec<String> {
-    skeleton
-        .dofs
-        .iter()
-        .flat_map(|d| [format!("{}+", d.name), format!("{}-", d.name)])
-        .collect()
-}
-
-/// The angle (rad) that excites a cell fully: every cell uses the same scale, so a cell's activity
-/// says how large the angle is, whichever joint it belongs to (and a joint with a small range — a
-/// thumb's hyperextension — does not turn a degree of visual noise into a large excitation).
-pub const CELL_SCALE: f64 = std::f64::consts::PI;
-
-/// The cells' activities for joint angles: `[q/π, −q/π]` per DOF, each clamped to [0, 1]; a direction
-/// the joint cannot move in never fires.
-pub fn cells(skeleton: &Skeleton, angles: &[f64], out: &mut Vec<f64>) {
-    out.clear();
-    for (dof, &q) in skeleton.dofs.iter().zip(angles) {
-        let plus = if dof.max > 0.0 {
-            (q / CELL_SCALE).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let minus = if dof.min < 0.0 {
-            (-q / CELL_SCALE).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        out.push(plus);
-        out.push(minus);
-    }
-}
-
-/// The signed angle encoded by a DOF's two cells (the inverse of [`cells`]).
-pub fn angle_of_cells(dof: &crate::body::skeleton::Dof, plus: f64, minus: f64) -> f64 {
-    ((plus - minus) * CELL_SCALE).clamp(dof.min, dof.max)
 }
 
 /// The TC layer (one neuron per cell) and the frame-point table.
@@ -286,39 +218,6 @@ mod tests {
     }
 
     #[test]
-    fn decompose_inverts_every_axis_order() {
-        let x = Vector3::x();
-        let y = Vector3::y();
-        let z = Vector3::z();
-        let orders = [
-            [x, y, z],
-            [y, z, x],
-            [z, x, y],
-            [x, z, y],
-            [z, y, x],
-            [y, x, z],
-            [-x, y, -z],
-            [-y, -z, x],
-        ];
-        for axes in orders {
-            for q in [
-                [0.3, -0.4, 1.2],
-                [-2.0, 1.2, 0.1],
-                [0.0, 0.0, 0.0],
-                [3.0, -1.5, -3.0],
-            ] {
-                let r = kinematics::axis_rotation(&axes[0], q[0])
-                    * kinematics::axis_rotation(&axes[1], q[1])
-                    * kinematics::axis_rotation(&axes[2], q[2]);
-                let got = decompose(&r, [&axes[0], &axes[1], &axes[2]]);
-                for k in 0..3 {
-                    assert!((got[k] - q[k]).abs() < 1e-9, "{axes:?} {q:?} → {got:?}");
-                }
-            }
-        }
-    }
-
-    #[test]
     fn kabsch_recovers_a_rotation() {
         let r = kinematics::axis_rotation(&Vector3::new(1.0, 2.0, 3.0).normalize(), 0.7);
         let locals = [
@@ -384,37 +283,6 @@ mod tests {
         let mut q = Vec::new();
         recover_angles(&s, &frames, &obs, &mut q, &mut Default::default());
         assert!(q.iter().all(|a| a.abs() < 1e-9), "{q:?}");
-    }
-
-    #[test]
-    fn cells_code_direction_and_size() {
-        let s = Skeleton::humanoid();
-        let mut q = vec![0.0; 65];
-        let elbow = s.dof_index("left_elbow.flexion").unwrap();
-        let abd = s.dof_index("right_shoulder.abduction").unwrap();
-        q[elbow] = s.dofs[elbow].max / 2.0;
-        q[abd] = s.dofs[abd].min; // full adduction
-        let mut c = Vec::new();
-        cells(&s, &q, &mut c);
-        assert_eq!(c.len(), 130);
-        assert_eq!(
-            (c[2 * elbow], c[2 * elbow + 1]),
-            (q[elbow] / CELL_SCALE, 0.0)
-        );
-        assert_eq!(
-            (c[2 * abd], c[2 * abd + 1]),
-            (0.0, -s.dofs[abd].min / CELL_SCALE)
-        );
-        assert_eq!(c.iter().filter(|&&v| v > 0.0).count(), 2);
-        assert!((angle_of_cells(&s.dofs[elbow], c[2 * elbow], 0.0) - q[elbow]).abs() < 1e-12);
-        // a larger angle excites its cell more, on the same scale for every joint
-        q[elbow] = s.dofs[elbow].max;
-        cells(&s, &q, &mut c);
-        assert!(c[2 * elbow] > 0.5);
-        // the elbow's extension cell can never fire
-        q[elbow] = -0.3;
-        cells(&s, &q, &mut c);
-        assert_eq!(c[2 * elbow + 1], 0.0);
     }
 
     proptest! {

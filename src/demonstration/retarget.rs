@@ -29,8 +29,8 @@ use serde::{Deserialize, Serialize};
 
 use super::recording::Recording;
 use crate::body::kinematics::axis_rotation;
+use crate::body::pose::decompose;
 use crate::body::skeleton::Skeleton;
-use crate::brain::temporal_cortex::decompose;
 
 /// The plane a 2D track was seen in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

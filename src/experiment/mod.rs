@@ -1,7 +1,10 @@
-//! Headless runs and their outputs: the run itself ([`run`]), the recorder ([`recorder`]), the measures
-//! of imitation ([`metrics`]) and the figures ([`figures`]).
+//! Experiments and their outputs: installing a scene ([`stage`]), the headless run ([`run`]), the
+//! recorder ([`recorder`]), the measures of imitation ([`metrics`]), the figures ([`figures`]) and
+//! `mimesis import` ([`import`]).
 
 pub mod figures;
+pub mod import;
 pub mod metrics;
 pub mod recorder;
 pub mod run;
+pub mod stage;

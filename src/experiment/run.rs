@@ -13,40 +13,24 @@ use super::recorder::{Recorder, RecorderPlugin, Streams, Window};
 use crate::SimulationPlugins;
 use crate::body::BodyModel;
 use crate::brain::cerebellum::Cerebellum;
-use crate::brain::drive::{Drive, DriveRequest, PhaseStep};
 use crate::brain::premotor::Premotor;
 use crate::drama::DramaNetwork;
 use crate::params::Params;
-use crate::rng::SimRng;
+use crate::plan::{Drive, Phase, PhaseStep};
 use crate::scene::{Scene, SceneError};
 use crate::schedule::{SimClock, TICK_SECONDS};
 
 /// Fixed ticks per `App::update` in batch runs.
 pub const TICKS_PER_UPDATE: u32 = 50;
 
-/// A headless app for a scene, its plan requested.
+/// A headless app for a scene, installed ([`super::stage`]) with its plan requested.
 pub fn build_app(scene: &Scene, file: &str, overrides: &[String]) -> Result<App, SceneError> {
-    let mut params = scene.params(file)?;
-    for o in overrides {
-        params.apply_assignment(o).map_err(|e| SceneError {
-            file: "--set".into(),
-            location: String::new(),
-            message: e.to_string(),
-        })?;
-    }
-    let model = BodyModel::default();
-    let demonstration = scene.demonstration(file, &model.skeleton)?;
-    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
-    drive.request = Some(DriveRequest::RunPlan);
+    let staging = super::stage::prepare(scene.clone(), Path::new(file), overrides)?;
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
-        .insert_resource(model)
-        .insert_resource(params)
-        .insert_resource(SimRng::seeded(scene.seed))
-        .insert_resource(demonstration)
-        .insert_resource(drive)
         .add_plugins((SimulationPlugins, RecorderPlugin))
         .insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    super::stage::install(app.world_mut(), staging);
     single_threaded(&mut app);
     Ok(app)
 }
@@ -85,7 +69,11 @@ pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
             break;
         }
         // Step exactly to the end: the last update may be shorter.
-        let remaining = plan_ticks(app).saturating_sub(ran);
+        let remaining = app
+            .world()
+            .resource::<Drive>()
+            .plan_ticks()
+            .saturating_sub(ran);
         if remaining > 0 && remaining < TICKS_PER_UPDATE as u64 {
             app.insert_resource(TimeUpdateStrategy::FixedTimesteps(remaining as u32));
         }
@@ -96,16 +84,7 @@ pub fn run_plan(app: &mut App, max_ticks: u64, mut progress: impl FnMut(u64)) {
 
 /// Total ticks of the scene's plan (its first tick applies the plan's request).
 pub fn plan_ticks(app: &App) -> u64 {
-    let d = app.world().resource::<Drive>();
-    1 + d
-        .plan
-        .iter()
-        .map(|s| match *s {
-            PhaseStep::Observe { repetitions } => d.repetition_ticks * repetitions as u64,
-            PhaseStep::Rest { seconds } => (seconds / TICK_SECONDS).round() as u64,
-            PhaseStep::Reproduce { cycles } => d.reproduce_ticks(cycles),
-        })
-        .sum::<u64>()
+    app.world().resource::<Drive>().plan_ticks()
 }
 
 /// The demonstration (imitatee) and reproduction (imitator) windows as series for the measures.
@@ -237,7 +216,7 @@ pub struct RunOptions {
 pub struct SaveAfterObservation {
     pub path: PathBuf,
     pub origin: Option<crate::persist::SceneOrigin>,
-    pub last_phase: crate::brain::drive::Phase,
+    pub last_phase: Phase,
     pub saved: u32,
     pub error: Option<String>,
 }
@@ -247,10 +226,8 @@ fn save_after_observation(world: &mut World) {
     let Some(mut request) = world.get_resource::<SaveAfterObservation>().cloned() else {
         return;
     };
-    if request.last_phase == crate::brain::drive::Phase::Observe
-        && phase != crate::brain::drive::Phase::Observe
-    {
-        match crate::brain::snapshot_networks(world, request.origin.clone()) {
+    if request.last_phase == Phase::Observe && phase != Phase::Observe {
+        match crate::persist::take(world, request.origin.clone()) {
             Some(file) => match crate::persist::save(&request.path, &file) {
                 Ok(()) => request.saved += 1,
                 Err(e) => request.error = Some(e.to_string()),
@@ -260,21 +237,6 @@ fn save_after_observation(world: &mut World) {
     }
     request.last_phase = phase;
     world.insert_resource(request);
-}
-
-/// A saved network to install before the first tick, and the tick it was saved at.
-#[derive(Resource)]
-struct PendingLoad(Option<crate::persist::Restored>, u64);
-
-fn install_pending_load(world: &mut World) {
-    let Some(mut pending) = world.remove_resource::<PendingLoad>() else {
-        return;
-    };
-    let params = world.resource::<Params>().clone();
-    if let Some(restored) = pending.0.take() {
-        crate::brain::install_networks(world, restored, &params);
-    }
-    world.resource_mut::<SimClock>().tick = pending.1.saturating_sub(1);
 }
 
 /// The scene's demonstration alone for one repetition: the window the measures compare against.
@@ -318,13 +280,11 @@ pub fn build_app_from_save(
             message: e.to_string(),
         })?;
     }
-    app.insert_resource(params)
-        .insert_resource(PendingLoad(
-            Some(crate::persist::restore(save)),
-            save.saved_at_tick,
-        ))
-        .add_systems(PostStartup, install_pending_load);
-    single_threaded(&mut app);
+    let world = app.world_mut();
+    world.insert_resource(params);
+    crate::brain::install_learned(world, crate::persist::restore(save));
+    // the first tick after the load is the one after the save
+    world.resource_mut::<SimClock>().tick = save.saved_at_tick.saturating_sub(1);
     Ok(app)
 }
 
@@ -343,15 +303,13 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         None => build_app(&scene, &file, &options.set).map_err(|e| e.to_string())?,
     };
     if let Some(path) = &options.save {
-        let text = std::fs::read_to_string(scene_path).unwrap_or_default();
+        let origin = app
+            .world()
+            .resource::<super::stage::CurrentScene>()
+            .origin();
         app.insert_resource(SaveAfterObservation {
             path: path.clone(),
-            origin: Some(crate::persist::SceneOrigin {
-                name: scene.name.clone(),
-                path: file.clone(),
-                seed: scene.seed,
-                text,
-            }),
+            origin: Some(origin),
             last_phase: Default::default(),
             saved: 0,
             error: None,

@@ -15,10 +15,8 @@ use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy::window::{PresentMode, WindowResolution};
 
 use crate::SimulationPlugins;
-use crate::brain::drive::{Drive, DriveRequest};
 use crate::control::{ControlPlugin, ControlStatus};
 use crate::experiment::recorder::{Recorder, RecorderPlugin};
-use crate::rng::SimRng;
 use crate::scene::Scene;
 
 /// The scene the lab opens when none is given (also built in, for a lab started elsewhere).
@@ -76,47 +74,27 @@ pub fn run(options: LabOptions) -> ExitCode {
             ),
         },
     };
-    let file = path.display().to_string();
-    let params = match scene.params(&file) {
-        Ok(p) => p,
+    let staging = match crate::experiment::stage::prepare(scene, &path, &[]) {
+        Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::FAILURE;
         }
     };
-    let model = crate::body::BodyModel::default();
-    let demonstration = match scene.demonstration(&file, &model.skeleton) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
-    drive.request = Some(DriveRequest::RunPlan);
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
         primary_window: Some(Window {
-            title: format!("Mimesis — {}", scene.name),
+            title: format!("Mimesis — {}", staging.scene.name),
             resolution: WindowResolution::new(1280, 800),
             present_mode: PresentMode::AutoVsync,
             ..default()
         }),
         ..default()
     }))
-    .insert_resource(model)
-    .insert_resource(params)
-    .insert_resource(SimRng::seeded(scene.seed))
-    .insert_resource(demonstration)
-    .insert_resource(drive)
     .add_plugins(LabPlugin);
-    {
-        let mut status = app.world_mut().resource_mut::<ControlStatus>();
-        status.scene = Some(scene);
-        status.scene_path = Some(path);
-        if let Some(p) = problem {
-            status.error(p);
-        }
+    crate::experiment::stage::install(app.world_mut(), staging);
+    if let Some(p) = problem {
+        app.world_mut().resource_mut::<ControlStatus>().error(p);
     }
     if let Some(shot) = options.screenshot {
         app.insert_resource(ScreenshotPlan {

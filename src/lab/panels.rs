@@ -21,13 +21,13 @@ use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
 use super::view3d::{IMITATEE_COLOR, IMITATOR_COLOR, OrbitCamera, PointerOverUi};
 use crate::body::{Avatar, Avatars, BodyModel, SegmentPose};
 use crate::brain::cerebellum::Cerebellum;
-use crate::brain::drive::{Drive, Phase};
 use crate::brain::premotor::{NodeKind, Premotor, node_label};
 use crate::control::{ControlStatus, SimCommand};
 use crate::drama::DramaNetwork;
 use crate::experiment::recorder::Recorder;
 use crate::neural::LayersRead;
 use crate::params::{PARAMETERS, Params};
+use crate::plan::{Drive, Phase};
 use crate::schedule::{SimClock, SimControl, TICK_SECONDS};
 
 /// The panels.
@@ -81,7 +81,7 @@ impl Default for UiState {
         let sk = crate::body::skeleton::Skeleton::humanoid();
         let m = |name: &str| sk.muscle_names().iter().position(|n| n == name);
         let c = |name: &str| {
-            crate::brain::temporal_cortex::cell_names(&sk)
+            crate::body::pose::cell_names(&sk)
                 .iter()
                 .position(|n| n == name)
         };
@@ -186,6 +186,7 @@ struct SimView<'w> {
     status: Res<'w, ControlStatus>,
     recorder: Res<'w, Recorder>,
     model: Res<'w, BodyModel>,
+    current: Option<Res<'w, crate::experiment::stage::CurrentScene>>,
 }
 
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
@@ -211,6 +212,7 @@ fn panels(
         status,
         recorder,
         model,
+        current,
     } = view;
     let dt = time.delta_secs_f64();
     if dt > 0.0 {
@@ -243,9 +245,9 @@ fn panels(
                     commands.write(SimCommand::LoadNetwork(path));
                 }
                 DialogPurpose::ExportCsv(kind) => {
-                    let about = status
-                        .scene
+                    let about = current
                         .as_ref()
+                        .map(|c| &c.scene)
                         .map(|s| format!("mimesis lab: scene \"{}\", seed {}", s.name, s.seed))
                         .unwrap_or_else(|| "mimesis lab".into());
                     state.notice = Some(
@@ -261,11 +263,9 @@ fn panels(
         }
     }
 
-    let scene_stem = status
-        .scene_path
+    let scene_stem = current
         .as_ref()
-        .and_then(|p| p.file_stem())
-        .map(|s| s.to_string_lossy().into_owned())
+        .map(|c| c.stem())
         .unwrap_or_else(|| "network".into());
 
     // Keyboard shortcuts (not while typing in a field).
@@ -336,7 +336,14 @@ fn panels(
         .default_size(330.0)
         .show(&mut root, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
-                scene_and_drive(ui, state, &mut commands, &clock, &drive, &control, &status);
+                scene_and_drive(
+                    ui,
+                    state,
+                    &mut commands,
+                    (&clock, &drive, &control),
+                    &status,
+                    current.as_deref(),
+                );
                 ui.separator();
                 parameters(ui, &mut commands, &params);
                 ui.separator();
@@ -417,24 +424,17 @@ fn scene_and_drive(
     ui: &mut egui::Ui,
     state: &mut UiState,
     commands: &mut MessageWriter<SimCommand>,
-    clock: &SimClock,
-    drive: &Drive,
-    control: &SimControl,
+    (clock, drive, control): (&SimClock, &Drive, &SimControl),
     status: &ControlStatus,
+    current: Option<&crate::experiment::stage::CurrentScene>,
 ) {
     ui.heading("Scene and drive");
-    let name = status
-        .scene
-        .as_ref()
-        .map(|s| s.name.clone())
-        .unwrap_or_default();
+    let name = current.map(|c| c.scene.name.clone()).unwrap_or_default();
     ui.label(egui::RichText::new(name).strong());
     ui.horizontal(|ui| {
         let scenes = scenes_in_folder();
-        let current = status
-            .scene_path
-            .as_ref()
-            .map(|p| p.display().to_string())
+        let current = current
+            .map(|c| c.path.display().to_string())
             .unwrap_or_default();
         if state.scene_choice.is_empty() {
             state.scene_choice = current.clone();
@@ -774,7 +774,7 @@ fn connectivity(
                 .distance(pointer)
                 .total_cmp(&cell_pos(b).distance(pointer))
         });
-        let names = crate::brain::temporal_cortex::cell_names(&model.skeleton);
+        let names = crate::body::pose::cell_names(&model.skeleton);
         if let Some(n) = near_node.filter(|&n| node_pos(n).distance(pointer) < 8.0) {
             let mut text = format!(
                 "{} — activity {:.3}\n",
@@ -930,7 +930,7 @@ const PLOT_POINTS: usize = 600;
 
 fn plots(ui: &mut egui::Ui, state: &mut UiState, recorder: &Recorder, model: &BodyModel) {
     let names = model.skeleton.muscle_names();
-    let cell_names = crate::brain::temporal_cortex::cell_names(&model.skeleton);
+    let cell_names = crate::body::pose::cell_names(&model.skeleton);
     ui.horizontal(|ui| {
         ui.heading("Plots");
         ui.checkbox(&mut state.follow, "follow")
@@ -1102,7 +1102,7 @@ fn export_csv(
 ) -> Result<usize, String> {
     let h = &recorder.history;
     let names = model.skeleton.muscle_names();
-    let cell_names = crate::brain::temporal_cortex::cell_names(&model.skeleton);
+    let cell_names = crate::body::pose::cell_names(&model.skeleton);
     let mut out = format!("# {about}\ntime");
     match kind {
         PlotKind::Motor => {

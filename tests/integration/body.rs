@@ -12,6 +12,7 @@ pub fn body_app() -> App {
     app.add_plugins(MinimalPlugins)
         .add_plugins((TickSchedulePlugin, BodyPlugin))
         .insert_resource(TimeUpdateStrategy::ManualDuration(TICK));
+    mimesis::body::spawn_avatars(app.world_mut());
     app.update();
     app
 }

@@ -135,10 +135,8 @@ fn observe_tune_reproduce_save_reopen_load_reproduce() {
     );
     assert_eq!(
         app.world()
-            .resource::<ControlStatus>()
+            .resource::<mimesis::experiment::stage::CurrentScene>()
             .scene
-            .as_ref()
-            .unwrap()
             .seed,
         3
     );

@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::recording::{self, Recording};
-use super::retarget::{self, Plane};
 use crate::body::skeleton::Skeleton;
+use crate::demonstration::recording::{self, Recording};
+use crate::demonstration::retarget::{self, Plane};
 use crate::scene::{DemonstrationSpec, RecordingSpec, SCENE_FORMAT_VERSION, Scene};
 
 /// The recording's path as the scene should hold it: relative to the scene's folder (so the two can
@@ -189,7 +189,7 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
             "{} retargeted onto the avatar (six evenly spaced frames)",
             path.display()
         );
-        crate::experiment::figures::snapshots(png, &skeleton, &title, &picks, &[])?;
+        super::figures::snapshots(png, &skeleton, &title, &picks, &[])?;
         let _ = writeln!(
             out,
             "drew the avatar in six of the recording's postures: {}",
@@ -234,9 +234,9 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 transition: 0.5,
             }),
             phases: vec![
-                crate::brain::drive::PhaseStep::Observe { repetitions: 3 },
-                crate::brain::drive::PhaseStep::Rest { seconds: 1.0 },
-                crate::brain::drive::PhaseStep::Reproduce { cycles: 1 },
+                crate::plan::PhaseStep::Observe { repetitions: 3 },
+                crate::plan::PhaseStep::Rest { seconds: 1.0 },
+                crate::plan::PhaseStep::Reproduce { cycles: 1 },
             ],
         };
         let text = ron::ser::to_string_pretty(

@@ -26,13 +26,14 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::body::primitives::PRIMITIVES;
 use crate::body::skeleton::SKELETON_ID;
-use crate::brain::premotor::{self, NodeKind};
-use crate::brain::spinal_cord::PRIMITIVES;
-use crate::brain::{cerebellum, premotor::Premotor};
-use crate::drama::kernel::{Connections, Projection};
+use crate::brain::{cerebellum, premotor};
 use crate::fsutil::{AtomicFile, fmt_f64};
 use crate::params::Params;
+
+mod snapshot;
+pub use snapshot::{install, largest_network, restore, take};
 
 /// The save format this build writes.
 pub const FORMAT_VERSION: u32 = 1;
@@ -122,62 +123,6 @@ pub struct SaveError {
     pub file: String,
     pub location: String,
     pub message: String,
-}
-
-fn links_of(c: &Connections) -> Vec<SavedLink> {
-    c.sorted()
-        .into_iter()
-        .map(|(from, to, l)| SavedLink {
-            from,
-            to,
-            tau: l.tau,
-            weight: l.weight,
-        })
-        .collect()
-}
-
-/// Everything the imitator learned, as a save file.
-pub fn snapshot(
-    pm_network: &crate::drama::DramaNetwork,
-    pm: &Premotor,
-    cb_network: &crate::drama::DramaNetwork,
-    cb: &cerebellum::Cerebellum,
-    params: &Params,
-    scene: Option<SceneOrigin>,
-    tick: u64,
-) -> SaveFile {
-    SaveFile {
-        format_version: FORMAT_VERSION,
-        skeleton: SKELETON_ID.to_string(),
-        scene,
-        saved_at_tick: tick,
-        parameters: params.clone(),
-        premotor: SavedPremotor {
-            decay: pm_network.params.decay,
-            floor: pm_network.params.floor,
-            units: pm.kinds.len(),
-            nodes: pm
-                .kinds
-                .iter()
-                .map(|k| match k {
-                    NodeKind::Innate(i) => SavedNode::Innate(PRIMITIVES[*i].to_string()),
-                    NodeKind::Learned => SavedNode::Learned,
-                })
-                .collect(),
-            links: links_of(&pm_network.connections),
-            m1_up: links_of(&pm.m1.up),
-            m1_down: links_of(&pm.m1.down),
-            triggers: links_of(&pm.triggers),
-        },
-        cerebellum: SavedCerebellum {
-            decay: cb_network.params.decay,
-            floor: cb_network.params.floor,
-            units: cb_network.connections.units(),
-            links: links_of(&cb_network.connections),
-            pm_up: links_of(&cb.pm.up),
-            pm_down: links_of(&cb.pm.down),
-        },
-    }
 }
 
 /// Write a save file atomically (the previous file survives any failure).
@@ -401,62 +346,21 @@ fn locate(text: &str, place: &str) -> String {
     }
 }
 
-/// The largest network the bounds allow: every PM node and cerebellar unit linked to every other and to
-/// every M1 cell. For tests and benchmarks of saving and loading.
-pub fn largest_network() -> SaveFile {
-    let pm_units = premotor::CAPACITY;
-    let cb_units = cerebellum::CAPACITY;
-    let all = |from_n: usize, to_n: usize, same: bool| -> Vec<SavedLink> {
-        let mut v = Vec::with_capacity(from_n * to_n);
-        for from in 0..from_n {
-            for to in 0..to_n {
-                if !(same && from == to) {
-                    v.push(SavedLink {
-                        from,
-                        to,
-                        tau: 0.5 + (from * 7 + to) as f64 * 1e-6,
-                        weight: 1.0 + (to % 5) as f64,
-                    });
-                }
-            }
-        }
-        v
-    };
-    SaveFile {
-        format_version: FORMAT_VERSION,
-        skeleton: SKELETON_ID.to_string(),
-        scene: None,
-        saved_at_tick: 0,
-        parameters: Params::default(),
-        premotor: SavedPremotor {
-            decay: 0.0,
-            floor: 0.01,
-            units: pm_units,
-            nodes: (0..pm_units)
-                .map(|k| {
-                    PRIMITIVES
-                        .get(k)
-                        .map(|p| SavedNode::Innate(p.to_string()))
-                        .unwrap_or(SavedNode::Learned)
-                })
-                .collect(),
-            links: all(pm_units, pm_units, true),
-            m1_up: all(M1_CELLS, pm_units, false),
-            m1_down: all(pm_units, M1_CELLS, false),
-            triggers: all(pm_units, PRIMITIVES.len(), false),
-        },
-        cerebellum: SavedCerebellum {
-            decay: 0.96,
-            floor: 1e-9,
-            units: cb_units,
-            links: all(cb_units, cb_units, true),
-            pm_up: all(cb_units, pm_units, false),
-            pm_down: all(pm_units, cb_units, false),
-        },
+type Problem = (String, String);
+
+/// A network's saved decay or floor is what its parameters make it (the networks are rebuilt from the
+/// parameters, whose ranges [`Params::validate`] checks, so a value that disagrees would be silently
+/// reinterpreted).
+fn agrees(place: &str, saved: f64, source: &str, implied: f64) -> Result<(), Problem> {
+    if saved.to_bits() == implied.to_bits() || saved == implied {
+        Ok(())
+    } else {
+        Err((
+            place.into(),
+            format!("{saved} disagrees with {source} ({implied})"),
+        ))
     }
 }
-
-type Problem = (String, String);
 
 fn check_links(
     place: &str,
@@ -553,14 +457,14 @@ pub fn check(s: &SaveFile) -> Result<(), Problem> {
             ));
         }
     }
-    for (name, v, lo, hi) in [
-        ("premotor.decay", p.decay, 0.0, 1.0),
-        ("premotor.floor", p.floor, 0.0, 0.999),
-    ] {
-        if !(v.is_finite() && (lo..=hi).contains(&v)) {
-            return Err((name.into(), format!("{v} is out of range [{lo}, {hi}]")));
-        }
-    }
+    let implied = s.parameters.premotor();
+    agrees(
+        "premotor.decay",
+        p.decay,
+        "parameters.premotor_decay",
+        implied.decay,
+    )?;
+    agrees("premotor.floor", p.floor, "PM's floor", implied.floor)?;
     check_links("premotor.links", &p.links, p.units, p.units, true)?;
     check_links("premotor.m1_up", &p.m1_up, M1_CELLS, p.units, false)?;
     check_links("premotor.m1_down", &p.m1_down, p.units, M1_CELLS, false)?;
@@ -582,76 +486,23 @@ pub fn check(s: &SaveFile) -> Result<(), Problem> {
             ),
         ));
     }
-    for (name, v, lo, hi) in [
-        ("cerebellum.decay", c.decay, 0.0, 1.0),
-        ("cerebellum.floor", c.floor, 0.0, 0.999),
-    ] {
-        if !(v.is_finite() && (lo..=hi).contains(&v)) {
-            return Err((name.into(), format!("{v} is out of range [{lo}, {hi}]")));
-        }
-    }
+    let implied = s.parameters.cerebellum();
+    agrees(
+        "cerebellum.decay",
+        c.decay,
+        "parameters.cerebellum_decay",
+        implied.decay,
+    )?;
+    agrees(
+        "cerebellum.floor",
+        c.floor,
+        "parameters.cerebellum_floor",
+        implied.floor,
+    )?;
     check_links("cerebellum.links", &c.links, c.units, c.units, true)?;
     check_links("cerebellum.pm_up", &c.pm_up, c.units, p.units, false)?;
     check_links("cerebellum.pm_down", &c.pm_down, p.units, c.units, false)?;
     Ok(())
-}
-
-fn connections(units: usize, links: &[SavedLink]) -> Connections {
-    let mut c = Connections::new(units);
-    let pairs: Vec<(usize, usize, f64)> = links.iter().map(|l| (l.from, l.to, l.tau)).collect();
-    // Build in one merge, then set the exact weights.
-    c.reinforce(&pairs, 1.0);
-    for l in links {
-        c.set(l.from, l.to, l.tau, l.weight);
-    }
-    c
-}
-
-/// The networks of a checked save file.
-pub struct Restored {
-    pub premotor: Premotor,
-    pub premotor_connections: Connections,
-    pub cerebellum: cerebellum::Cerebellum,
-    pub cerebellum_connections: Connections,
-}
-
-/// Build the networks from a checked file.
-pub fn restore(s: &SaveFile) -> Restored {
-    let p = &s.premotor;
-    let c = &s.cerebellum;
-    let kinds = p
-        .nodes
-        .iter()
-        .map(|n| match n {
-            SavedNode::Innate(name) => {
-                NodeKind::Innate(crate::brain::spinal_cord::primitive_index(name).unwrap_or(0))
-            }
-            SavedNode::Learned => NodeKind::Learned,
-        })
-        .collect();
-    let premotor = Premotor {
-        m1: Projection {
-            up: connections(p.units, &p.m1_up),
-            down: connections(M1_CELLS, &p.m1_down),
-        },
-        triggers: connections(PRIMITIVES.len(), &p.triggers),
-        kinds,
-        posture_event: None,
-    };
-    let cerebellum = cerebellum::Cerebellum {
-        pm: Projection {
-            up: connections(p.units, &c.pm_up),
-            down: connections(c.units, &c.pm_down),
-        },
-        previous: vec![0.0; c.units],
-        ..Default::default()
-    };
-    Restored {
-        premotor,
-        premotor_connections: connections(p.units, &p.links),
-        cerebellum,
-        cerebellum_connections: connections(c.units, &c.links),
-    }
 }
 
 #[cfg(test)]

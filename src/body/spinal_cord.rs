@@ -21,171 +21,23 @@
 //!   grasping and releasing with each hand — synergies that set the held posture of their joints — and
 //!   open-loop **walking**, a half-centre central pattern generator (a Matsuoka oscillator: two mutually
 //!   inhibiting neurons with adaptation) that swings hips, knees and arms in antiphase on top of the held
-//!   posture until `stand` stops it.
+//!   posture until `stand` stops it (the tables and the oscillator: [`super::primitives`]).
+//!
+//! The spinal cord lives with the body, not the brain: both avatars have one — the imitatee's motor
+//! program drives its own, the imitator's M1 drives its — so the demonstration and the imitator's brain
+//! command it from either side without reaching into each other.
 
 use bevy::prelude::*;
 
-use crate::body::muscles::{self};
-use crate::body::skeleton::Skeleton;
-use crate::body::{Avatar, BodyModel, MotorNeurons};
-use crate::neural::Layers;
+use super::muscles::{self};
+use super::pose::hold_angle;
+use super::primitives::{HalfCentre, PRIMITIVES, synergy, walking_offsets};
+use super::{Avatar, BodyModel, MotorNeurons};
+use crate::neural::{Layers, spawn_layer};
 use crate::params::Params;
+use crate::plan::{Drive, Phase};
 use crate::schedule::{TICK_SECONDS, TickSystems};
-
-/// The spinal primitives, in the order of their command interneurons (and of M1's trigger neurons and
-/// PM's innate nodes).
-pub const PRIMITIVES: [&str; 12] = [
-    "walk",
-    "stand",
-    "reach_forward_left",
-    "reach_forward_right",
-    "reach_outward_left",
-    "reach_outward_right",
-    "retract_left",
-    "retract_right",
-    "grasp_left",
-    "grasp_right",
-    "release_left",
-    "release_right",
-];
-
-/// Index of a primitive by name.
-pub fn primitive_index(name: &str) -> Option<usize> {
-    PRIMITIVES.iter().position(|p| *p == name)
-}
-
-/// The joint targets (DOF name, degrees) a discrete primitive sets; `walk` has none (it is rhythmic),
-/// `stand` returns the walking joints to rest.
-pub fn synergy(primitive: &str) -> Vec<(String, f64)> {
-    let (kind, side) = match primitive.rsplit_once('_') {
-        Some((k, s)) if s == "left" || s == "right" => (k, s),
-        _ => (primitive, ""),
-    };
-    let arm = |v: &[(&str, f64)]| -> Vec<(String, f64)> {
-        v.iter().map(|(j, a)| (format!("{side}_{j}"), *a)).collect()
-    };
-    match kind {
-        "reach_forward" => arm(&[
-            ("shoulder.flexion", 90.0),
-            ("shoulder.rotation", 0.0),
-            ("shoulder.abduction", 0.0),
-            ("elbow.flexion", 0.0),
-        ]),
-        "reach_outward" => arm(&[
-            ("shoulder.flexion", 90.0),
-            ("shoulder.rotation", 0.0),
-            ("shoulder.abduction", 30.0),
-            ("elbow.flexion", 0.0),
-        ]),
-        "retract" => arm(&[
-            ("shoulder.flexion", 20.0),
-            ("shoulder.rotation", 0.0),
-            ("shoulder.abduction", 0.0),
-            ("elbow.flexion", 110.0),
-        ]),
-        "grasp" | "release" => {
-            let closed = kind == "grasp";
-            let mut v = Vec::new();
-            for finger in ["index", "middle", "ring", "little"] {
-                for (j, a) in [(1, 70.0), (2, 90.0), (3, 60.0)] {
-                    v.push((
-                        format!("{side}_{finger}_{j}.flexion"),
-                        if closed { a } else { 0.0 },
-                    ));
-                }
-            }
-            v.push((
-                format!("{side}_thumb_1.flexion"),
-                if closed { 45.0 } else { 0.0 },
-            ));
-            v.push((
-                format!("{side}_thumb_2.flexion"),
-                if closed { 60.0 } else { 0.0 },
-            ));
-            v
-        }
-        "stand" => ["left", "right"]
-            .iter()
-            .flat_map(|s| {
-                [
-                    format!("{s}_hip.flexion"),
-                    format!("{s}_knee.flexion"),
-                    format!("{s}_shoulder.flexion"),
-                    format!("{s}_elbow.flexion"),
-                ]
-            })
-            .map(|d| (d, 0.0))
-            .collect(),
-        _ => Vec::new(),
-    }
-}
-
-/// A Matsuoka half-centre oscillator: `τ_r u̇_i = −u_i − β v_i − w y_j + s`, `τ_a v̇_i = −v_i + y_i`,
-/// `y_i = max(0, u_i)`.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct HalfCentre {
-    pub u: [f64; 2],
-    pub v: [f64; 2],
-}
-
-const CPG_TAU_R: f64 = 0.12;
-const CPG_TAU_A: f64 = 0.24;
-const CPG_BETA: f64 = 2.5;
-const CPG_W: f64 = 2.0;
-const CPG_TONIC: f64 = 1.0;
-/// Amplitude of `y_0 − y_1` in the oscillator's limit cycle (measured), used to normalise the phase.
-const CPG_AMPLITUDE: f64 = 0.35;
-
-impl HalfCentre {
-    /// A started oscillator (slightly asymmetric so it leaves the symmetric fixed point).
-    pub fn started() -> Self {
-        Self {
-            u: [0.1, 0.0],
-            v: [0.0, 0.0],
-        }
-    }
-
-    /// Outputs y_0, y_1.
-    pub fn outputs(&self) -> [f64; 2] {
-        [self.u[0].max(0.0), self.u[1].max(0.0)]
-    }
-
-    /// One Euler step of `dt` (in substeps of 1 ms for accuracy).
-    pub fn step(&mut self, dt: f64) {
-        let n = (dt / 0.001).round().max(1.0) as usize;
-        let h = dt / n as f64;
-        for _ in 0..n {
-            let y = self.outputs();
-            for i in 0..2 {
-                let du =
-                    (-self.u[i] - CPG_BETA * self.v[i] - CPG_W * y[1 - i] + CPG_TONIC) / CPG_TAU_R;
-                let dv = (-self.v[i] + y[i]) / CPG_TAU_A;
-                self.u[i] += h * du;
-                self.v[i] += h * dv;
-            }
-        }
-    }
-
-    /// The walking phase signal in about [−1, 1]: positive while the left leg swings forward.
-    pub fn phase(&self) -> f64 {
-        let y = self.outputs();
-        ((y[0] - y[1]) / CPG_AMPLITUDE).clamp(-1.5, 1.5)
-    }
-}
-
-/// Offsets (DOF name, degrees) the walking CPG adds for a phase signal.
-pub fn walking_offsets(phase: f64) -> [(&'static str, f64); 8] {
-    [
-        ("left_hip.flexion", 25.0 * phase),
-        ("right_hip.flexion", -25.0 * phase),
-        ("left_knee.flexion", 35.0 * phase.max(0.0)),
-        ("right_knee.flexion", 35.0 * (-phase).max(0.0)),
-        ("left_shoulder.flexion", -20.0 * phase),
-        ("right_shoulder.flexion", 20.0 * phase),
-        ("left_elbow.flexion", 15.0),
-        ("right_elbow.flexion", 15.0),
-    ]
-}
+use crate::scope::SceneScoped;
 
 /// A motor neuron's next activity: exact update of a leaky integrator toward `drive` over one tick.
 pub fn motor_neuron(activity: f64, drive: f64, time_constant: f64) -> f64 {
@@ -206,26 +58,50 @@ pub struct SpinalCord {
     pub walking: bool,
 }
 
-/// Set a DOF's held posture (rad) in a posture vector (two cells per DOF, the TC code).
-pub fn hold_angle(skeleton: &Skeleton, posture: &mut [f64], dof: usize, angle: f64) {
-    let d = &skeleton.dofs[dof];
-    let q = angle.clamp(d.min, d.max);
-    let scale = crate::brain::temporal_cortex::CELL_SCALE;
-    posture[2 * dof] = (q / scale).max(0.0);
-    posture[2 * dof + 1] = (-q / scale).max(0.0);
-}
-
-/// Applies the spinal circuits of both avatars every tick.
+/// Applies the spinal circuits of both avatars every tick, and starts them from rest at every new
+/// reproduction.
 pub struct SpinalCordPlugin;
 
 impl Plugin for SpinalCordPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(
-            Startup,
-            (rest_motor_neurons, crate::body::update_kinematics).chain(),
-        )
-        .add_systems(FixedUpdate, run_spinal_cords.in_set(TickSystems::Spinal));
+        app.add_systems(FixedUpdate, rest_for_new_trial.in_set(TickSystems::Trial))
+            .add_systems(FixedUpdate, run_spinal_cords.in_set(TickSystems::Spinal));
     }
+}
+
+/// Give each avatar its spinal cord: the postural interneurons (two per DOF) and one command interneuron
+/// per primitive.
+pub fn spawn_spinal_cords(world: &mut World) {
+    let model = world.resource::<BodyModel>().clone();
+    let sk = &model.skeleton;
+    let avatars: Vec<Entity> = world
+        .query_filtered::<Entity, With<Avatar>>()
+        .iter(world)
+        .collect();
+    let mut commands = world.commands();
+    for avatar in avatars {
+        let posture = spawn_layer(
+            &mut commands,
+            "spinal_posture",
+            sk.dofs
+                .iter()
+                .flat_map(|d| [format!("{}+", d.name), format!("{}-", d.name)]),
+        );
+        let primitives = spawn_layer(
+            &mut commands,
+            "spinal_commands",
+            PRIMITIVES.iter().map(|p| format!("command_{p}")),
+        );
+        commands.entity(posture).insert(SceneScoped);
+        commands.entity(primitives).insert(SceneScoped);
+        commands.entity(avatar).insert(SpinalCord {
+            posture,
+            commands: primitives,
+            cpg: HalfCentre::default(),
+            walking: false,
+        });
+    }
+    world.flush();
 }
 
 /// Set a segment's motor neurons to their rest drive: each pair holding the rest angle with the tone.
@@ -277,32 +153,62 @@ impl RestState {
     }
 
     /// Put a segment's joint at rest.
-    pub fn apply(&self, model: &BodyModel, segment: usize, joint: &mut crate::body::JointState) {
-        *joint = crate::body::JointState::default();
+    pub fn apply(&self, model: &BodyModel, segment: usize, joint: &mut super::JointState) {
+        *joint = super::JointState::default();
         for (slot, &d) in model.skeleton.segments[segment].dofs.iter().enumerate() {
             joint.angle[slot] = self.angles[d];
         }
     }
 }
 
-/// At birth every motor neuron sits at its rest drive and every body in its settled rest posture, so
-/// that nothing moves before a command.
-pub fn rest_motor_neurons(
-    mut commands: Commands,
-    model: Res<BodyModel>,
-    params: Res<Params>,
-    mut segments: Query<(
-        &crate::body::Segment,
-        &mut MotorNeurons,
-        &mut crate::body::JointState,
-    )>,
-) {
+/// At birth every motor neuron sits at its rest drive and every body in its settled rest posture (and
+/// its segments' world poses follow), so that nothing moves before a command.
+pub fn rest_avatars(world: &mut World) {
+    let model = world.resource::<BodyModel>().clone();
+    let params = world.resource::<Params>().clone();
     let rest = RestState::settle(&model, &params);
-    for (segment, mut mn, mut joint) in &mut segments {
+    let mut segments =
+        world.query::<(&super::Segment, &mut MotorNeurons, &mut super::JointState)>();
+    for (segment, mut mn, mut joint) in segments.iter_mut(world) {
         rest_drive(&model, &params, segment.index, &mut mn);
         rest.apply(&model, segment.index, &mut joint);
     }
-    commands.insert_resource(rest);
+    world.insert_resource(rest);
+    super::pose_avatars(world);
+}
+
+/// A reproduction starts both avatars from the canonical rest state — the settled rest posture with no
+/// velocity, spinal cords holding rest, motor neurons at their rest drive — so that what the imitator
+/// does depends only on what it learned (a reproduction from a saved network is then bit-identical to
+/// the one that followed the observation).
+#[allow(clippy::type_complexity)]
+fn rest_for_new_trial(
+    drive: Res<Drive>,
+    model: Res<BodyModel>,
+    params: Res<Params>,
+    mut cords: Query<&mut SpinalCord>,
+    mut segments: Query<(&super::Segment, &mut super::JointState, &mut MotorNeurons)>,
+    rest: Option<Res<RestState>>,
+    mut layers: Layers,
+) {
+    if !(drive.new_trial && drive.phase == Phase::Reproduce) {
+        return;
+    }
+    for mut cord in &mut cords {
+        let n = layers.len(cord.posture);
+        layers.set_activities(cord.posture, &vec![0.0; n]);
+        let m = layers.len(cord.commands);
+        layers.set_activities(cord.commands, &vec![0.0; m]);
+        layers.set_inputs(cord.commands, &vec![0.0; m]);
+        cord.walking = false;
+        cord.cpg = HalfCentre::default();
+    }
+    for (segment, mut joint, mut mn) in &mut segments {
+        if let Some(rest) = rest.as_ref() {
+            rest.apply(&model, segment.index, &mut joint);
+        }
+        rest_drive(&model, &params, segment.index, &mut mn);
+    }
 }
 
 #[derive(Default)]
@@ -370,11 +276,7 @@ fn run_spinal_cords(
         // Held posture, plus the CPG's swing while walking.
         s.targets.clear();
         s.targets.extend(sk.dofs.iter().enumerate().map(|(d, dof)| {
-            crate::brain::temporal_cortex::angle_of_cells(
-                dof,
-                s.posture[2 * d],
-                s.posture[2 * d + 1],
-            )
+            super::pose::angle_of_cells(dof, s.posture[2 * d], s.posture[2 * d + 1])
         }));
         if cord.walking {
             cord.cpg.step(TICK_SECONDS);
@@ -404,59 +306,6 @@ fn run_spinal_cords(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_cpg_oscillates_with_a_walking_period() {
-        let mut cpg = HalfCentre::started();
-        let mut phases = Vec::new();
-        for _ in 0..600 {
-            cpg.step(TICK_SECONDS);
-            phases.push(cpg.phase());
-        }
-        // zero crossings upward after the transient
-        let ups: Vec<usize> = (201..600)
-            .filter(|&t| phases[t - 1] < 0.0 && phases[t] >= 0.0)
-            .collect();
-        assert!(ups.len() >= 3, "oscillates: {ups:?}");
-        let period = (ups[ups.len() - 1] - ups[0]) as f64 / (ups.len() - 1) as f64 * TICK_SECONDS;
-        assert!((0.6..1.6).contains(&period), "period {period} s");
-        let peak = phases[200..].iter().cloned().fold(0.0, f64::max);
-        assert!((0.7..1.5).contains(&peak), "normalised amplitude {peak}");
-    }
-
-    #[test]
-    fn synergies_name_real_dofs() {
-        let s = Skeleton::humanoid();
-        for p in PRIMITIVES {
-            for (dof, deg) in synergy(p) {
-                let d = s.dof_index(&dof).unwrap_or_else(|| panic!("{p}: {dof}"));
-                let r = deg.to_radians();
-                assert!(r >= s.dofs[d].min && r <= s.dofs[d].max, "{dof} {deg}");
-            }
-        }
-        assert_eq!(synergy("grasp_right").len(), 14);
-        assert!(synergy("walk").is_empty());
-    }
-
-    #[test]
-    fn held_angles_round_trip_through_the_cells() {
-        let s = Skeleton::humanoid();
-        let mut posture = vec![0.0; 130];
-        for (name, deg) in [
-            ("left_elbow.flexion", 75.0),
-            ("right_hip.flexion", -20.0),
-            ("waist.rotation", 10.0),
-        ] {
-            let d = s.dof_index(name).unwrap();
-            hold_angle(&s, &mut posture, d, f64::to_radians(deg));
-            let back = crate::brain::temporal_cortex::angle_of_cells(
-                &s.dofs[d],
-                posture[2 * d],
-                posture[2 * d + 1],
-            );
-            assert!((back.to_degrees() - deg).abs() < 1e-9);
-        }
-    }
 
     #[test]
     fn motor_neurons_integrate_toward_their_drive() {
