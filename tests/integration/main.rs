@@ -1,5 +1,6 @@
 //! Mimesis integration tests: one test binary (every test binary links Bevy), one module per concern.
 
+mod architecture;
 mod body;
 mod common;
 mod drama_cli;
