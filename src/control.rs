@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use bevy::prelude::*;
 
 use crate::demonstration::Demonstration;
+use crate::experiment::history::HistorySeries;
 use crate::experiment::stage::{self, CurrentScene};
 use crate::params::Params;
 use crate::plan::{Drive, DriveRequest, Phase};
@@ -47,9 +48,15 @@ pub enum SimCommand {
     ResetParameters,
     /// PM and cerebellum back to their innate state.
     Forget,
+    /// Save the learned network (creating the file's folder if needed).
     SaveNetwork(PathBuf),
     LoadNetwork(PathBuf),
     OpenScene(PathBuf),
+    /// Write the lab's recorded history of these channels as CSV.
+    ExportHistory {
+        path: PathBuf,
+        series: HistorySeries,
+    },
 }
 
 /// A line of the status log.
@@ -63,6 +70,8 @@ pub struct StatusLine {
 #[derive(Resource, Debug, Default)]
 pub struct ControlStatus {
     pub log: VecDeque<StatusLine>,
+    /// Lines posted since the start (the log keeps the last [`ControlStatus::CAPACITY`]).
+    pub posted: u64,
     /// The last network file saved or loaded.
     pub network_path: Option<PathBuf>,
     /// Simulated seconds per real second.
@@ -82,6 +91,7 @@ impl ControlStatus {
     }
 
     fn push(&mut self, error: bool, text: String) {
+        self.posted += 1;
         if self.log.len() == Self::CAPACITY {
             self.log.pop_front();
         }
@@ -251,6 +261,7 @@ fn apply(world: &mut World, command: SimCommand) {
                 .info("forgot what was learned: PM and the cerebellum are innate again");
         }
         SimCommand::SaveNetwork(path) => save_network(world, &path),
+        SimCommand::ExportHistory { path, series } => export_history(world, &path, &series),
         SimCommand::LoadNetwork(path) => load_network(world, &path),
         SimCommand::OpenScene(path) => {
             match Scene::load(&path).and_then(|scene| stage::prepare(scene, &path, &[])) {
@@ -292,6 +303,31 @@ fn save_network(world: &mut World, path: &Path) {
             status.network_path = Some(path.to_path_buf());
         }
         Err(e) => status.error(e),
+    }
+}
+
+fn export_history(world: &mut World, path: &Path, series: &HistorySeries) {
+    let about = world
+        .get_resource::<CurrentScene>()
+        .map(|c| {
+            format!(
+                "mimesis lab: scene \"{}\", seed {}",
+                c.scene.name, c.scene.seed
+            )
+        })
+        .unwrap_or_else(|| "mimesis lab".into());
+    let model = world.resource::<crate::body::BodyModel>();
+    let muscles = model.skeleton.muscle_names();
+    let cells = crate::body::pose::cell_names(&model.skeleton);
+    let (text, rows) = world
+        .resource::<crate::experiment::recorder::Recorder>()
+        .history
+        .csv(series, &muscles, &cells, &about);
+    let result = crate::fsutil::write_atomic(path, text.as_bytes());
+    let mut status = world.resource_mut::<ControlStatus>();
+    match result {
+        Ok(()) => status.info(format!("exported {rows} rows to {}", path.display())),
+        Err(e) => status.error(format!("{}: {e}", path.display())),
     }
 }
 

@@ -3,6 +3,7 @@
 //! `mimesis import` ([`import`]).
 
 pub mod figures;
+pub mod history;
 pub mod import;
 pub mod metrics;
 pub mod recorder;

@@ -4,19 +4,19 @@
 //!   the demonstration and the first reproduction;
 //! * kept in bounded ring buffers ([`History`]) for the lab's plots.
 
-use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use bevy::prelude::*;
 
+pub use super::history::History;
 use crate::body::{Avatar, Avatars, BodyModel, JointState, MotorNeurons, Role};
 use crate::brain::attention::Attention;
-use crate::brain::drive::{Drive, Phase};
 use crate::brain::temporal_cortex::TemporalCortex;
 use crate::fsutil::fmt_f64;
 use crate::neural::Layers;
+use crate::plan::{Drive, Phase};
 use crate::schedule::{SimClock, TickSystems};
 
 /// One tick of both avatars.
@@ -47,51 +47,6 @@ impl Window {
         } else if !self.frames.is_empty() {
             self.closed = true;
         }
-    }
-}
-
-/// Bounded history for the lab: the last [`History::CAPACITY`] ticks.
-#[derive(Clone, Debug, Default)]
-pub struct History {
-    pub ticks: VecDeque<u64>,
-    pub motor: [VecDeque<Vec<f32>>; 2],
-    pub angles: [VecDeque<Vec<f32>>; 2],
-    pub tc_cells: VecDeque<Vec<f32>>,
-    pub gate: VecDeque<bool>,
-    pub phase: VecDeque<Phase>,
-}
-
-impl History {
-    /// 120 s at 100 ticks per second.
-    pub const CAPACITY: usize = 12_000;
-
-    fn push(&mut self, frame: &Frame, tc: Vec<f32>, gate: bool, phase: Phase) {
-        if self.ticks.len() == Self::CAPACITY {
-            self.ticks.pop_front();
-            for k in 0..2 {
-                self.motor[k].pop_front();
-                self.angles[k].pop_front();
-            }
-            self.tc_cells.pop_front();
-            self.gate.pop_front();
-            self.phase.pop_front();
-        }
-        self.ticks.push_back(frame.tick);
-        for k in 0..2 {
-            self.motor[k].push_back(frame.motor[k].iter().map(|&v| v as f32).collect());
-            self.angles[k].push_back(frame.angles[k].iter().map(|&v| v as f32).collect());
-        }
-        self.tc_cells.push_back(tc);
-        self.gate.push_back(gate);
-        self.phase.push_back(phase);
-    }
-
-    pub fn len(&self) -> usize {
-        self.ticks.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.ticks.is_empty()
     }
 }
 
@@ -253,23 +208,6 @@ fn record(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn history_is_bounded() {
-        let mut h = History::default();
-        let f = Frame {
-            tick: 0,
-            motor: [vec![0.0; 4], vec![0.0; 4]],
-            angles: [vec![0.0; 2], vec![0.0; 2]],
-        };
-        for t in 0..(History::CAPACITY + 500) {
-            let mut g = f.clone();
-            g.tick = t as u64;
-            h.push(&g, vec![], false, Phase::Idle);
-        }
-        assert_eq!(h.len(), History::CAPACITY);
-        assert_eq!(h.ticks.front().copied(), Some(500));
-    }
 
     #[test]
     fn a_window_closes_when_its_phase_ends() {

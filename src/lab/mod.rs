@@ -1,18 +1,23 @@
 //! The interactive lab: the headless simulation plugins in a window, with a 3D view of both avatars
-//! ([`view3d`]) and egui panels ([`panels`]) that read the simulation's resources and components and send
-//! [`SimCommand`](crate::control::SimCommand)s. This module is the only one that knows egui, rfd or
+//! ([`view`]) and egui panels ([`panels`], placed by [`layout`]) that read the simulation's resources
+//! and components and send [`SimCommand`](crate::control::SimCommand)s; keys become commands in
+//! [`input`], files are asked for in [`dialogs`]. This module is the only one that knows egui, rfd or
 //! rendering.
 
+pub mod dialogs;
+pub mod input;
+pub mod layout;
 pub mod panels;
-pub mod view3d;
+pub mod screenshot;
+pub mod state;
+pub mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
 use bevy::prelude::*;
-use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy::window::{PresentMode, WindowResolution};
+use bevy_egui::EguiPrimaryContextPass;
 
 use crate::SimulationPlugins;
 use crate::control::{ControlPlugin, ControlStatus};
@@ -32,16 +37,6 @@ pub struct LabOptions {
     pub frames: u32,
 }
 
-/// Screenshot mode's progress.
-#[derive(Resource, Debug)]
-struct ScreenshotPlan {
-    path: PathBuf,
-    frames: u32,
-    frame: u32,
-    requested_at: Option<u32>,
-    started: Option<Instant>,
-}
-
 /// The whole lab: simulation, view, panels.
 pub struct LabPlugin;
 
@@ -49,7 +44,15 @@ impl Plugin for LabPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins((SimulationPlugins, RecorderPlugin, ControlPlugin))
             .add_plugins(bevy_egui::EguiPlugin::default())
-            .add_plugins((view3d::ViewPlugin, panels::PanelsPlugin))
+            .add_plugins((view::ViewPlugin, input::plugin))
+            .init_resource::<state::UiState>()
+            .init_resource::<dialogs::FileQuestion>()
+            .add_message::<state::LabIntent>()
+            .add_systems(
+                Update,
+                (dialogs::ask, dialogs::poll_native, layout::toggle_help),
+            )
+            .add_systems(EguiPrimaryContextPass, layout::layout)
             .add_systems(Startup, |mut r: ResMut<Recorder>| r.keep_history = true);
     }
 }
@@ -97,53 +100,10 @@ pub fn run(options: LabOptions) -> ExitCode {
         app.world_mut().resource_mut::<ControlStatus>().error(p);
     }
     if let Some(shot) = options.screenshot {
-        app.insert_resource(ScreenshotPlan {
-            path: shot,
-            frames: options.frames.max(1),
-            frame: 0,
-            requested_at: None,
-            started: None,
-        })
-        .add_systems(Last, take_screenshot);
+        screenshot::plan(&mut app, shot, options.frames);
     }
     match app.run() {
         AppExit::Success => ExitCode::SUCCESS,
         AppExit::Error(_) => ExitCode::FAILURE,
-    }
-}
-
-fn take_screenshot(
-    mut commands: Commands,
-    mut plan: ResMut<ScreenshotPlan>,
-    mut exit: MessageWriter<AppExit>,
-) {
-    plan.frame += 1;
-    if plan.frame == 2 {
-        plan.started = Some(Instant::now());
-    }
-    if plan.frame == plan.frames && plan.requested_at.is_none() {
-        if let Some(start) = plan.started {
-            let seconds = start.elapsed().as_secs_f64();
-            println!(
-                "rendered {} frames in {seconds:.1} s: {:.1} frames per second",
-                plan.frames - 2,
-                (plan.frames - 2) as f64 / seconds.max(1e-9)
-            );
-        }
-        commands
-            .spawn(Screenshot::primary_window())
-            .observe(save_to_disk(plan.path.clone()));
-        plan.requested_at = Some(plan.frame);
-    }
-    if let Some(at) = plan.requested_at {
-        let written = std::fs::metadata(&plan.path)
-            .map(|m| m.len() > 0)
-            .unwrap_or(false);
-        if written && plan.frame > at + 3 {
-            exit.write(AppExit::Success);
-        } else if plan.frame > at + 600 {
-            eprintln!("error: the screenshot was not written");
-            exit.write(AppExit::error());
-        }
     }
 }

@@ -171,7 +171,14 @@ fn violations(files: &BTreeMap<String, String>) -> Vec<String> {
         }
         let code = code_only(text);
         if top != "lab" {
-            for ui in ["bevy_egui", "egui::", "egui_plot", "rfd::", "bevy::render", "Mesh3d"] {
+            for ui in [
+                "bevy_egui",
+                "egui::",
+                "egui_plot",
+                "rfd::",
+                "bevy::render",
+                "Mesh3d",
+            ] {
                 if code.contains(ui) {
                     problems.push(format!("{relative}: only the lab may use `{ui}`"));
                 }
@@ -215,8 +222,14 @@ fn the_check_catches_what_it_must() {
     // negative controls: each of these breaks the layering and must be reported
     let cases = [
         ("body/mod.rs", "use crate::brain::premotor::Premotor;"),
-        ("demonstration/program.rs", "let x = crate::brain::drive::Drive::default();"),
-        ("brain/attention.rs", "use super::super::demonstration::Demonstration;"),
+        (
+            "demonstration/program.rs",
+            "let x = crate::brain::drive::Drive::default();",
+        ),
+        (
+            "brain/attention.rs",
+            "use super::super::demonstration::Demonstration;",
+        ),
         ("drama/kernel.rs", "use bevy::prelude::*;"),
         ("experiment/run.rs", "use crate::lab::LabPlugin;"),
         ("control.rs", "use bevy_egui::egui;"),
@@ -229,12 +242,25 @@ fn the_check_catches_what_it_must() {
     }
     // and these do not
     let fine = [
-        ("brain/premotor.rs", "use crate::body::pose::cells; use super::attention::Attention;"),
-        ("body/mod.rs", "//! see [`crate::brain`]\nlet s = \"crate::lab\";"),
-        ("lab/mod.rs", "use bevy_egui::egui; use crate::control::SimCommand;"),
+        (
+            "brain/premotor.rs",
+            "use crate::body::pose::cells; use super::attention::Attention;",
+        ),
+        (
+            "body/mod.rs",
+            "//! see [`crate::brain`]\nlet s = \"crate::lab\";",
+        ),
+        (
+            "lab/mod.rs",
+            "use bevy_egui::egui; use crate::control::SimCommand;",
+        ),
     ];
     for (file, line) in fine {
         let files = BTreeMap::from([(file.to_string(), line.to_string())]);
-        assert!(violations(&files).is_empty(), "{file}: {:?}", violations(&files));
+        assert!(
+            violations(&files).is_empty(),
+            "{file}: {:?}",
+            violations(&files)
+        );
     }
 }

@@ -53,7 +53,7 @@ fn the_lab_window_shows_both_avatars_and_the_panels() {
     for (name, x0, x1, y0, y1) in [
         ("left panel", 0, 320, 0, 600),
         ("right panel", 910, 1280, 0, 600),
-        ("plots", 0, 1280, 640, 800),
+        ("plots and status bar", 0, 1280, 600, 800),
     ] {
         let area = ((x1 - x0) * (y1 - y0)) as usize;
         let t = count(x0, x1, y0, y1, &text);
@@ -64,4 +64,133 @@ fn the_lab_window_shows_both_avatars_and_the_panels() {
         );
         assert!(t > 300, "{name}: text and drawings ({t} light pixels)");
     }
+}
+
+/// An X server of its own for a test (Xvfb on a free display), stopped when dropped.
+struct Display {
+    server: std::process::Child,
+    name: String,
+}
+
+impl Display {
+    fn start() -> Display {
+        use std::io::Read;
+        let mut server = Command::new("Xvfb")
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                "1280x800x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("Xvfb (install xvfb)");
+        let mut out = server.stdout.take().unwrap();
+        let mut number = String::new();
+        let mut byte = [0u8; 1];
+        while out.read(&mut byte).unwrap_or(0) == 1 && byte[0] != b'\n' {
+            number.push(byte[0] as char);
+        }
+        assert!(!number.trim().is_empty(), "Xvfb gave no display");
+        Display {
+            server,
+            name: format!(":{}", number.trim()),
+        }
+    }
+
+    /// Run xdotool on this display.
+    fn xdotool(&self, args: &[&str]) {
+        let status = Command::new("xdotool")
+            .args(args)
+            .env("DISPLAY", &self.name)
+            .status()
+            .expect("xdotool (install xdotool)");
+        assert!(status.success(), "xdotool {args:?}");
+        std::thread::sleep(std::time::Duration::from_millis(120));
+    }
+}
+
+impl Drop for Display {
+    fn drop(&mut self) {
+        let _ = self.server.kill();
+        let _ = self.server.wait();
+    }
+}
+
+/// The camera the lab reports when it exits: (yaw, distance).
+fn camera_after(display: &Display, input: impl FnOnce(&Display)) -> (f64, f64) {
+    use std::io::BufRead;
+    let dir = scratch_dir("lab-input");
+    let mut lab = Command::new(env!("CARGO_BIN_EXE_mimesis"))
+        .args(["lab", "--screenshot"])
+        .arg(dir.join("shot.png"))
+        .args(["--frames", "160"])
+        .env("DISPLAY", &display.name)
+        .current_dir(repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("mimesis lab");
+    let mut lines = std::io::BufReader::new(lab.stdout.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        if line.unwrap() == "ready" {
+            break;
+        }
+    }
+    input(display);
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    assert!(lab.wait().unwrap().success(), "{rest:?}");
+    let camera = rest
+        .iter()
+        .find(|l| l.starts_with("camera:"))
+        .unwrap_or_else(|| panic!("no camera line: {rest:?}"));
+    let number = |key: &str| -> f64 {
+        camera
+            .split(key)
+            .nth(1)
+            .and_then(|r| r.trim().split([',', ' ']).next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{key} in {camera}"))
+    };
+    (number("yaw"), number("distance"))
+}
+
+#[test]
+#[ignore = "needs Xvfb and xdotool: run with -- --include-ignored"]
+fn wheel_and_drags_over_panels_never_reach_the_camera() {
+    let display = Display::start();
+    // the wheel over the left panel, the plots and the connectivity, and a drag that starts on a
+    // panel and crosses the 3D view: the camera stays where it was
+    let (yaw, distance) = camera_after(&display, |d| {
+        for (x, y) in [("150", "400"), ("640", "720"), ("1100", "500")] {
+            d.xdotool(&["mousemove", x, y]);
+            for _ in 0..4 {
+                d.xdotool(&["click", "5"]);
+            }
+        }
+        d.xdotool(&["mousemove", "30", "560", "mousedown", "1"]);
+        for x in ["200", "400", "600"] {
+            d.xdotool(&["mousemove", x, "300"]);
+        }
+        d.xdotool(&["mouseup", "1"]);
+    });
+    assert_eq!((yaw, distance), (0.0, 5.0), "the camera moved");
+    // the control: the same wheel and a drag over the 3D view do move it
+    let (yaw, distance) = camera_after(&display, |d| {
+        d.xdotool(&["mousemove", "620", "350"]);
+        for _ in 0..4 {
+            d.xdotool(&["click", "5"]);
+        }
+        d.xdotool(&["mousemove", "600", "300", "mousedown", "1"]);
+        for x in ["640", "680", "720"] {
+            d.xdotool(&["mousemove", x, "300"]);
+        }
+        d.xdotool(&["mouseup", "1"]);
+    });
+    assert!(distance > 5.5, "the wheel over the view zooms: {distance}");
+    assert!(yaw.abs() > 0.1, "a drag in the view orbits: {yaw}");
 }

@@ -1,0 +1,82 @@
+//! Screenshot mode (`mimesis lab --screenshot FILE --frames N`): render N frames, report the frame rate
+//! and the camera, write the window to a PNG and exit. It says `ready` once the window is up, so that a
+//! test can drive it with real input events meanwhile.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, save_to_disk};
+
+/// Screenshot mode's progress.
+#[derive(Resource, Debug)]
+struct ScreenshotPlan {
+    path: PathBuf,
+    frames: u32,
+    frame: u32,
+    requested_at: Option<u32>,
+    started: Option<Instant>,
+}
+
+/// Take a screenshot of `path` after `frames` frames.
+pub fn plan(app: &mut App, path: PathBuf, frames: u32) {
+    app.insert_resource(ScreenshotPlan {
+        path,
+        frames: frames.max(1),
+        frame: 0,
+        requested_at: None,
+        started: None,
+    })
+    .add_systems(Last, take_screenshot);
+}
+
+/// The frame after which the lab says it is `ready` (for a test driving it from outside).
+pub const READY_FRAME: u32 = 10;
+
+fn take_screenshot(
+    mut commands: Commands,
+    mut plan: ResMut<ScreenshotPlan>,
+    mut exit: MessageWriter<AppExit>,
+    camera: Query<&crate::lab::view::camera::OrbitCamera>,
+) {
+    use std::io::Write as _;
+    plan.frame += 1;
+    if plan.frame == 2 {
+        plan.started = Some(Instant::now());
+    }
+    if plan.frame == READY_FRAME.min(plan.frames) {
+        println!("ready");
+        let _ = std::io::stdout().flush();
+    }
+    if plan.frame == plan.frames && plan.requested_at.is_none() {
+        if let Ok(c) = camera.single() {
+            println!(
+                "camera: target {:.3} {:.3} {:.3}, yaw {:.4}, pitch {:.4}, distance {:.4}",
+                c.target.x, c.target.y, c.target.z, c.yaw, c.pitch, c.distance
+            );
+        }
+        if let Some(start) = plan.started {
+            let seconds = start.elapsed().as_secs_f64();
+            println!(
+                "rendered {} frames in {seconds:.1} s: {:.1} frames per second",
+                plan.frames - 2,
+                (plan.frames - 2) as f64 / seconds.max(1e-9)
+            );
+        }
+        commands
+            .spawn(Screenshot::primary_window())
+            .observe(save_to_disk(plan.path.clone()));
+        plan.requested_at = Some(plan.frame);
+    }
+    if let Some(at) = plan.requested_at {
+        let written = std::fs::metadata(&plan.path)
+            .map(|m| m.len() > 0)
+            .unwrap_or(false);
+        if written && plan.frame > at + 3 {
+            exit.write(AppExit::Success);
+        } else if plan.frame > at + 600 {
+            eprintln!("error: the screenshot was not written");
+            exit.write(AppExit::error());
+        }
+    }
+}

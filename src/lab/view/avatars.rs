@@ -1,0 +1,146 @@
+//! Both avatars as shaded segments (hands with fingers) following the body's joint state, and the
+//! ground grid.
+
+use std::f32::consts::FRAC_PI_2;
+
+use bevy::prelude::*;
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+
+use crate::body::kinematics::axis_rotation;
+use crate::body::{Avatar, BodyModel, JointState, Role, Segment};
+
+/// Avatar colours.
+pub const IMITATEE_COLOR: Color = Color::srgb(0.25, 0.45, 0.9);
+pub const IMITATOR_COLOR: Color = Color::srgb(0.95, 0.5, 0.15);
+
+fn to_quat(m: &Matrix3<f64>) -> Quat {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m));
+    Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize()
+}
+
+fn v3(v: &nalgebra::Vector3<f64>) -> Vec3 {
+    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// Give every new segment a visible shape: a capsule along the segment (a box for the trunk, pelvis,
+/// palm and feet, a sphere for the head).
+pub fn dress_avatars(
+    mut commands: Commands,
+    model: Res<BodyModel>,
+    avatars: Query<&Avatar>,
+    new_segments: Query<(Entity, &Segment), Added<Segment>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+    mut palette: Local<Option<[Handle<StandardMaterial>; 2]>>,
+) {
+    if new_segments.is_empty() {
+        return;
+    }
+    let palette = palette.get_or_insert_with(|| {
+        [IMITATEE_COLOR, IMITATOR_COLOR].map(|c| {
+            materials.add(StandardMaterial {
+                base_color: c,
+                perceptual_roughness: 0.7,
+                ..default()
+            })
+        })
+    });
+    for (entity, segment) in &new_segments {
+        let Ok(avatar) = avatars.get(segment.avatar) else {
+            continue;
+        };
+        let material = palette[usize::from(avatar.role == Role::Imitator)].clone();
+        let seg = &model.skeleton.segments[segment.index];
+        commands
+            .entity(entity)
+            .insert((Transform::default(), Visibility::default()));
+        if segment.index == 0 {
+            commands
+                .entity(segment.avatar)
+                .insert(Visibility::default());
+        }
+        let (mesh, transform) = shape(seg, &mut meshes);
+        commands.spawn((
+            Mesh3d(mesh),
+            MeshMaterial3d(material),
+            transform,
+            ChildOf(entity),
+        ));
+    }
+}
+
+/// The shape drawn for a segment, placed in its frame: a capsule along the segment (a box for the
+/// trunk, pelvis, palm and feet, a sphere for the head).
+fn shape(
+    seg: &crate::body::skeleton::Segment,
+    meshes: &mut Assets<Mesh>,
+) -> (Handle<Mesh>, Transform) {
+    let end = v3(&seg.end);
+    let length = end.length();
+    let name = seg.name.as_str();
+    if name == "head" {
+        (
+            meshes.add(Sphere::new(0.1)),
+            Transform::from_translation(Vec3::new(0.0, 0.1, 0.01)),
+        )
+    } else if name == "waist" {
+        (
+            meshes.add(Cuboid::new(0.32, length * 0.95, 0.18)),
+            Transform::from_translation(end * 0.5),
+        )
+    } else if name == "pelvis" {
+        (
+            meshes.add(Cuboid::new(0.3, 0.14, 0.18)),
+            Transform::from_translation(Vec3::new(0.0, 0.03, 0.0)),
+        )
+    } else if name.ends_with("wrist") {
+        (
+            meshes.add(Cuboid::new(0.025, length, 0.085)),
+            Transform::from_translation(end * 0.5),
+        )
+    } else if name.ends_with("ankle") {
+        (
+            meshes.add(Cuboid::new(0.09, 0.06, length + 0.06)),
+            Transform::from_translation(Vec3::new(0.0, -0.04, end.z * 0.5)),
+        )
+    } else {
+        let radius = (seg.radius as f32 * 0.8).max(0.006);
+        let dir = if length > 0.0 {
+            end / length
+        } else {
+            Vec3::NEG_Y
+        };
+        (
+            meshes.add(Capsule3d::new(radius, (length - 2.0 * radius).max(0.001))),
+            Transform::from_translation(end * 0.5)
+                .with_rotation(Quat::from_rotation_arc(Vec3::Y, dir)),
+        )
+    }
+}
+
+/// Every segment's transform from its joint state (the body model is the one source of truth).
+pub fn follow_joints(
+    model: Res<BodyModel>,
+    mut segments: Query<(&Segment, &JointState, &mut Transform)>,
+) {
+    for (segment, joint, mut transform) in &mut segments {
+        let seg = &model.skeleton.segments[segment.index];
+        let mut r = Matrix3::identity();
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            r *= axis_rotation(&model.skeleton.dofs[d].axis, joint.angle[slot]);
+        }
+        let t = Transform::from_translation(v3(&seg.offset)).with_rotation(to_quat(&r));
+        if *transform != t {
+            *transform = t;
+        }
+    }
+}
+
+pub fn draw_ground(mut gizmos: Gizmos) {
+    gizmos.grid(
+        Isometry3d::new(Vec3::ZERO, Quat::from_rotation_x(FRAC_PI_2)),
+        UVec2::new(24, 16),
+        Vec2::splat(0.25),
+        Color::srgba(0.6, 0.65, 0.7, 0.35),
+    );
+}
