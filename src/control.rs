@@ -14,7 +14,7 @@ use crate::demonstration::Demonstration;
 use crate::experiment::history::HistorySeries;
 use crate::experiment::stage::{self, CurrentScene};
 use crate::params::Params;
-use crate::plan::{Drive, DriveRequest, Phase};
+use crate::plan::{Drive, DriveRequest, Phase, PhaseStep};
 use crate::scene::Scene;
 use crate::schedule::{SimClock, SimControl};
 
@@ -157,9 +157,13 @@ fn ticks_to_phase_ends(world: &World, n: u32) -> u64 {
     let drive = world.resource::<Drive>();
     let clock = world.resource::<SimClock>();
     let length = |p: Phase| match p {
-        Phase::Observe => drive.repetition_ticks * drive.count as u64,
+        Phase::Observe => drive.step_ticks(PhaseStep::Observe {
+            repetitions: drive.count,
+        }),
         Phase::Rest => drive.rest_ticks,
-        Phase::Reproduce => drive.reproduce_ticks(drive.count),
+        Phase::Reproduce => drive.step_ticks(PhaseStep::Reproduce {
+            cycles: drive.count,
+        }),
         Phase::Idle => 1,
     };
     let mut ahead = length(drive.phase)
