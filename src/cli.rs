@@ -173,7 +173,7 @@ pub fn main() -> ExitCode {
             set,
         }) => {
             let path = crate::scene::resolve(&scene);
-            report(crate::experiment::run::sweep_command(
+            report(crate::experiment::sweep::sweep_command(
                 &path, &epsilon, &noise, &seeds, &set,
             ))
         }

@@ -1,7 +1,8 @@
 //! The order of one simulation tick, declared once.
 //!
 //! One neural tick (10 ms, [`TICK`]) runs these sets in `FixedUpdate`, top to bottom — the data flow of the
-//! paper's Fig. 1: the drive picks the phase; the demonstration moves the imitatee; the imitator's eyes
+//! paper's Fig. 1: the drive picks the phase (and a new trial starts afresh); the demonstration moves
+//! the imitatee; the imitator's eyes
 //! sample the imitatee's joint positions; attention gates the flow; the temporal cortex recognises joint
 //! angles; M1 layer 1 encodes them; PM and the cerebellum (DRAMA) learn or recall; M1 layer 2 commands;
 //! the spinal cord drives the motor neurons; the muscles turn activation into spring-damper drives; the
@@ -26,6 +27,9 @@ pub enum TickSystems {
     Clock,
     /// Lab and batch commands are applied; the drive's if-then rules pick the phase.
     Drive,
+    /// A new trial (a repetition of the demonstration, or a reproduction) starts afresh, before anything
+    /// moves or is seen: each module resets its own state; parameters reach the networks.
+    Trial,
     /// The demonstration (motor program or recording) moves the imitatee.
     Demonstrate,
     /// The imitator's vision samples the imitatee's joint and marker positions.
@@ -34,9 +38,6 @@ pub enum TickSystems {
     Attend,
     /// Temporal cortex and M1 layer 1: joint angles and their cells.
     Recognize,
-    /// A new trial (a repetition of the demonstration, or a reproduction) starts afresh: each module
-    /// resets its own state; parameters reach the networks.
-    Trial,
     /// Inputs and learning gates of PM and the cerebellum.
     Associate,
     /// Every DRAMA network steps (eqs. 1–4).
@@ -109,11 +110,11 @@ impl Plugin for TickSchedulePlugin {
                 (
                     Clock,
                     Drive,
+                    Trial,
                     Demonstrate,
                     Observe,
                     Attend,
                     Recognize,
-                    Trial,
                     Associate,
                     Drama,
                     Command,

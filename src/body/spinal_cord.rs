@@ -177,24 +177,38 @@ pub fn rest_avatars(world: &mut World) {
     super::pose_avatars(world);
 }
 
-/// A reproduction starts both avatars from the canonical rest state — the settled rest posture with no
-/// velocity, spinal cords holding rest, motor neurons at their rest drive — so that what the imitator
-/// does depends only on what it learned (a reproduction from a saved network is then bit-identical to
-/// the one that followed the observation).
-#[allow(clippy::type_complexity)]
+/// Every trial starts from the canonical rest state — the settled rest posture with no velocity, spinal
+/// cords holding rest, motor neurons at their rest drive: each observed repetition of the imitatee (so
+/// that every repetition shows the same movement, from rest), and both avatars at a reproduction (so that
+/// what the imitator does depends only on what it learned: a reproduction from a saved network is then
+/// bit-identical to the one that followed the observation).
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn rest_for_new_trial(
     drive: Res<Drive>,
     model: Res<BodyModel>,
     params: Res<Params>,
-    mut cords: Query<&mut SpinalCord>,
-    mut segments: Query<(&super::Segment, &mut super::JointState, &mut MotorNeurons)>,
+    avatars: Option<Res<super::Avatars>>,
+    mut cords: Query<(&Avatar, &mut SpinalCord)>,
+    avatar_q: Query<&Avatar>,
+    mut segments: Query<(
+        &super::Segment,
+        &mut super::JointState,
+        &mut MotorNeurons,
+        &mut super::SegmentPose,
+    )>,
     rest: Option<Res<RestState>>,
     mut layers: Layers,
 ) {
-    if !(drive.new_trial && drive.phase == Phase::Reproduce) {
-        return;
-    }
-    for mut cord in &mut cords {
+    let roles: &[super::Role] = match (drive.new_trial, drive.phase) {
+        (true, Phase::Reproduce) => &[super::Role::Imitatee, super::Role::Imitator],
+        (true, Phase::Observe) => &[super::Role::Imitatee],
+        _ => return,
+    };
+    let Some(avatars) = avatars else { return };
+    for (avatar, mut cord) in &mut cords {
+        if !roles.contains(&avatar.role) {
+            continue;
+        }
         let n = layers.len(cord.posture);
         layers.set_activities(cord.posture, &vec![0.0; n]);
         let m = layers.len(cord.commands);
@@ -203,11 +217,26 @@ fn rest_for_new_trial(
         cord.walking = false;
         cord.cpg = HalfCentre::default();
     }
-    for (segment, mut joint, mut mn) in &mut segments {
-        if let Some(rest) = rest.as_ref() {
-            rest.apply(&model, segment.index, &mut joint);
+    for &role in roles {
+        let Ok(avatar) = avatar_q.get(avatars.get(role)) else {
+            continue;
+        };
+        // the segments' world poses follow at once: what is seen this tick is the rest posture
+        let pose = rest
+            .as_ref()
+            .map(|r| super::kinematics::forward(&model.skeleton, &avatar.placement, &r.angles));
+        for &e in &avatar.segments {
+            if let Ok((segment, mut joint, mut mn, mut world)) = segments.get_mut(e) {
+                if let (Some(rest), Some(pose)) = (rest.as_ref(), pose.as_ref()) {
+                    rest.apply(&model, segment.index, &mut joint);
+                    *world = super::SegmentPose {
+                        origin: pose.origin[segment.index],
+                        rotation: pose.rotation[segment.index],
+                    };
+                }
+                rest_drive(&model, &params, segment.index, &mut mn);
+            }
         }
-        rest_drive(&model, &params, segment.index, &mut mn);
     }
 }
 

@@ -153,13 +153,15 @@ pub fn spawn_brain(world: &mut World) {
 }
 
 /// A new trial (a repetition of the demonstration, or a reproduction) starts from silence: PM and the
-/// cerebellum are reset, attention forgets. (The avatars start a reproduction from rest: the body's
-/// own reset, [`crate::body::spinal_cord`].)
+/// cerebellum are reset, attention forgets, and the eyes start afresh — so that the imitatee's return
+/// to rest between repetitions (the body's own reset, [`crate::body::spinal_cord`]) is never seen as a
+/// movement.
 fn new_trial(
     drive: Res<Drive>,
     mut networks: Query<Entity, With<DramaNetwork>>,
     mut cb: Query<&mut cerebellum::Cerebellum>,
     mut attention: Query<&mut attention::Attention>,
+    mut vision: Query<&mut vision::Vision>,
     mut layers: Layers,
 ) {
     if !drive.new_trial {
@@ -174,6 +176,9 @@ fn new_trial(
     }
     for mut a in &mut attention {
         a.reset();
+    }
+    for mut v in &mut vision {
+        v.reset();
     }
 }
 

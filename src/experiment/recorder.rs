@@ -1,8 +1,12 @@
 //! Every signal of a run. Per tick the recorder takes both avatars' motor neurons and joint angles:
 //! * streamed to CSV (`motor_neurons.csv`, `joints.csv`) when a run writes outputs — never held;
-//! * kept in memory only for two bounded windows the measures need: the first observed repetition of
-//!   the demonstration and the first reproduction;
+//! * kept in memory only for the two windows the measures need ([`super::window`], each capped at
+//!   [`MAX_WINDOW_TICKS`](super::window::MAX_WINDOW_TICKS)): the last observed repetition of the
+//!   demonstration (with the angles the imitator perceived) and the last reproduction (its first cycle
+//!   plus 20 %);
 //! * kept in bounded ring buffers ([`History`]) for the lab's plots.
+//!
+//! So a run's memory stays flat however long its phases last.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -11,6 +15,7 @@ use std::path::Path;
 use bevy::prelude::*;
 
 pub use super::history::History;
+pub use super::window::{Latest, Take};
 use crate::body::{Avatar, Avatars, BodyModel, JointState, MotorNeurons, Role};
 use crate::brain::attention::Attention;
 use crate::brain::temporal_cortex::TemporalCortex;
@@ -27,27 +32,6 @@ pub struct Frame {
     pub motor: [Vec<f64>; 2],
     /// Joint angles (rad, DOF order), imitatee then imitator.
     pub angles: [Vec<f64>; 2],
-}
-
-/// A recorded window.
-#[derive(Clone, Debug, Default)]
-pub struct Window {
-    pub frames: Vec<Frame>,
-    /// The window is complete.
-    pub closed: bool,
-}
-
-impl Window {
-    fn record(&mut self, frame: &Frame, open: bool) {
-        if self.closed {
-            return;
-        }
-        if open {
-            self.frames.push(frame.clone());
-        } else if !self.frames.is_empty() {
-            self.closed = true;
-        }
-    }
 }
 
 /// CSV outputs being written.
@@ -112,10 +96,10 @@ impl Streams {
 #[derive(Resource, Default)]
 pub struct Recorder {
     pub streams: Option<Streams>,
-    /// The first observed repetition.
-    pub demonstration: Window,
-    /// The first reproduction.
-    pub reproduction: Window,
+    /// The imitatee's last complete observed repetition (what the measures compare against).
+    pub demonstration: Latest,
+    /// The imitator's last reproduction: its first cycle plus 20 % (what the measures judge).
+    pub reproduction: Latest,
     pub history: History,
     /// Keep the lab's history (off in batch runs).
     pub keep_history: bool,
@@ -166,29 +150,21 @@ fn record(
     avatar_q: Query<&Avatar>,
     segments: Query<(&JointState, &MotorNeurons)>,
     attention: Query<&Attention>,
-    tc: Query<Entity, With<TemporalCortex>>,
+    tc: Query<(Entity, &TemporalCortex)>,
     layers: Layers,
     mut recorder: ResMut<Recorder>,
+    mut frame: Local<Frame>,
 ) {
     let Some(avatars) = avatars else { return };
-    let mut frame = Frame {
-        tick: clock.tick,
-        ..Default::default()
-    };
+    frame.tick = clock.tick;
     for (k, role) in [Role::Imitatee, Role::Imitator].into_iter().enumerate() {
         if let Ok(a) = avatar_q.get(avatars.get(role)) {
-            let (mut m, mut q) = (Vec::new(), Vec::new());
-            gather(&model, a, &segments, &mut m, &mut q);
-            frame.motor[k] = m;
-            frame.angles[k] = q;
+            let Frame { motor, angles, .. } = &mut *frame;
+            gather(&model, a, &segments, &mut motor[k], &mut angles[k]);
         }
     }
     let r = &mut *recorder;
-    let in_first_observe =
-        drive.phase == Phase::Observe && drive.repetition == 0 && !r.demonstration.closed;
-    r.demonstration.record(&frame, in_first_observe);
-    r.reproduction
-        .record(&frame, drive.phase == Phase::Reproduce);
+    windows(r, &drive, &frame, tc.single().map(|(_, t)| t.perceived.as_slice()).unwrap_or(&[]));
     if let Some(s) = r.streams.as_mut()
         && let Err(e) = s.write(&frame, clock.seconds())
         && r.error.is_none()
@@ -198,27 +174,34 @@ fn record(
     if r.keep_history {
         let cells = tc
             .single()
-            .map(|e| layers.activity_vec(e).iter().map(|&v| v as f32).collect())
+            .map(|(e, _)| layers.activity_vec(e).iter().map(|&v| v as f32).collect())
             .unwrap_or_default();
         let gate = attention.single().map(|a| a.open).unwrap_or(false);
         r.history.push(&frame, cells, gate, drive.phase);
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_window_closes_when_its_phase_ends() {
-        let mut w = Window::default();
-        let f = Frame::default();
-        w.record(&f, false);
-        w.record(&f, true);
-        w.record(&f, true);
-        w.record(&f, false);
-        w.record(&f, true);
-        assert_eq!(w.frames.len(), 2);
-        assert!(w.closed);
+/// The measured windows follow the drive: each observed repetition fills a window of the imitatee (with
+/// what the imitator perceived), which replaces the previous one once complete; each reproduction fills
+/// one of the imitator over its first cycle plus 20 %.
+fn windows(r: &mut Recorder, drive: &Drive, frame: &Frame, perceived: &[f64]) {
+    let tick = frame.tick;
+    if drive.new_trial && drive.phase == Phase::Observe {
+        r.demonstration.start(tick, drive.repetition_ticks as usize);
+    }
+    if drive.phase != Phase::Observe {
+        r.demonstration.abandon();
+    }
+    if drive.phase == Phase::Observe {
+        r.demonstration.push(&frame.motor[0], &frame.angles[0], perceived);
+    }
+    if drive.new_trial && drive.phase == Phase::Reproduce && drive.repetition == 0 {
+        r.reproduction.start(tick, drive.reproduce_ticks(1) as usize);
+    }
+    if drive.phase != Phase::Reproduce {
+        r.reproduction.finish();
+    }
+    if drive.phase == Phase::Reproduce {
+        r.reproduction.push(&frame.motor[1], &frame.angles[1], &[]);
     }
 }

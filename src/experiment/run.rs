@@ -6,19 +6,16 @@ use std::time::Instant;
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
-use serde::Serialize;
 
-use super::metrics::{self, Measures, Series};
-use super::recorder::{Recorder, RecorderPlugin, Streams, Window};
+use super::outputs::write_figures;
+use super::recorder::{Recorder, RecorderPlugin, Streams, Take};
+
+pub use super::report::{Metrics, learned_cerebellum, learned_pm, measure, series};
 use crate::SimulationPlugins;
 use crate::body::BodyModel;
-use crate::brain::cerebellum::Cerebellum;
-use crate::brain::premotor::Premotor;
-use crate::drama::DramaNetwork;
-use crate::params::Params;
 use crate::plan::{Drive, Phase, PhaseStep};
 use crate::scene::{Scene, SceneError};
-use crate::schedule::{SimClock, TICK_SECONDS};
+use crate::schedule::SimClock;
 
 /// Fixed ticks per `App::update` in batch runs.
 pub const TICKS_PER_UPDATE: u32 = 50;
@@ -87,117 +84,6 @@ pub fn plan_ticks(app: &App) -> u64 {
     app.world().resource::<Drive>().plan_ticks()
 }
 
-/// The demonstration (imitatee) and reproduction (imitator) windows as series for the measures.
-pub fn series(window: &Window, avatar: usize) -> Series {
-    Series {
-        pattern: window
-            .frames
-            .iter()
-            .map(|f| f.motor[avatar].clone())
-            .collect(),
-        angles: window
-            .frames
-            .iter()
-            .map(|f| f.angles[avatar].clone())
-            .collect(),
-    }
-}
-
-/// Everything `metrics.json` holds.
-#[derive(Clone, Debug, Serialize)]
-pub struct Metrics {
-    pub scene: String,
-    pub seed: u64,
-    pub steps_demonstrated: usize,
-    pub steps_reproduced: usize,
-    pub order_correct: f64,
-    pub onset_timing_error: Option<f64>,
-    pub posture_rmse_deg: Option<f64>,
-    /// Pearson r of the involved motor neurons (scripted demonstrations).
-    pub motor_correlation: Option<f64>,
-    /// Pearson r of the mapped joint angles (recorded demonstrations, which have no motor neurons).
-    pub joint_correlation: Option<f64>,
-    pub learned_pm_m1_connections: usize,
-    pub learned_cerebellum_connections: usize,
-    pub pm_nodes: usize,
-    pub cerebellum_units: usize,
-    pub demonstrated_onsets_s: Vec<f64>,
-    pub reproduced_onsets_s: Vec<f64>,
-    pub parameters: Params,
-}
-
-/// Measure a finished run.
-pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures) {
-    let world = app.world();
-    let recorder = world.resource::<Recorder>();
-    let demo = series(&recorder.demonstration, 0);
-    let repro = series(&recorder.reproduction, 1);
-    let model = world.resource::<BodyModel>();
-    let demonstration = world.get_resource::<crate::demonstration::Demonstration>();
-    let recorded = demonstration.is_some_and(|d| d.playback.is_some());
-    let mask = demonstration
-        .map(|d| d.measured_dofs(model.skeleton.dof_count()))
-        .unwrap_or_else(|| vec![true; model.skeleton.dof_count()]);
-    let segmentation = if recorded {
-        metrics::Segmentation::Motion
-    } else {
-        metrics::Segmentation::Motor(metrics::ONSET_RATE)
-    };
-    let m = metrics::measure(&demo, &repro, &mask, segmentation, recorded);
-    let (pm_links, pm_nodes) = learned_pm(app);
-    let (cb_links, cb_units) = learned_cerebellum(app);
-    let params = app.world().resource::<Params>().clone();
-    let metrics = Metrics {
-        scene: scene_name.to_string(),
-        seed,
-        steps_demonstrated: m.steps_demonstrated,
-        steps_reproduced: m.steps_reproduced,
-        order_correct: m.order_correct,
-        onset_timing_error: m.onset_timing_error,
-        posture_rmse_deg: m.posture_rmse_deg,
-        motor_correlation: (!recorded).then_some(m.correlation),
-        joint_correlation: recorded.then_some(m.correlation),
-        learned_pm_m1_connections: pm_links,
-        learned_cerebellum_connections: cb_links,
-        pm_nodes,
-        cerebellum_units: cb_units,
-        demonstrated_onsets_s: m
-            .demonstrated_onsets
-            .iter()
-            .map(|&t| t as f64 * TICK_SECONDS)
-            .collect(),
-        reproduced_onsets_s: m
-            .reproduced_onsets
-            .iter()
-            .map(|&t| t as f64 * TICK_SECONDS)
-            .collect(),
-        parameters: params,
-    };
-    (metrics, m)
-}
-
-/// Learned M1 ↔ PM links (beyond the innate ones) and the number of PM nodes.
-pub fn learned_pm(app: &mut App) -> (usize, usize) {
-    let mut q = app.world_mut().query::<&Premotor>();
-    let innate =
-        crate::brain::premotor::innate_wiring(&app.world().resource::<BodyModel>().skeleton)
-            .m1
-            .count();
-    q.iter(app.world())
-        .next()
-        .map(|pm| (pm.m1.count().saturating_sub(innate), pm.kinds.len()))
-        .unwrap_or((0, 0))
-}
-
-/// Learned cerebellar links (internal and with PM) and the number of units.
-pub fn learned_cerebellum(app: &mut App) -> (usize, usize) {
-    let mut q = app.world_mut().query::<(&DramaNetwork, &Cerebellum)>();
-    q.iter(app.world())
-        .next()
-        .map(|(n, c)| (n.connections.count() + c.pm.count(), n.connections.units()))
-        .unwrap_or((0, 0))
-}
-
 /// Options of `mimesis run`.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
@@ -244,14 +130,14 @@ pub fn demonstration_window(
     scene: &Scene,
     file: &str,
     overrides: &[String],
-) -> Result<Window, SceneError> {
+) -> Result<Take, SceneError> {
     let mut only = scene.clone();
     only.phases = vec![PhaseStep::Observe { repetitions: 1 }];
     let mut app = build_app(&only, file, overrides)?;
     let total = plan_ticks(&app);
     run_plan(&mut app, total + 10, |_| {});
     Ok(std::mem::take(
-        &mut app.world_mut().resource_mut::<Recorder>().demonstration,
+        &mut app.world_mut().resource_mut::<Recorder>().demonstration.done,
     ))
 }
 
@@ -368,7 +254,7 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     if loaded.is_some() {
         let window =
             demonstration_window(&scene, &file, &options.set).map_err(|e| e.to_string())?;
-        app.world_mut().resource_mut::<Recorder>().demonstration = window;
+        app.world_mut().resource_mut::<Recorder>().demonstration.done = window;
     }
     let name = scene_path
         .file_stem()
@@ -400,258 +286,3 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     Ok(out)
 }
 
-/// Shoulders, elbows and wrists (left then right) of the avatar at each row of `angles`, seen in
-/// `plane`: (horizontal, up) in metres.
-pub fn arm_points(
-    sk: &crate::body::skeleton::Skeleton,
-    angles: &[Vec<f64>],
-    plane: crate::demonstration::retarget::Plane,
-) -> Vec<[(f64, f64); 6]> {
-    use crate::demonstration::retarget::Plane;
-    let joints: Vec<Option<usize>> = [
-        "left_shoulder",
-        "left_elbow",
-        "left_wrist",
-        "right_shoulder",
-        "right_elbow",
-        "right_wrist",
-    ]
-    .iter()
-    .map(|n| sk.segment_index(n))
-    .collect();
-    let placement = crate::body::kinematics::Placement::at_x(0.0);
-    angles
-        .iter()
-        .map(|q| {
-            let pose = crate::body::kinematics::forward(sk, &placement, q);
-            let mut out = [(0.0, 0.0); 6];
-            for (k, j) in joints.iter().enumerate() {
-                if let Some(&s) = j.as_ref() {
-                    let p = pose.origin[s];
-                    out[k] = match plane {
-                        Plane::Frontal => (p.x, p.y),
-                        Plane::Sagittal => (p.z, p.y),
-                        Plane::SagittalFacingLeft => (-p.z, p.y),
-                    };
-                }
-            }
-            out
-        })
-        .collect()
-}
-
-/// The `count` channels of `pattern` with the widest range, in index order.
-pub fn most_active(pattern: &[Vec<f64>], count: usize) -> Vec<usize> {
-    let Some(width) = pattern.first().map(Vec::len) else {
-        return Vec::new();
-    };
-    let mut ranked: Vec<(usize, f64)> = (0..width)
-        .map(|i| {
-            let (lo, hi) = pattern
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
-                    (lo.min(r[i]), hi.max(r[i]))
-                });
-            (i, hi - lo)
-        })
-        .filter(|&(_, r)| r > metrics::INVOLVED_ACTIVITY)
-        .collect();
-    ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
-    let mut chosen: Vec<usize> = ranked.iter().take(count).map(|&(i, _)| i).collect();
-    chosen.sort_unstable();
-    chosen
-}
-
-/// The figures of a finished run into `dir`.
-pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Result<(), String> {
-    let model = app.world().resource::<BodyModel>().clone();
-    let sk = &model.skeleton;
-    let recorder = app.world().resource::<Recorder>();
-    let demo = series(&recorder.demonstration, 0);
-    let repro = series(&recorder.reproduction, 1);
-    let demo_postures = if m.demonstrated_onsets.is_empty() {
-        Vec::new()
-    } else {
-        metrics::step_postures(&demo.angles, &m.demonstrated_onsets)
-    };
-    let repro_postures = if m.reproduced_onsets.is_empty() {
-        Vec::new()
-    } else {
-        metrics::step_postures(&repro.angles, &m.reproduced_onsets)
-    };
-    super::figures::snapshots(
-        &dir.join("snapshots.png"),
-        sk,
-        title,
-        &demo_postures,
-        &repro_postures,
-    )?;
-    let recorded = app
-        .world()
-        .get_resource::<crate::demonstration::Demonstration>()
-        .and_then(|d| d.playback.as_ref().map(|p| p.plane.unwrap_or_default()));
-    if let Some(plane) = recorded {
-        // Fig. 6: a recording has no motor neurons of its own, so the figure shows where its arms were
-        // and what the imitator's motor neurons did
-        let points = arm_points(sk, &demo.angles, plane);
-        let names = sk.muscle_names();
-        let r0 = m
-            .reproduced_onsets
-            .first()
-            .copied()
-            .unwrap_or(0)
-            .saturating_sub(20);
-        let replication = repro.pattern.get(r0..).unwrap_or(&[]).to_vec();
-        let muscles = most_active(&replication, 10);
-        super::figures::recorded_demonstration(
-            &dir.join("fig6_demonstration.png"),
-            &points,
-            &names,
-            &muscles,
-            &replication,
-            TICK_SECONDS,
-            title,
-        )?;
-    } else if !demo.pattern.is_empty() && !repro.pattern.is_empty() {
-        let names = sk.muscle_names();
-        let muscles = most_active(&demo.pattern, 12);
-        let d0 = m.demonstrated_onsets.first().copied().unwrap_or(0);
-        let r0 = m.reproduced_onsets.first().copied().unwrap_or(0);
-        super::figures::motor_neurons(
-            &dir.join("fig7_motor_neurons.png"),
-            &names,
-            &muscles,
-            &demo.pattern,
-            &repro.pattern,
-            d0.saturating_sub(20),
-            r0.saturating_sub(20),
-            TICK_SECONDS,
-            title,
-        )?;
-    }
-    let before = crate::brain::premotor::innate_wiring(sk);
-    let mut q = app.world_mut().query::<&Premotor>();
-    if let Some(after) = q.iter(app.world()).next() {
-        super::figures::connectivity(
-            &dir.join("fig8_connectivity.png"),
-            sk,
-            &before,
-            after,
-            title,
-        )?;
-    }
-    Ok(())
-}
-
-/// One cell of a sweep: the means over seeds.
-#[derive(Clone, Debug, Serialize)]
-pub struct SweepCell {
-    pub epsilon: f64,
-    pub noise: f64,
-    pub runs: usize,
-    pub order_correct: f64,
-    pub steps_reproduced_ratio: f64,
-    pub onset_timing_error: f64,
-    pub posture_rmse_deg: f64,
-    pub motor_correlation: f64,
-    pub pm_nodes: f64,
-    /// Runs meeting every criterion (order 1, all steps, timing ≤ 0.10, posture ≤ 10°).
-    pub successes: usize,
-}
-
-/// `mimesis sweep`: the scene's metrics over ε × observation noise × seeds, as a Markdown table.
-pub fn sweep_command(
-    scene_path: &Path,
-    epsilons: &[f64],
-    noises: &[f64],
-    seeds: &[u64],
-    set: &[String],
-) -> Result<String, String> {
-    let file = scene_path.display().to_string();
-    let base = Scene::load(scene_path).map_err(|e| e.to_string())?;
-    let mut cells = Vec::new();
-    for &epsilon in epsilons {
-        for &noise in noises {
-            let mut acc = SweepCell {
-                epsilon,
-                noise,
-                runs: 0,
-                order_correct: 0.0,
-                steps_reproduced_ratio: 0.0,
-                onset_timing_error: 0.0,
-                posture_rmse_deg: 0.0,
-                motor_correlation: 0.0,
-                pm_nodes: 0.0,
-                successes: 0,
-            };
-            for &seed in seeds {
-                let mut scene = base.clone();
-                scene.seed = seed;
-                let mut overrides = set.to_vec();
-                overrides.push(format!("epsilon={epsilon}"));
-                overrides.push(format!("observation_noise={noise}"));
-                let mut app = build_app(&scene, &file, &overrides).map_err(|e| e.to_string())?;
-                let total = plan_ticks(&app);
-                run_plan(&mut app, total + 10, |_| {});
-                let (m, _) = measure(&mut app, "", seed);
-                let timing = m.onset_timing_error.unwrap_or(1.0);
-                let posture = m.posture_rmse_deg.unwrap_or(90.0);
-                acc.runs += 1;
-                acc.order_correct += m.order_correct;
-                acc.steps_reproduced_ratio +=
-                    m.steps_reproduced as f64 / m.steps_demonstrated.max(1) as f64;
-                acc.onset_timing_error += timing;
-                acc.posture_rmse_deg += posture;
-                acc.motor_correlation += m.motor_correlation.or(m.joint_correlation).unwrap_or(0.0);
-                acc.pm_nodes += m.pm_nodes as f64;
-                if m.order_correct == 1.0
-                    && m.steps_reproduced == m.steps_demonstrated
-                    && timing <= 0.10
-                    && posture <= 10.0
-                {
-                    acc.successes += 1;
-                }
-            }
-            let n = acc.runs.max(1) as f64;
-            acc.order_correct /= n;
-            acc.steps_reproduced_ratio /= n;
-            acc.onset_timing_error /= n;
-            acc.posture_rmse_deg /= n;
-            acc.motor_correlation /= n;
-            acc.pm_nodes /= n;
-            cells.push(acc);
-        }
-    }
-    let seed_list: Vec<String> = seeds.iter().map(|s| s.to_string()).collect();
-    let mut out = format!(
-        "mimesis {} sweep of {file} (\"{}\"), seeds {}{}\n\n",
-        env!("CARGO_PKG_VERSION"),
-        base.name,
-        seed_list.join(", "),
-        if set.is_empty() {
-            String::new()
-        } else {
-            format!(", with {}", set.join(" "))
-        }
-    );
-    out.push_str(
-        "| ε | noise (mm) | runs | order_correct | reproduced / demonstrated | onset_timing_error | posture_rmse_deg | motor_correlation | PM nodes | all criteria met |\n|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for c in &cells {
-        out.push_str(&format!(
-            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.3} | {:.1} | {}/{} |\n",
-            c.epsilon,
-            c.noise * 1000.0,
-            c.runs,
-            c.order_correct,
-            c.steps_reproduced_ratio,
-            c.onset_timing_error,
-            c.posture_rmse_deg,
-            c.motor_correlation,
-            c.pm_nodes,
-            c.successes,
-            c.runs
-        ));
-    }
-    Ok(out)
-}

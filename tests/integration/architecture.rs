@@ -29,7 +29,12 @@ const KERNELS: &[&str] = &[
     "body/muscles.rs",
     "body/pose.rs",
     "body/skeleton.rs",
-    "experiment/metrics.rs",
+    "experiment/metrics/mod.rs",
+    "experiment/metrics/steps.rs",
+    "experiment/metrics/correlation.rs",
+    "experiment/metrics/trajectory.rs",
+    "experiment/metrics/dmp.rs",
+    "experiment/metrics/criteria.rs",
 ];
 
 fn layer_of(module: &str) -> Option<usize> {

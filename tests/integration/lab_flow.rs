@@ -45,7 +45,7 @@ fn run_until_idle(app: &mut App) {
 
 fn reproduced_steps(app: &App) -> usize {
     let r = app.world().resource::<Recorder>();
-    let s = series(&r.reproduction, 1);
+    let s = series(&r.reproduction.done);
     mimesis::experiment::metrics::onsets(&s.pattern, mimesis::experiment::metrics::ONSET_RATE).len()
 }
 

@@ -3,6 +3,7 @@
 mod architecture;
 mod body;
 mod common;
+mod controls;
 mod drama_cli;
 mod drama_ecs;
 mod imitation;

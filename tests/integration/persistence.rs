@@ -257,7 +257,7 @@ fn a_million_ticks_of_observing_and_reproducing_stay_finite_and_bounded() {
         let recorder = app.world().resource::<Recorder>();
         assert!(recorder.history.len() <= History::CAPACITY);
         assert!(
-            recorder.demonstration.frames.len() <= 600 && recorder.reproduction.frames.len() <= 720,
+            recorder.demonstration.done.len() <= 600 && recorder.reproduction.done.len() <= 720,
             "windows stay bounded"
         );
         let (_, pm_nodes) = mimesis::experiment::run::learned_pm(&mut app);
