@@ -68,6 +68,16 @@ pub enum Command {
     },
     /// Check a scene without running it.
     Check { scene: String },
+    /// The adaptive-window experiment: a DRAMA chain learning jittered onsets, replayed with every
+    /// fixed ε of the grid and with adaptive windows; prints the Markdown table.
+    Epsilon {
+        /// Sequences averaged per cell.
+        #[arg(long, default_value_t = 40)]
+        sequences: u64,
+        /// Cerebellar decay per tick (the setting: 0.99; the model's default: 0.94).
+        #[arg(long, default_value_t = 0.99)]
+        decay: f64,
+    },
     /// Write the largest network the bounds allow to FILE (for testing saves).
     #[command(hide = true)]
     SaveLargest { file: PathBuf },
@@ -138,6 +148,7 @@ pub fn main() -> ExitCode {
                 increment: a.increment,
                 floor: a.floor,
                 decay: a.decay,
+                adaptive: false,
             };
             report(crate::drama::cli::drama_command(
                 &a.input,
@@ -176,6 +187,20 @@ pub fn main() -> ExitCode {
             report(crate::experiment::sweep::sweep_command(
                 &path, &epsilon, &noise, &seeds, &set,
             ))
+        }
+        Some(Command::Epsilon { sequences, decay }) => {
+            use crate::experiment::epsilon;
+            if !(0.5..=0.999).contains(&decay) {
+                eprintln!("error: --decay {decay}: expected 0.5 to 0.999");
+                return ExitCode::FAILURE;
+            }
+            let setting = epsilon::Setting {
+                decay,
+                sequences: sequences.clamp(1, 100_000),
+                ..Default::default()
+            };
+            print!("{}", epsilon::markdown(&setting, &epsilon::table(&setting)));
+            ExitCode::SUCCESS
         }
         Some(Command::Check { scene }) => {
             let path = crate::scene::resolve(&scene);

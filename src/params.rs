@@ -70,11 +70,13 @@ parameters! {
         "ε: relative width of DRAMA's temporal window (paper: 0.1, a 10% imprecision on learned delays).";
     theta: 2.0, [1.0, 10.0], "", "DRAMA", false,
         "θ: a link is retrieved if its confidence is at least max w / θ (paper: 2).";
+    epsilon_mode: 0.0, [0.0, 1.0], "", "DRAMA", false,
+        "0 (fixed): every link's temporal window is ε (the paper). 1 (adaptive): each cerebellar link's window follows the spread of the delays it observed. `--set epsilon_mode=adaptive`.";
     increment: 1.0, [0.01, 10.0], "", "DRAMA", true,
         "a: confidence increment of eq. 3; τ is a running mean over w/a observations.";
-    cerebellum_decay: 0.96, [0.5, 0.999], "", "DRAMA", true,
+    cerebellum_decay: 0.94, [0.5, 0.999], "", "DRAMA", true,
         "Self-decay τ_ii of cerebellar units per 10 ms tick: sets which delays are learnable and how early replay fires.";
-    cerebellum_floor: 1e-9, [1e-15, 0.1], "", "DRAMA", true,
+    cerebellum_floor: 1e-13, [1e-15, 0.1], "", "DRAMA", true,
         "Cerebellar activities below this are 0: the longest learnable delay is ln(floor/(1-ε))/ln(decay) ticks.";
     premotor_decay: 0.0, [0.0, 0.99], "", "DRAMA", true,
         "Self-decay of PM posture nodes (0: a posture node is active only while driven; time is the cerebellum's).";
@@ -114,7 +116,17 @@ pub enum ParamError {
     },
     #[error("`{text}` is not `name=value` with a number")]
     Malformed { text: String },
+    #[error("{name} = {value} is not one of its choices: {choices}")]
+    NotAChoice {
+        name: String,
+        value: f64,
+        choices: String,
+    },
 }
+
+/// Parameters that take one of a few values, with the words `--set` also accepts for them.
+pub const CHOICES: &[(&str, &[(&str, f64)])] =
+    &[("epsilon_mode", &[("fixed", 0.0), ("adaptive", 1.0)])];
 
 /// The spec of a parameter by name.
 pub fn spec(name: &str) -> Option<&'static ParamSpec> {
@@ -149,8 +161,26 @@ impl Params {
                 },
             });
         }
+        if let Some((_, choices)) = CHOICES.iter().find(|(n, _)| *n == name)
+            && !choices.iter().any(|&(_, v)| v == value)
+        {
+            return Err(ParamError::NotAChoice {
+                name: name.to_string(),
+                value,
+                choices: choices
+                    .iter()
+                    .map(|(word, v)| format!("{v} ({word})"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
         *self.get_mut(name).expect("spec and struct agree") = value;
         Ok(())
+    }
+
+    /// The cerebellum's links have adaptive windows.
+    pub fn adaptive_epsilon(&self) -> bool {
+        self.epsilon_mode == 1.0
     }
 
     /// Apply `name=value`.
@@ -158,9 +188,17 @@ impl Params {
         let (name, value) = text.split_once('=').ok_or_else(|| ParamError::Malformed {
             text: text.to_string(),
         })?;
-        let value: f64 = value.trim().parse().map_err(|_| ParamError::Malformed {
-            text: text.to_string(),
-        })?;
+        let word = CHOICES
+            .iter()
+            .find(|(n, _)| *n == name.trim())
+            .and_then(|(_, c)| c.iter().find(|(w, _)| *w == value.trim()))
+            .map(|&(_, v)| v);
+        let value: f64 = match word {
+            Some(v) => v,
+            None => value.trim().parse().map_err(|_| ParamError::Malformed {
+                text: text.to_string(),
+            })?,
+        };
         self.set(name.trim(), value)
     }
 
@@ -202,5 +240,18 @@ mod tests {
         assert_eq!(p.epsilon, 0.05);
         assert!(p.apply_assignment("epsilon").is_err());
         assert!(p.apply_assignment("epsilon=abc").is_err());
+    }
+
+    #[test]
+    fn epsilon_mode_is_a_choice_by_number_or_word() {
+        let mut p = Params::default();
+        assert!(!p.adaptive_epsilon());
+        p.apply_assignment("epsilon_mode=adaptive").unwrap();
+        assert!(p.adaptive_epsilon());
+        p.apply_assignment("epsilon_mode=0").unwrap();
+        assert!(!p.adaptive_epsilon());
+        let e = p.set("epsilon_mode", 0.5).unwrap_err();
+        assert!(e.to_string().contains("1 (adaptive)"), "{e}");
+        assert!(p.apply_assignment("epsilon_mode=sometimes").is_err());
     }
 }

@@ -3,8 +3,8 @@
 //! One neural tick (10 ms, [`TICK`]) runs these sets in `FixedUpdate`, top to bottom — the data flow of the
 //! paper's Fig. 1: the drive picks the phase (and a new trial starts afresh); the demonstration moves
 //! the imitatee; the imitator's eyes
-//! sample the imitatee's joint positions; attention gates the flow; the temporal cortex recognises joint
-//! angles; M1 layer 1 encodes them; PM and the cerebellum (DRAMA) learn or recall; M1 layer 2 commands;
+//! sample the imitatee's joint positions; the temporal cortex recognises joint angles; attention gates
+//! the flow; M1 layer 1 encodes them; PM and the cerebellum (DRAMA) learn or recall; M1 layer 2 commands;
 //! the spinal cord drives the motor neurons; the muscles turn activation into spring-damper drives; the
 //! body integrates its dynamics in [`SUBSTEPS`] substeps of 1 ms (dynamics → kinematics); the
 //! recorder writes the tick.
@@ -34,9 +34,7 @@ pub enum TickSystems {
     Demonstrate,
     /// The imitator's vision samples the imitatee's joint and marker positions.
     Observe,
-    /// Attention opens or closes the gate.
-    Attend,
-    /// Temporal cortex and M1 layer 1: joint angles and their cells.
+    /// Temporal cortex (joint angles and their cells), then attention (the gate) and M1 layer 1.
     Recognize,
     /// Inputs and learning gates of PM and the cerebellum.
     Associate,
@@ -113,7 +111,6 @@ impl Plugin for TickSchedulePlugin {
                     Trial,
                     Demonstrate,
                     Observe,
-                    Attend,
                     Recognize,
                     Associate,
                     Drama,

@@ -9,6 +9,11 @@
 //!   where a posture's amplitude is held for the posture's duration: PM's activity is brief, the spinal
 //!   hold is not. Commands come from M1 layer 2 (the imitator) or from the demonstration's motor program
 //!   (the imitatee).
+//!   A command is either a posture to hold at once or a posture to **move to** by a given tick
+//!   ([`SpinalCord::move_to`]): then the held angle ramps straight there, arriving when due
+//!   ([`approach`]), and the equilibrium the muscles are driven to leads it by the joint's own lag
+//!   ([`lead`]), so the joint follows the ramp rather than trailing it — segments are replayed at their
+//!   demonstrated speed.
 //! * **Motor neurons** (130, one per muscle; they live on the segment they actuate as
 //!   [`MotorNeurons`](crate::body::MotorNeurons)): leaky integrators (time constant
 //!   `motor_time_constant`) of the drive their pair's interneurons give them. The drive is the
@@ -56,6 +61,36 @@ pub struct SpinalCord {
     pub cpg: HalfCentre,
     /// The CPG runs.
     pub walking: bool,
+    /// A posture to move to (cells, empty: none), and the ticks until it is due.
+    pub goal: Vec<f64>,
+    pub arrival: f64,
+}
+
+impl SpinalCord {
+    /// Move the held posture to `cells` so as to arrive in `ticks` ticks.
+    pub fn move_to(&mut self, cells: &[f64], ticks: f64) {
+        self.goal.clear();
+        self.goal.extend_from_slice(cells);
+        self.arrival = ticks.max(0.0);
+    }
+}
+
+/// One tick of a held angle moving to `goal` due in `arrival` ticks: the straight move that arrives
+/// then (`(goal − held)/(arrival + 1)` this tick).
+pub fn approach(held: f64, goal: f64, arrival: f64) -> f64 {
+    held + (goal - held) / (arrival.max(0.0) + 1.0)
+}
+
+/// The equilibrium that makes a joint follow a held angle moving at `velocity` (rad/s): ahead of it by
+/// the joint's own lag, `B/K·velocity` — the velocity term of the inverse of `I·θ̈ = K(θ_eq − θ) − B·θ̇`
+/// (its acceleration and gravity terms are left out: measured on recorded human motion they add
+/// nothing the measures see, and an acceleration term would kick at every change of segment).
+pub fn lead(held: f64, velocity: f64, drive: &muscles::Drive) -> f64 {
+    if drive.stiffness > 0.0 {
+        held + drive.damping / drive.stiffness * velocity
+    } else {
+        held
+    }
 }
 
 /// Applies the spinal circuits of both avatars every tick, and starts them from rest at every new
@@ -99,6 +134,8 @@ pub fn spawn_spinal_cords(world: &mut World) {
             commands: primitives,
             cpg: HalfCentre::default(),
             walking: false,
+            goal: Vec::new(),
+            arrival: 0.0,
         });
     }
     world.flush();
@@ -216,6 +253,7 @@ fn rest_for_new_trial(
         layers.set_inputs(cord.commands, &vec![0.0; m]);
         cord.walking = false;
         cord.cpg = HalfCentre::default();
+        cord.goal.clear();
     }
     for &role in roles {
         let Ok(avatar) = avatar_q.get(avatars.get(role)) else {
@@ -302,11 +340,24 @@ fn run_spinal_cords(
         layers.set_activities(cord.commands, &command_activity);
         layers.set_inputs(cord.commands, &vec![0.0; PRIMITIVES.len()]);
 
-        // Held posture, plus the CPG's swing while walking.
+        // Held posture (moving toward its goal, led by the joints' lag), plus the CPG's swing while
+        // walking.
         s.targets.clear();
         s.targets.extend(sk.dofs.iter().enumerate().map(|(d, dof)| {
             super::pose::angle_of_cells(dof, s.posture[2 * d], s.posture[2 * d + 1])
         }));
+        if cord.goal.len() == s.posture.len() {
+            for (d, dof) in sk.dofs.iter().enumerate() {
+                let goal = super::pose::angle_of_cells(dof, cord.goal[2 * d], cord.goal[2 * d + 1]);
+                let held = approach(s.targets[d], goal, cord.arrival);
+                let velocity = (held - s.targets[d]) / TICK_SECONDS;
+                hold_angle(sk, &mut s.posture, d, held);
+                let (f, e) = muscles::activations_for(&model.scales[d], &p, held, params.tone);
+                s.targets[d] = lead(held, velocity, &muscles::drive(&model.scales[d], &p, f, e));
+            }
+            cord.arrival = (cord.arrival - 1.0).max(0.0);
+            layers.set_activities(cord.posture, &s.posture);
+        }
         if cord.walking {
             cord.cpg.step(TICK_SECONDS);
             for (dof, deg) in walking_offsets(cord.cpg.phase()) {

@@ -4,80 +4,115 @@
 //! change of position (relative to the position at the previous time step) in one of the limbs is
 //! observed."
 //!
-//! # The rule used here
-//! A tick shows a *significant change* when some observed point (a joint centre or marker of the
-//! imitatee, after the eyes' filter) has moved faster than `attention_threshold` (m/s) — measured over
-//! the last [`BASELINE_TICKS`](super::vision::BASELINE_TICKS) ticks (40 ms), which keeps position noise
-//! from passing for motion; the change *starts a movement* when it is also faster than at the previous
-//! tick (the slowing tail of a movement is not a new one). Attention adapts to its background: the
-//! threshold in force is at least [`BACKGROUND_FACTOR`] times the speed noise alone shows, estimated
-//! from the median *jitter* (third difference of the seen positions, [`super::vision::jitter`]) of the
-//! last two seconds — zero for a clean demonstration, the noise's own level for a noisy one, so that
-//! noise alone does not pass for movement. Jitter, unlike speed, stays at the noise level while the
-//! body moves smoothly, so continuous motion does not raise the threshold. When [`CONFIRM_TICKS`] consecutive ticks show a movement starting,
-//! the inhibition lifts: the gate opens for a window of `attention_window` seconds. The tick the window opens is the movement's **onset** (it pulses
-//! the cerebellum); the window's last tick is the **posture** event: the limbs have come to rest in the
-//! movement's new posture, which PM learns while the flow is still open. Then the inhibition returns until
-//! the next significant change. Two consecutive ticks are required so that a single noisy sample does not
-//! open the gate; a fixed window (rather than "open while moving") makes the delay from a movement's onset
-//! to its posture the same for every movement, so the cerebellum → PM link replays every posture at the
-//! same lag after its onset. A movement that outlasts the window (real, continuous motion) is cut into
-//! successive windows, one per movement: a body still speeding up when its window closes is making the
-//! same movement, and a new one starts only after it has slowed below [`SLOWED_FRACTION`] of its peak
-//! speed (the reversal of an oscillation, the end of a reach) — so an oscillation is cut at its
-//! reversals, the same way in every repetition.
+//! # What is a significant change
+//! A limb's position changes when one of its joints turns: attention judges the joints the temporal
+//! cortex sees, each on its own scale ([`super::constancy`]) — a joint moves when, for some split of
+//! its angles since its last posture into before and after, the two means differ by more than its noise
+//! can explain ([`SIGMAS`] standard deviations of that difference) and at more than
+//! `attention_threshold` (rad/s). So a few millimetres of noise on a fingertip, which are several
+//! degrees, never pass for a movement, while a thumb's 3 cm are a large one; clean input is judged by
+//! the floor alone, at once. A joint seen too noisily to judge at all is not attended.
+//!
+//! # Segments that follow the movement
+//! When [`CONFIRM_TICKS`] consecutive ticks show a movement, the inhibition lifts: the gate opens — the
+//! **onset**, dated to when the movement actually started (the change point of the moving joint; a small
+//! move in heavy noise is seen late, but known to have started earlier), which pulses the cerebellum as
+//! if at that moment. The movement is then followed as a chain of straight **segments** in time: a
+//! segment ends where the movement **bends** — where some joint's smoothed angle strays from the
+//! straight line (in time) between the segment's start and now by more than its tolerance
+//! ([`super::constancy::Constancy::bend`]: [`LEAST_TOLERANCE`], or six standard deviations of its noise)
+//! — or after `attention_window`, whichever comes first. Its end is a **posture** event: the posture at
+//! the bend, which PM learns while the flow is open, bound to the segment's start. A movement that speeds
+//! up, slows, stops or turns bends there; so a discrete step is learned as a few postures along its
+//! approach and a continuous movement as postures wherever it curves, [`MIN_SEGMENT_TICKS`] apart or
+//! more, and never further than the tolerance from the straight path between them.
+//!
+//! After a posture the gate follows: if some joint departs from that posture by more than its tolerance
+//! the next segment starts from it (an onset dated to the posture); if none does within
+//! `attention_window`, the movement has ended and the gate closes.
+//!
+//! Why straight segments in time: the imitator replays each segment as a straight move from one posture
+//! to the next, arriving when the cerebellum's learned delay says ([`super::cerebellum`]), so what it
+//! reproduces is the demonstration within the tolerance, at its speed — not only the postures where
+//! it paused.
 
 use bevy::prelude::*;
 
-use super::vision::{BASELINE_TICKS, Vision, jitter, noise_gain, smoothing_factor};
-use crate::params::Params;
-use crate::schedule::{TICK_SECONDS, TickSystems};
+use super::temporal_cortex::TemporalCortex;
 
-/// Consecutive ticks of significant change that open the gate.
+use crate::params::Params;
+use crate::schedule::TICK_SECONDS;
+
+/// Consecutive ticks of movement that open the gate.
 pub const CONFIRM_TICKS: u32 = 2;
+/// The shortest segment (ticks): a bend is looked for no nearer to the segment's ends.
+pub const MIN_SEGMENT_TICKS: u32 = 4;
+/// A joint's change must exceed this many standard deviations of its noise to count as movement: the
+/// change is tested at every split of up to [`HISTORY`](super::constancy::HISTORY) ticks, for every
+/// joint, every tick, so the bound lies far in the noise's tail (about one false movement in a hundred
+/// three-repetition demonstrations).
+pub const SIGMAS: f64 = 6.0;
+/// The least tolerance of a segment (rad, 1.5°): a movement bends where a joint strays further than this
+/// (or than its noise explains) from a straight line.
+pub const LEAST_TOLERANCE: f64 = 1.5 * std::f64::consts::PI / 180.0;
 
 /// What attention reports this tick.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AttentionEvent {
-    /// The gate just opened: a movement started.
+    /// A movement (or its next segment) started, [`Attention::started_ago`] ticks ago.
     Onset,
-    /// The gate's last open tick: the posture the movement reached.
+    /// A segment ended [`Attention::posture_ago`] ticks ago: the posture there.
     Posture,
 }
 
 /// The gate's state machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Gate {
-    /// Inhibition; this many consecutive ticks of a starting movement so far.
+    /// Inhibition.
     #[default]
     Closed,
+    /// This many consecutive ticks of movement so far.
     Confirming(u32),
-    /// Open; `remaining` ticks after this one.
-    Open(u32),
+    /// A segment under way, started `age` ticks ago.
+    Open { age: u32 },
+    /// A segment ended `since` ticks ago; the next one starts there if the movement goes on.
+    Following { since: u32 },
 }
 
-/// A tick shows a movement *starting*: a significant change (faster than `threshold`) that is growing.
-/// The slowing tail of a movement is significant but not growing, so it starts nothing.
-pub fn starting(speed: f64, previous_speed: f64, threshold: f64) -> bool {
-    speed > threshold && speed > previous_speed
+/// What TC shows attention this tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Sight {
+    /// Some joint moves (judged since the last posture).
+    pub moving: bool,
+    /// When moving: how many ticks ago the movement started.
+    pub started_ago: u32,
+    /// The open segment, taken to this tick, bends this many ticks ago.
+    pub bend: Option<u32>,
+    /// Some joint departed from the last posture by more than its tolerance.
+    pub departed: bool,
+    /// Where a segment cut at the window ends (ticks ago): as far back as the angles are read centred.
+    pub cut_ago: u32,
 }
 
-/// One tick of the gate: returns whether it is open and the event, if any.
+/// One tick of the gate given what is seen and the window (ticks): whether the gate is open, and the
+/// event with how many ticks ago it happened.
 pub fn step_gate(
     gate: &mut Gate,
-    starting: bool,
-    window_ticks: u32,
-) -> (bool, Option<AttentionEvent>) {
+    sight: Sight,
+    window: u32,
+) -> (bool, Option<(AttentionEvent, u32)>) {
+    let window = window.max(2 * MIN_SEGMENT_TICKS);
     match *gate {
         Gate::Closed | Gate::Confirming(_) => {
             let run = match *gate {
-                Gate::Confirming(r) if starting => r + 1,
-                Gate::Closed if starting => 1,
+                Gate::Confirming(r) if sight.moving => r + 1,
+                Gate::Closed if sight.moving => 1,
                 _ => 0,
             };
             if run >= CONFIRM_TICKS {
-                *gate = Gate::Open(window_ticks.max(1));
-                (true, Some(AttentionEvent::Onset))
+                let ago = sight.started_ago.max(run - 1);
+                *gate = Gate::Open { age: ago };
+                (true, Some((AttentionEvent::Onset, ago)))
             } else {
                 *gate = if run > 0 {
                     Gate::Confirming(run)
@@ -87,70 +122,38 @@ pub fn step_gate(
                 (false, None)
             }
         }
-        Gate::Open(remaining) => {
-            if remaining <= 1 {
-                *gate = Gate::Closed;
-                (true, Some(AttentionEvent::Posture))
+        Gate::Open { age } => {
+            let age = age + 1;
+            let bend = sight
+                .bend
+                .filter(|&b| b >= 1 && b + MIN_SEGMENT_TICKS <= age);
+            if let Some(b) = bend {
+                *gate = Gate::Following { since: b };
+                (true, Some((AttentionEvent::Posture, b)))
+            } else if age >= window {
+                let ago = sight.cut_ago.min(age.saturating_sub(MIN_SEGMENT_TICKS));
+                *gate = Gate::Following { since: ago };
+                (true, Some((AttentionEvent::Posture, ago)))
             } else {
-                *gate = Gate::Open(remaining - 1);
+                *gate = Gate::Open { age };
+                (true, None)
+            }
+        }
+        Gate::Following { since } => {
+            let since = since + 1;
+            if sight.departed {
+                *gate = Gate::Open { age: since };
+                (true, Some((AttentionEvent::Onset, since)))
+            } else if since >= window {
+                *gate = Gate::Closed;
+                (false, None)
+            } else {
+                *gate = Gate::Following { since };
                 (true, None)
             }
         }
     }
 }
-
-/// The largest mean speed (m/s) of any observed point between two samples `ticks` apart.
-pub fn max_speed(
-    previous: &[nalgebra::Vector3<f64>],
-    current: &[nalgebra::Vector3<f64>],
-    ticks: usize,
-) -> f64 {
-    previous
-        .iter()
-        .zip(current)
-        .map(|(a, b)| (b - a).norm())
-        .fold(0.0, f64::max)
-        / (TICK_SECONDS * ticks.max(1) as f64)
-}
-
-/// A movement has slowed down once its speed falls below this fraction of its peak.
-pub const SLOWED_FRACTION: f64 = 0.8;
-
-/// The movement that opened the last window, followed until it slows down: a body in continuous
-/// motion that is still speeding up when the window closes is still making the *same* movement, and
-/// starts a new one only after it has slowed (a reversal of an oscillation, the end of a reach).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Movement {
-    /// Fastest speed since the onset (m/s).
-    pub peak: f64,
-    /// The movement is still speeding up or at its peak speed (no new movement may start).
-    pub ongoing: bool,
-}
-
-impl Movement {
-    /// A window opened on a movement at this speed.
-    pub fn began(&mut self, speed: f64) {
-        *self = Self {
-            peak: speed,
-            ongoing: true,
-        };
-    }
-
-    /// Follow the movement one tick; returns whether a new movement may start.
-    pub fn observe(&mut self, speed: f64, threshold: f64) -> bool {
-        self.peak = self.peak.max(speed);
-        if speed <= threshold || speed < SLOWED_FRACTION * self.peak {
-            self.ongoing = false;
-        }
-        !self.ongoing
-    }
-}
-
-/// Ticks of jitter history attention adapts to (2 s).
-pub const ADAPTATION_TICKS: usize = 200;
-/// The effective threshold is at least this many times the background: the speed that noise alone
-/// shows, estimated from the median jitter of the last two seconds (see [`background_speed`]).
-pub const BACKGROUND_FACTOR: f64 = 3.0;
 
 /// The attention module's state.
 #[derive(Component, Debug, Clone, Default)]
@@ -159,88 +162,117 @@ pub struct Attention {
     /// The gate is open this tick (inhibition lifted).
     pub open: bool,
     pub event: Option<AttentionEvent>,
-    /// The fastest observed point this tick (m/s).
-    pub speed: f64,
-    /// Recent jitters (m, bounded to [`ADAPTATION_TICKS`]; [`super::vision::jitter`]).
-    pub recent: std::collections::VecDeque<f64>,
-    /// The threshold in force this tick (m/s).
-    pub threshold: f64,
-    /// The movement that opened the last window.
-    pub movement: Movement,
+    /// How much the fastest joint moves, in units of the significance bound (above 1: it moves).
+    pub motion: f64,
+    /// At an onset: how many ticks ago the segment started.
+    pub started_ago: u32,
+    /// At a posture event: how many ticks ago the segment ended (the posture is the one there).
+    pub posture_ago: u32,
+    /// The smoothed angles at the last posture (departures are judged from them).
+    pub via: Vec<f64>,
+    /// At a posture event: the joints seen to have moved (the posture takes them).
+    pub moved: Vec<bool>,
+    /// Ticks since the last posture (where the last segment ended), or since the trial started.
+    pub since_posture: u32,
+    /// Onsets since the trial started.
+    pub onsets: u32,
 }
 
 impl Attention {
+    /// A new trial: nothing under way.
     pub fn reset(&mut self) {
-        let recent = std::mem::take(&mut self.recent);
-        *self = Self {
-            recent,
-            ..Self::default()
-        };
+        *self = Self::default();
     }
 }
 
-/// The median of `recent`.
-pub fn median(recent: &std::collections::VecDeque<f64>) -> f64 {
-    if recent.is_empty() {
-        return 0.0;
-    }
-    let mut v: Vec<f64> = recent.iter().copied().collect();
-    let k = v.len() / 2;
-    *v.select_nth_unstable_by(k, f64::total_cmp).1
-}
-
-/// The speed (m/s) noise alone makes the fastest point show: the median recent jitter, turned into
-/// a displacement over [`BASELINE_TICKS`] ticks by the filter's [`noise_gain`] (`a`: the eyes'
-/// smoothing factor), per second.
-pub fn background_speed(recent: &std::collections::VecDeque<f64>, a: f64) -> f64 {
-    median(recent) * noise_gain(a) / (BASELINE_TICKS as f64 * TICK_SECONDS)
-}
-
-/// Number of ticks in the attention window.
+/// The longest window (ticks).
 pub fn window_ticks(params: &Params) -> u32 {
     (params.attention_window / TICK_SECONDS).round().max(1.0) as u32
 }
 
-/// Opens and closes the gate every tick.
+/// Opens and closes the gate every tick (after the temporal cortex has seen the tick).
 pub struct AttentionPlugin;
 
 impl Plugin for AttentionPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, attend.in_set(TickSystems::Attend));
+        app.add_systems(
+            FixedUpdate,
+            attend.in_set(super::temporal_cortex::RecognizeSystems::Attention),
+        );
     }
 }
 
-fn attend(params: Res<Params>, vision: Query<&Vision>, mut attention: Query<&mut Attention>) {
-    let (Ok(vision), Ok(mut attention)) = (vision.single(), attention.single_mut()) else {
+fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<&mut Attention>) {
+    let (Ok(tc), Ok(mut attention)) = (tc.single(), attention.single_mut()) else {
         return;
     };
-    let (baseline, ticks) = vision.baseline();
-    let speed = max_speed(baseline, &vision.smoothed, ticks);
     let a = &mut *attention;
-    if a.recent.len() == ADAPTATION_TICKS {
-        a.recent.pop_front();
-    }
-    a.recent.push_back(jitter(vision));
-    let background = background_speed(&a.recent, smoothing_factor(params.visual_smoothing));
-    a.threshold = params
-        .attention_threshold
-        .max(BACKGROUND_FACTOR * background);
-    let may_start = a.movement.observe(speed, a.threshold);
-    let start = may_start && starting(speed, a.speed, a.threshold);
-    let (open, event) = step_gate(&mut a.gate, start, window_ticks(&params));
-    if event == Some(AttentionEvent::Onset) {
-        a.movement.began(speed);
-    }
+    let c = &tc.constancy;
+    let f = &tc.filtered;
+    let (motion, _dof, after) = if c.settled() {
+        c.motion(f, SIGMAS, params.attention_threshold * TICK_SECONDS)
+    } else {
+        (0.0, 0, 0)
+    };
+    a.motion = motion;
+    let sight = Sight {
+        moving: motion > 1.0,
+        // a movement starts after the last one's posture
+        started_ago: if motion > 1.0 {
+            (after as u32).min(a.since_posture)
+        } else {
+            0
+        },
+        cut_ago: match a.gate {
+            Gate::Open { age } if age + 1 >= window_ticks(&params) => {
+                (c.moving_span(age as usize + 1, f) / 2) as u32
+            }
+            _ => 0,
+        },
+        bend: match a.gate {
+            Gate::Open { age } => c
+                .bend(age as usize + 1, f, LEAST_TOLERANCE)
+                .map(|b| b as u32),
+            _ => None,
+        },
+        departed: matches!(a.gate, Gate::Following { .. })
+            && c.departed(&a.via, f, LEAST_TOLERANCE),
+    };
+    let (open, event) = step_gate(&mut a.gate, sight, window_ticks(&params));
+    a.since_posture = a.since_posture.saturating_add(1);
     a.open = open;
-    a.event = event;
-    a.speed = speed;
+    a.event = event.map(|(e, _)| e);
+    match event {
+        Some((AttentionEvent::Onset, ago)) => {
+            a.onsets += 1;
+            a.started_ago = ago;
+        }
+        Some((AttentionEvent::Posture, ago)) => {
+            a.posture_ago = ago;
+            a.since_posture = ago;
+            a.via = c.smoothed_posture(ago as usize);
+            let mut sums = Vec::new();
+            a.moved.clear();
+            a.moved.extend((0..c.span.len()).map(|d| {
+                c.dof_motion(
+                    d,
+                    f,
+                    SIGMAS,
+                    params.attention_threshold * TICK_SECONDS,
+                    &mut sums,
+                )
+                .0 > 1.0
+            }));
+        }
+        None => {}
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn run(pattern: &[bool], window: u32) -> Vec<(bool, Option<AttentionEvent>)> {
+    fn run(pattern: &[Sight], window: u32) -> Vec<(bool, Option<(AttentionEvent, u32)>)> {
         let mut g = Gate::Closed;
         pattern
             .iter()
@@ -248,147 +280,84 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn two_ticks_of_a_starting_movement_open_a_fixed_window() {
-        let out = run(&[false, true, true, true, false, false, false, false], 3);
-        assert_eq!(out[1], (false, None));
-        assert_eq!(out[2], (true, Some(AttentionEvent::Onset)));
-        assert_eq!(out[3], (true, None));
-        assert_eq!(out[4], (true, None));
-        assert_eq!(out[5], (true, Some(AttentionEvent::Posture)));
-        assert_eq!(out[6], (false, None));
-    }
-
-    #[test]
-    fn a_single_noisy_tick_does_not_open_the_gate() {
-        let out = run(&[true, false, true, false, true, false], 3);
-        assert!(out.iter().all(|&(open, ev)| !open && ev.is_none()));
-    }
-
-    /// Observed points of a body: still, or swinging smoothly (amplitude 0.4 m, period 1.2 s).
-    fn points(t: usize, swinging: bool) -> Vec<nalgebra::Vector3<f64>> {
-        (0..40)
-            .map(|i| {
-                let phase = i as f64 * 0.3;
-                let swing = if swinging {
-                    0.4 * (std::f64::consts::TAU * t as f64 * TICK_SECONDS / 1.2 + phase).sin()
-                } else {
-                    0.0
-                };
-                nalgebra::Vector3::new(0.1 * i as f64, 1.0 + swing, 0.2 * swing)
-            })
+    fn events(out: &[(bool, Option<(AttentionEvent, u32)>)]) -> Vec<(usize, AttentionEvent, u32)> {
+        out.iter()
+            .enumerate()
+            .filter_map(|(t, (_, e))| e.map(|(e, ago)| (t, e, ago)))
             .collect()
     }
 
-    /// Speeds, thresholds and starting ticks seen by attention over `ticks` of a body with noise.
-    fn watch(sigma: f64, smoothing: f64, swinging: bool, ticks: usize) -> (Vec<f64>, Vec<f64>) {
-        use rand::SeedableRng;
-        use rand_distr::{Distribution, Normal};
-        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(7);
-        let normal = Normal::new(0.0, sigma.max(1e-300)).unwrap();
-        let a = smoothing_factor(smoothing);
-        let mut v = Vision::new();
-        let mut recent = std::collections::VecDeque::new();
-        let (mut speeds, mut thresholds) = (Vec::new(), Vec::new());
-        for t in 0..ticks {
-            let mut raw = points(t, swinging);
-            if sigma > 0.0 {
-                for p in raw.iter_mut() {
-                    for k in 0..3 {
-                        p[k] += normal.sample(&mut rng);
-                    }
+    fn moving(started_ago: u32) -> Sight {
+        Sight {
+            moving: true,
+            started_ago,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_segment_ends_where_the_movement_bends_or_after_the_window() {
+        use AttentionEvent::*;
+        // moving from tick 5, seen at once; the segment bends 3 ticks back at tick 20
+        let mut p: Vec<Sight> = (0..80)
+            .map(|t| {
+                if (5..25).contains(&t) {
+                    moving(1)
+                } else {
+                    Sight::default()
                 }
-            }
-            super::super::vision::see(&mut v, &raw, a);
-            let (base, back) = v.baseline();
-            speeds.push(max_speed(base, &v.smoothed, back));
-            if recent.len() == ADAPTATION_TICKS {
-                recent.pop_front();
-            }
-            recent.push_back(jitter(&v));
-            thresholds.push(0.02f64.max(BACKGROUND_FACTOR * background_speed(&recent, a)));
-        }
-        (speeds, thresholds)
-    }
-
-    #[test]
-    fn noise_alone_never_passes_for_movement() {
-        for sigma in [0.003, 0.01, 0.03] {
-            for smoothing in [0.0, 0.02, 0.1] {
-                let (speeds, thresholds) = watch(sigma, smoothing, false, 4000);
-                let passing = (200..speeds.len())
-                    .filter(|&t| speeds[t] > thresholds[t])
-                    .count();
-                assert_eq!(
-                    passing, 0,
-                    "σ {sigma} smoothing {smoothing}: noise passed {passing} times"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn a_smooth_movement_does_not_raise_the_threshold() {
-        let (speeds, thresholds) = watch(0.0, 0.02, true, 1000);
-        let peak = speeds.iter().cloned().fold(0.0, f64::max);
-        let highest = thresholds.iter().cloned().fold(0.0, f64::max);
-        assert!(peak > 1.0, "{peak}");
-        assert!(
-            highest < 0.05 * peak,
-            "threshold {highest} against a peak speed of {peak}"
-        );
-        // with noise, the threshold follows the noise, not the movement
-        let (_, still) = watch(0.01, 0.02, false, 1000);
-        let (_, moving) = watch(0.01, 0.02, true, 1000);
-        let (s, m) = (still[999], moving[999]);
-        assert!(
-            (m / s - 1.0).abs() < 0.3,
-            "noise threshold still {s}, moving {m}"
-        );
-    }
-
-    #[test]
-    fn the_median_of_recent_values() {
-        let recent: std::collections::VecDeque<f64> = [5.0, 1.0, 3.0, 2.0, 4.0].into();
-        assert_eq!(median(&recent), 3.0);
-        assert_eq!(median(&std::collections::VecDeque::new()), 0.0);
-    }
-
-    #[test]
-    fn a_movement_still_speeding_up_starts_no_new_one() {
-        let mut m = Movement::default();
-        assert!(
-            m.observe(0.1, 0.05),
-            "nothing under way: a movement may start"
-        );
-        m.began(0.1);
-        // still speeding up after its window: the same movement
-        for v in [0.2, 0.4, 0.6, 0.65] {
-            assert!(!m.observe(v, 0.05));
-        }
-        // past its peak by less than a fifth: still the same
-        assert!(!m.observe(0.55, 0.05));
-        // slowed down (reversal): the next speeding up is a new movement
-        assert!(m.observe(0.3, 0.05));
-        assert!(m.observe(0.5, 0.05));
-        // a quiet moment also ends it
-        m.began(0.2);
-        assert!(m.observe(0.04, 0.05));
-    }
-
-    #[test]
-    fn only_growing_significant_changes_start_a_movement() {
-        // speed profile of one movement: up, peak, slow tail above the threshold
-        let speeds = [0.0, 0.1, 0.5, 0.9, 0.7, 0.4, 0.2, 0.1, 0.06, 0.04];
-        let starts: Vec<bool> = speeds
-            .windows(2)
-            .map(|w| starting(w[1], w[0], 0.05))
+            })
             .collect();
-        assert_eq!(
-            starts,
-            vec![true, true, true, false, false, false, false, false, false]
+        p[20].bend = Some(3);
+        let out = run(&p, 30);
+        let e = events(&out);
+        assert_eq!(e[0], (6, Onset, 1));
+        assert_eq!(e[1], (20, Posture, 3));
+        // nothing departs from that posture: the gate follows for a window, then closes
+        assert_eq!(e.len(), 2);
+        assert!(
+            out[20 + 26].0 && !out[20 + 27].0,
+            "closed a window after the bend"
         );
-        // a second movement beginning during the tail is growing again
-        assert!(starting(0.15, 0.1, 0.05));
+        // a bend too near the segment's start is not one
+        let mut q: Vec<Sight> = (0..20).map(|_| moving(0)).collect();
+        q[3].bend = Some(1);
+        assert_eq!(events(&run(&q, 30)).len(), 1);
+    }
+
+    #[test]
+    fn a_departure_from_the_last_posture_starts_the_next_segment_there() {
+        use AttentionEvent::*;
+        let mut p: Vec<Sight> = (0..100).map(|_| moving(0)).collect();
+        for s in p.iter_mut().skip(40) {
+            s.departed = true;
+        }
+        // a straight movement is cut at the window, then continued from the cut
+        let e = events(&run(&p, 30));
+        assert_eq!(e[0], (1, Onset, 1));
+        assert_eq!(e[1], (30, Posture, 0));
+        assert_eq!(e[2], (40, Onset, 10));
+        assert_eq!(e[3], (40 + 30 - 10, Posture, 0));
+    }
+
+    #[test]
+    fn a_single_moving_tick_does_not_open_the_gate() {
+        let p: Vec<Sight> = [true, false, true, false, true, false]
+            .iter()
+            .map(|&m| Sight {
+                moving: m,
+                ..Default::default()
+            })
+            .collect();
+        assert!(run(&p, 30).iter().all(|&(open, ev)| !open && ev.is_none()));
+    }
+
+    #[test]
+    fn a_movement_seen_late_is_dated_to_its_start() {
+        let p: Vec<Sight> = (0..10)
+            .map(|t| if t >= 5 { moving(22) } else { Sight::default() })
+            .collect();
+        let e = events(&run(&p, 30));
+        assert_eq!(e[0], (6, AttentionEvent::Onset, 22));
     }
 }

@@ -5,37 +5,47 @@
 //! M1 and finally the motor neurons."
 //!
 //! # The network
-//! A DRAMA network with **one unit per occurrence of a step** in the demonstrated sequence: the k-th
-//! movement onset of a repetition drives unit k (a posture that recurs within a sequence — the same PM
-//! node — still has its own cerebellar unit per occurrence, so replay cannot loop back on it). The unit
-//! gets a one-tick **pulse** at the onset attention reports (`x = 1`), then decays with
-//! `cerebellum_decay` per tick. When unit k+1 is pulsed, unit k's activity is `d^Δ` (Δ ticks between the
-//! onsets) and DRAMA learns `τ = d^Δ` (eq. 4: the running mean over repetitions). When PM recognises the
-//! movement's posture (at the end of the attention window, a fixed W ticks after the onset) the unit is
-//! linked to the posture node in both directions by a [`Projection`] (eqs. 3–4): `unit → node` with
-//! `τ = d^W`, the same for every step.
+//! A DRAMA network with **one unit per movement segment** of the demonstrated sequence, identified by
+//! its **moment** — when in the repetition the segment starts. A segment (attention's onset, dated to
+//! when the movement actually started) pulses the unit whose learned moment is within
+//! [`SAME_MOMENT_TICKS`] of it, not pulsed yet in this trial and after the last one pulsed; otherwise a
+//! new unit is recruited. So the same segment seen in every repetition strengthens one unit, a segment
+//! seen in one repetition only (a slip of attention) gets its own, and a posture that recurs within a
+//! sequence (the same PM node) has one unit per occurrence, so replay cannot loop back on it.
+//!
+//! The pulse is `x = d^a` for a segment that started `a` ticks before it was seen (what the unit would
+//! have decayed to since), then the unit decays with `cerebellum_decay` `d` per tick. When the next
+//! unit is pulsed, this one's activity is `d^Δ` (Δ ticks between the segments' starts) and DRAMA learns
+//! `τ = d^Δ` (eq. 4: the running mean over repetitions). When PM learns the posture the segment ends in
+//! (`posture_ago` ticks back), the unit is linked to that posture's node in both directions by a
+//! [`Projection`] (eqs. 3–4) with the unit's activity *then*: `unit → node` learns `τ = d^L`, L the
+//! segment's length. Every unit's links are therefore its segment's timing.
 //!
 //! # Replay
-//! The drive pulses the first unit; eq. 2 fires unit k+1 when unit k's activity enters `τ(1 ± ε)`, and
-//! fires unit k's PM node W ticks after unit k (the `unit → node` link, by the same rule). Every
-//! posture is therefore commanded at the same lag after its replayed onset, and the intervals between
-//! onsets are the learned ones, each replayed up to `ln(1+ε)/|ln d|` ticks early (about 2 ticks at the
-//! defaults: brief onset pulses keep this small).
+//! The drive starts a replay; the earliest **consolidated** unit (seen in at least 1/θ of the
+//! repetitions the most-seen one was: noise seen once is not replayed) fires at its learned moment in
+//! the repetition, eq. 2 fires each next unit when the current one's activity enters `τ(1 ± ε)`, and
+//! while a unit is active PM is told which posture it leads to ([`next_posture`]: its strongest
+//! `unit → node` link) and **when** — the ticks until that link's window opens from the unit's activity
+//! now ([`ticks_to_window`]). The spinal cord moves there in a straight line arriving then, so each
+//! segment is replayed at its demonstrated speed, and the postures arrive on time rather than a fixed
+//! lag after each onset.
 //!
 //! # Choices, and the traps they solve
 //! * **Winner-take-all** ("inhibition by the next step"), with links used in one direction per phase: a
 //!   unit that fires — driven by its onset pulse while watching, by its learned link while replaying —
 //!   inhibits every other cerebellar unit, and while watching the cerebellum follows the world (a unit
-//!   its links would recall is inhibited; only the latest observed onset's unit stays active). Only the
-//!   immediately preceding unit is active at an onset, so only the chain k → k+1 is learned (no long
+//!   its links would recall is inhibited; only the latest observed segment's unit stays active). Only
+//!   the immediately preceding unit is active at an onset, so only the chain k → k+1 is learned (no long
 //!   links that would hold a replayed unit on), each replayed unit decays from its own firing, and the
 //!   replayed activity ends with the last unit, which has no successor. Units driven together would
 //!   learn τ = 1 both ways and hold each other at 1 forever; with one pulse per onset no two units are
 //!   ever driven on the same tick.
-//! * **Decay, floor and tick.** With the 10 ms tick, `cerebellum_decay` = 0.96 and `cerebellum_floor` =
-//!   1e-9 the longest learnable interval is `ln(floor/(1−ε))/|ln d|` ≈ 505 ticks ≈ 5 s ("several
-//!   seconds"), while replay fires at most `ln(1.1)/|ln 0.96|` ≈ 2.3 ticks early (under 5 % of a 0.5 s
-//!   interval). A slower decay would learn longer intervals and replay shorter ones less precisely.
+//! * **Decay, floor and tick.** With the 10 ms tick, `cerebellum_decay` = 0.94 and `cerebellum_floor` =
+//!   1e-13 the longest learnable interval is `ln(floor/(1−ε))/|ln d|` ≈ 480 ticks ≈ 4.8 s ("several
+//!   seconds"), while eq. 2 fires a link at most `ln(1+ε)/|ln d|` ≈ 1.5 ticks early (under 3 % of a
+//!   0.5 s interval). A slower decay would learn longer intervals and replay them less precisely.
+//! * **Capacity.** At most [`CAPACITY`] units; onsets past it are counted in `refused`, never stored.
 //! * At the start of each demonstrated repetition the drive resets the activities (a new trial), so one
 //!   repetition's last step does not learn a link to the next one's first.
 
@@ -43,8 +53,10 @@ use bevy::prelude::*;
 
 use crate::drama::kernel::{DramaParams, Projection};
 
-/// Largest number of cerebellar units (occurrences per repetition).
-pub const CAPACITY: usize = 256;
+/// Largest number of cerebellar units: the network grows one unit per new moment of a movement up to
+/// this; an onset beyond it is refused (counted in [`Cerebellum::refused`]), never given a unit that
+/// already means something else.
+pub const CAPACITY: usize = 4096;
 
 impl crate::params::Params {
     /// DRAMA parameters of the cerebellum and its projection with PM.
@@ -55,23 +67,124 @@ impl crate::params::Params {
             increment: self.increment,
             floor: self.cerebellum_floor,
             decay: self.cerebellum_decay,
+            adaptive: self.adaptive_epsilon(),
         }
     }
 }
+
+/// An onset within this many ticks of a unit's learned onset, in another repetition, is that unit's.
+pub const SAME_MOMENT_TICKS: f64 = 15.0;
 
 /// The cerebellum's state beyond its DRAMA network, on the network entity.
 #[derive(Component, Debug, Clone, Default)]
 pub struct Cerebellum {
     /// Cerebellar units (lower) ↔ PM nodes (upper).
     pub pm: Projection,
-    /// Onsets seen so far in this repetition.
-    pub occurrence: usize,
+    /// Each unit's moment: when its movement starts within the repetition (ticks; the mean over the
+    /// repetitions it was seen in).
+    pub moment: Vec<f64>,
+    /// In how many repetitions each unit's movement was seen.
+    pub seen: Vec<u32>,
+    /// The units pulsed in this trial, and the moment of the last.
+    pub pulsed: Vec<bool>,
+    pub last_moment: Option<f64>,
     /// The unit pulsed by this tick's onset.
     pub onset_unit: Option<usize>,
     /// Activities before this tick's step (to see which unit rose to 1).
     pub previous: Vec<f64>,
     /// The unit that fired last (the one the competition keeps).
     pub current: Option<usize>,
+    /// Onsets refused because the network was full.
+    pub refused: u32,
+    /// While replaying: ticks until the first unit fires.
+    pub replay_in: Option<u64>,
+}
+
+impl Cerebellum {
+    /// The unit whose moment `t` (ticks into the repetition) is: a unit not yet pulsed in this trial,
+    /// after the last one pulsed, within [`SAME_MOMENT_TICKS`] of its learned moment (the nearest).
+    pub fn unit_at(&self, t: f64) -> Option<usize> {
+        (0..self.moment.len())
+            .filter(|&u| !self.pulsed.get(u).copied().unwrap_or(false))
+            .filter(|&u| self.last_moment.is_none_or(|m| self.moment[u] > m))
+            .map(|u| (u, (self.moment[u] - t).abs()))
+            .filter(|&(_, d)| d <= SAME_MOMENT_TICKS)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(u, _)| u)
+    }
+
+    /// A unit's movement was seen at moment `t` in this trial.
+    pub fn saw(&mut self, unit: usize, t: f64) {
+        let n = self.seen[unit] as f64;
+        self.moment[unit] = (self.moment[unit] * n + t) / (n + 1.0);
+        self.seen[unit] += 1;
+        self.pulsed[unit] = true;
+        self.last_moment = Some(self.moment[unit]);
+    }
+
+    /// A new trial: nothing pulsed yet.
+    pub fn new_trial(&mut self) {
+        self.pulsed.iter_mut().for_each(|p| *p = false);
+        self.last_moment = None;
+        self.current = None;
+    }
+
+    /// A unit is part of the learned sequence when its movement was seen in at least 1/θ of the
+    /// repetitions its most-seen unit was (θ: the network's, as eq. 2's B asks of confidences): a
+    /// movement seen in one repetition of three — noise, or a slip of attention — is not replayed.
+    pub fn consolidated(&self, unit: usize, theta: f64) -> bool {
+        let most = self.seen.iter().copied().max().unwrap_or(0) as f64;
+        self.seen
+            .get(unit)
+            .is_some_and(|&s| s as f64 >= most / theta)
+    }
+
+    /// The unit a replay starts from: the earliest consolidated one.
+    pub fn first(&self, theta: f64) -> Option<usize> {
+        (0..self.moment.len())
+            .filter(|&u| self.consolidated(u, theta))
+            .min_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]))
+    }
+
+    /// Units with no moment or sighting yet (a restored network of an older format): each its index.
+    pub fn fill_moments(&mut self, units: usize) {
+        while self.moment.len() < units {
+            self.moment.push(self.moment.len() as f64);
+            self.seen.push(1);
+        }
+        self.pulsed.resize(units, false);
+    }
+}
+
+/// Ticks until a link learned at delay τ (the value its source's activity had decayed to) is retrieved,
+/// from its source's activity `y` now: eq. 2's window opens when the activity falls to τ(1 + ε), which
+/// it does by the factor `decay` per tick (0 once inside or past it).
+pub fn ticks_to_window(y: f64, tau: f64, decay: f64, epsilon: f64) -> f64 {
+    let open = tau * (1.0 + epsilon);
+    if y <= open || decay <= 0.0 || decay >= 1.0 {
+        return 0.0;
+    }
+    (y / open).ln() / decay.ln().abs()
+}
+
+/// The PM node the cerebellar `unit` leads to — its strongest link among those passing eq. 2's B — and
+/// the ticks until that link is retrieved, from the unit's activity `y`.
+pub fn next_posture(pm: &Projection, unit: usize, y: f64, p: &DramaParams) -> Option<(usize, f64)> {
+    if y <= 0.0 {
+        return None;
+    }
+    let links: Vec<(usize, crate::drama::kernel::Link)> = (0..pm.up.units())
+        .filter_map(|n| pm.up.get(unit, n).map(|l| (n, l)))
+        .collect();
+    let max = links.iter().map(|(_, l)| l.weight).fold(0.0, f64::max);
+    links
+        .iter()
+        .filter(|(_, l)| l.weight >= max / p.theta && l.weight > 0.0)
+        .max_by(|a, b| a.1.weight.total_cmp(&b.1.weight))
+        .map(|(n, l)| {
+            let epsilon = crate::drama::kernel::window(l, p);
+            (*n, ticks_to_window(y, l.tau, p.decay, epsilon))
+        })
 }
 
 /// Winner-take-all after a step. While watching (`recall = false`) the cerebellum follows the world:
@@ -129,6 +242,7 @@ impl Plugin for CerebellumPlugin {
 fn learn_projection(
     pm_q: Query<(Entity, &super::premotor::Premotor)>,
     mut cb_q: Query<(Entity, &crate::drama::DramaNetwork, &mut Cerebellum)>,
+    attention: Query<&super::attention::Attention>,
     layers: crate::neural::Layers,
     mut scratch: Local<(Vec<f64>, Vec<f64>, Vec<f64>)>,
 ) {
@@ -143,6 +257,12 @@ fn learn_projection(
     }
     let (cb_y, pm_x, pm_y) = &mut *scratch;
     layers.activities(cb_e, cb_y);
+    // the posture is where the segment ended, `posture_ago` ticks back: the units' activities then
+    let back = attention
+        .single()
+        .map(|a| network.params.decay.powi(-(a.posture_ago as i32)))
+        .unwrap_or(1.0);
+    cb_y.iter_mut().for_each(|y| *y = (*y * back).min(1.0));
     layers.inputs(pm_e, pm_x);
     layers.activities(pm_e, pm_y);
     cb.pm.learn(cb_y, pm_x, pm_y, network.params.increment);
@@ -150,6 +270,7 @@ fn learn_projection(
 
 fn cerebellum_inputs(
     mut commands: Commands,
+    clock: Res<crate::schedule::SimClock>,
     drive: Res<super::drive::Drive>,
     attention: Query<&super::attention::Attention>,
     mut cb_q: Query<(Entity, &mut crate::drama::DramaNetwork, &mut Cerebellum)>,
@@ -169,39 +290,75 @@ fn cerebellum_inputs(
     if drive.observing() {
         network.learning_gate = attention.open;
         if attention.event == Some(super::attention::AttentionEvent::Onset) {
-            let k = cb.occurrence.min(CAPACITY - 1);
-            cb.occurrence += 1;
-            if k >= network.connections.units() {
-                let e =
-                    crate::drama::add_unit(&mut commands, entity, &mut network, format!("cb_{k}"));
-                commands.entity(e).insert(crate::neural::Input(1.0));
+            // the pulse of a movement seen late is what its unit would have decayed to since the
+            // movement's start: its delays are learned from when movements start
+            let pulse = network.params.decay.powi(attention.started_ago as i32);
+            let moment = drive.repetition_tick(&clock) as f64 - attention.started_ago as f64;
+            let units = network.connections.units();
+            cb.fill_moments(units);
+            if let Some(k) = cb.unit_at(moment) {
+                x[k] = pulse;
+                cb.saw(k, moment);
+                cb.onset_unit = Some(k);
+            } else if units < CAPACITY {
+                let e = crate::drama::add_unit(
+                    &mut commands,
+                    entity,
+                    &mut network,
+                    format!("cb_{units}"),
+                );
+                commands.entity(e).insert(crate::neural::Input(pulse));
                 cb.pm.add_lower();
                 cb.previous.push(0.0);
+                cb.moment.push(moment);
+                cb.seen.push(0);
+                cb.pulsed.push(false);
+                cb.saw(units, moment);
+                cb.onset_unit = Some(units);
             } else {
-                x[k] = 1.0;
+                cb.refused += 1;
             }
-            cb.onset_unit = Some(k);
         }
-    } else if drive.replay_pulse && !x.is_empty() {
-        x[0] = 1.0;
-        cb.onset_unit = Some(0);
+    } else if drive.motor_output() && !x.is_empty() {
+        // the drive starts the sequence; its first unit fires at its moment in the repetition
+        cb.fill_moments(x.len());
+        let first = cb.first(network.params.theta);
+        if drive.replay_pulse {
+            cb.replay_in = first.map(|u| cb.moment[u].max(0.0).round() as u64);
+        }
+        if cb.replay_in == Some(0)
+            && let Some(first) = first
+        {
+            x[first] = 1.0;
+            cb.onset_unit = Some(first);
+        }
+        cb.replay_in = cb.replay_in.and_then(|t| t.checked_sub(1));
     }
     if drive.new_trial {
-        cb.current = None;
+        cb.new_trial();
     }
     layers.set_inputs(entity, &x);
 }
 
 fn cerebellum_competition(
     drive: Res<super::drive::Drive>,
-    mut cb_q: Query<(Entity, &mut Cerebellum)>,
+    mut cb_q: Query<(Entity, &crate::drama::DramaNetwork, &mut Cerebellum)>,
     mut layers: crate::neural::Layers,
 ) {
-    let Ok((entity, mut cb)) = cb_q.single_mut() else {
+    let Ok((entity, network, mut cb)) = cb_q.single_mut() else {
         return;
     };
     let mut y = layers.activity_vec(entity);
     let cb = &mut *cb;
+    if drive.motor_output() {
+        // a unit not part of the learned sequence never fires
+        cb.fill_moments(y.len());
+        for (u, v) in y.iter_mut().enumerate() {
+            if !cb.consolidated(u, network.params.theta) {
+                *v = 0.0;
+            }
+        }
+    }
     cb.current = competition(
         &mut y,
         &cb.previous,

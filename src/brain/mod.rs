@@ -11,6 +11,7 @@
 
 pub mod attention;
 pub mod cerebellum;
+pub mod constancy;
 pub mod drive;
 pub mod motor_cortex;
 pub mod premotor;
@@ -109,13 +110,9 @@ pub fn spawn_brain(world: &mut World) {
         "temporal_cortex",
         crate::body::pose::cell_names(sk),
     );
-    commands.entity(tc).insert((
-        SceneScoped,
-        temporal_cortex::TemporalCortex {
-            frames: temporal_cortex::frame_points(sk),
-            perceived: vec![0.0; sk.dof_count()],
-        },
-    ));
+    commands
+        .entity(tc)
+        .insert((SceneScoped, temporal_cortex::TemporalCortex::new(sk)));
     let layer1 = spawn_layer(&mut commands, "m1_layer1", motor_cortex::layer_names(sk));
     let layer2 = spawn_layer(&mut commands, "m1_layer2", motor_cortex::layer_names(sk));
     let triggers = spawn_layer(
@@ -172,7 +169,7 @@ fn new_trial(
         layers.set_activities(e, &vec![0.0; n]);
     }
     for mut c in &mut cb {
-        c.occurrence = 0;
+        c.new_trial();
     }
     for mut a in &mut attention {
         a.reset();

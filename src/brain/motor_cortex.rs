@@ -16,7 +16,8 @@
 //! * Layer 1 (recognition) is excited by TC's two cells of its DOF; its principal neurons are the *M1
 //!   cells* PM learns from.
 //! * Layer 2 (command) is excited by PM's readout; when a learned PM posture is active it commands the
-//!   spinal postural interneurons (the whole posture), and its trigger neurons — one per spinal primitive
+//!   spinal postural interneurons (the whole posture — to move to by when the cerebellum says it is due,
+//!   else at once), and its trigger neurons — one per spinal primitive
 //!   — fire the spinal circuits that innate PM nodes are wired to.
 
 use bevy::prelude::*;
@@ -87,11 +88,7 @@ pub struct MotorCortexPlugin;
 
 impl Plugin for MotorCortexPlugin {
     fn build(&self, app: &mut App) {
-        app.configure_sets(
-            FixedUpdate,
-            RecognizeSystems::TemporalCortex.before(RecognizeSystems::MotorCortex),
-        )
-        .add_systems(
+        app.add_systems(
             FixedUpdate,
             (
                 recognize_layer1
@@ -128,7 +125,7 @@ fn command_layer2(
     avatars: Option<Res<Avatars>>,
     mut m1: Query<&mut MotorCortex>,
     pm: Query<&PremotorReadout>,
-    cords: Query<&SpinalCord>,
+    mut cords: Query<&mut SpinalCord>,
     mut layers: Layers,
     mut scratch: Local<crate::neural::ScratchBuffers>,
 ) {
@@ -151,12 +148,19 @@ fn command_layer2(
     layers.set_activities(m1.layer2, layer);
     layers.set_inputs(m1.triggers, &readout.triggers);
     layers.set_activities(m1.triggers, &readout.triggers);
-    let Some(cord) = avatars.and_then(|a| cords.get(a.imitator).ok()) else {
+    let Some(mut cord) = avatars.and_then(|a| cords.get_mut(a.imitator).ok()) else {
         return;
     };
     if m1.commanding {
         principal(layer, cells);
-        layers.set_activities(cord.posture, cells);
+        match readout.arrival {
+            // a posture due later: the spinal cord moves there, arriving when it is due
+            Some(ticks) => cord.move_to(cells, ticks),
+            None => {
+                cord.goal.clear();
+                layers.set_activities(cord.posture, cells);
+            }
+        }
     }
     if readout.triggers.iter().any(|&t| t > 0.0) {
         layers.set_inputs(cord.commands, &readout.triggers);

@@ -15,21 +15,24 @@
 //!
 //! # Choices, and the traps they solve
 //! * **Recruitment** (a node learns only through its input, x > 0): at each posture event attention
-//!   reports, PM recognises the posture by DRAMA's own retrieval rule over the `M1 → PM` links (those
-//!   with confidence ≥ max/θ — eq. 2's B): a node is the posture when every M1 cell agrees with its link
-//!   — a cell of at least [`SIGNIFICANT`] amplitude on both sides satisfies eq. 2's A,
-//!   `|y_m − τ| < ε·τ`; any other cell differs by less than half the significance level (a small angle
-//!   moving a few degrees is noise, not a new posture). The
-//!   recognised node (the one with the most such links; the nearest) is driven again — a repeated posture
-//!   strengthens its node, w grows and τ becomes the mean amplitude. Otherwise a free node is recruited; if
-//!   the pool ([`CAPACITY`]) is full, the nearest node is reused. ε is therefore also PM's tolerance for
-//!   "the same posture": the smaller ε, the more a noisy repetition is taken for a new posture — the
-//!   trade-off the paper describes. Innate nodes with no significant link (`stand`) are never recognised.
+//!   reports, PM looks for the node that already is this posture. First the node the current
+//!   cerebellar unit already leads to — the same moment of the same movement in another repetition —
+//!   if every cell agrees within [`SAME_OCCURRENCE`] (10°: repetitions differ by their noise); then any
+//!   learned node whose every cell agrees within [`SAME_POSTURE`] (2.5°: a posture shared by two
+//!   movements, or recurring within one, reuses its node, while a neighbouring one — 75° after 80° —
+//!   gets its own, so learning a new movement never moves an old one's posture); then an innate node, by
+//!   DRAMA's own retrieval rule (eq. 2's A, `|y_m − τ| < ε·τ` on the cells of at least
+//!   [`SIGNIFICANT`] amplitude, links passing eq. 2's B). The node found is driven again — w grows and
+//!   τ becomes the mean amplitude. Otherwise a free node is recruited; if the pool ([`CAPACITY`]) is
+//!   full, the posture is refused and counted. Innate nodes with no significant link (`stand`) are never
+//!   recognised.
 //! * **Amplitude readout** (retrieval saturates activity at 1, so amplitude cannot ride on activity): M1
-//!   layer 2 reads each cell's amplitude from the learned τ of the active node's `node → m` link,
-//!   `amplitude = y_node/τ` (the confidence-weighted mean over the active nodes whose links pass eq. 2's B).
-//!   A cell with no link is at rest, so a learned node commands a whole posture, which the spinal cord
-//!   then holds.
+//!   layer 2 reads each cell's amplitude from the learned τ of a node's `node → m` links,
+//!   `amplitude = y_node/τ`. While replaying, the node read is the one the active cerebellar unit leads
+//!   to next, with the ticks until it is due ([`PremotorReadout::arrival`], from the cerebellum's
+//!   learned delay): M1 commands the spinal cord to move there and arrive on time. Without a cerebellar
+//!   lead it is the active nodes (confidence-weighted over links passing eq. 2's B), held at once. A cell
+//!   with no link is at rest, so a learned node commands a whole posture.
 //! * **PM has no time of its own** (units driven together learn τ = 1 both ways and hold each other at 1):
 //!   PM's self-decay defaults to 0, so a node is active only on the ticks it is driven, and PM is
 //!   winner-take-all — at most one node stays active per tick — so no two PM nodes are ever co-active and
@@ -50,8 +53,9 @@ use crate::drama::kernel::{Connections, DramaParams, Projection};
 use crate::drama::{DramaNetwork, add_unit};
 use crate::neural::Input;
 
-/// Largest number of PM nodes (innate included).
-pub const CAPACITY: usize = 256;
+/// Largest number of PM nodes (innate included): a new posture beyond it is refused (counted in
+/// [`Premotor::refused`]), never merged into another.
+pub const CAPACITY: usize = 4096;
 /// A cell is part of a posture when its amplitude reaches this (0.05 × 180° = 9°).
 pub const SIGNIFICANT: f64 = 0.05;
 
@@ -67,6 +71,7 @@ impl crate::params::Params {
             increment: self.increment,
             floor: FLOOR,
             decay: self.premotor_decay,
+            adaptive: false,
         }
     }
 }
@@ -78,6 +83,8 @@ pub struct PremotorReadout {
     pub cells: Vec<f64>,
     pub commanding: bool,
     pub triggers: Vec<f64>,
+    /// The posture is the one the cerebellum leads to next, due in this many ticks (None: now).
+    pub arrival: Option<f64>,
 }
 
 /// What a PM node is.
@@ -99,6 +106,8 @@ pub struct Premotor {
     pub kinds: Vec<NodeKind>,
     /// The node driven by this tick's posture event.
     pub posture_event: Option<usize>,
+    /// New postures refused because the pool was full.
+    pub refused: u32,
 }
 
 /// The innate wiring: for each primitive, its node's `M1 → PM` links (cell, amplitude) and its trigger.
@@ -137,21 +146,28 @@ pub fn innate_wiring(skeleton: &Skeleton) -> Premotor {
         triggers,
         kinds,
         posture_event: None,
+        refused: 0,
     }
 }
 
-/// The node that *is* this posture, if any (see the module doc): every cell agrees with the node's link
-/// from it (its τ, or 0 without a link; links weaker than max/θ — eq. 2's B — do not count): where both
-/// are at least [`SIGNIFICANT`], within eq. 2's window `|y − τ| < ε·τ`; elsewhere closer than half of
-/// [`SIGNIFICANT`] (a small angle moving a few degrees is not a different posture, one moving across
-/// the significance level is). Among such nodes, the one with most window matches.
+/// Two postures are the same when every cell agrees within this (2.5° on the cells' scale): a posture
+/// shared by two movements, or recurring within one, reuses its node; a neighbouring one gets its own.
+pub const SAME_POSTURE: f64 = 2.5 / 180.0;
+
+/// The node that *is* this posture, if any (see the module doc): a learned node whose every cell agrees
+/// within [`SAME_POSTURE`] (links weaker than max/θ — eq. 2's B — do not count); an innate node whose
+/// cells agree by DRAMA's window where both are at least [`SIGNIFICANT`] (eq. 2's A,
+/// `|y − τ| < ε·τ`) and within half of [`SIGNIFICANT`] elsewhere — the primitives are postures
+/// learning builds on, recognised with the network's tolerance. Among such nodes, the one with most
+/// matching cells.
 pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Option<usize> {
     let mut best: Option<(usize, usize)> = None;
     let mut stored = vec![0.0; cells.len()];
     for node in 0..pm.m1.up.units() {
         let links = pm.m1.up.incoming(node);
         let max = links.iter().map(|l| l.weight).fold(0.0, f64::max);
-        if pm.kinds[node] != NodeKind::Learned && !links.iter().any(|l| l.tau >= SIGNIFICANT) {
+        let learned = pm.kinds[node] == NodeKind::Learned;
+        if !learned && !links.iter().any(|l| l.tau >= SIGNIFICANT) {
             continue;
         }
         stored.iter_mut().for_each(|v| *v = 0.0);
@@ -160,7 +176,10 @@ pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Opti
         }
         let mut window_matches = 0usize;
         let agrees = cells.iter().zip(&stored).all(|(&c, &s)| {
-            if s >= SIGNIFICANT && c >= SIGNIFICANT {
+            if learned {
+                window_matches += usize::from(s > 0.0 && c > 0.0);
+                (c - s).abs() <= SAME_POSTURE
+            } else if s >= SIGNIFICANT && c >= SIGNIFICANT {
                 let inside = (c - s).abs() < epsilon * s;
                 window_matches += usize::from(inside);
                 inside
@@ -175,27 +194,19 @@ pub fn recognize(pm: &Premotor, cells: &[f64], epsilon: f64, theta: f64) -> Opti
     best.map(|(node, _)| node)
 }
 
-/// The learned node whose posture is nearest to `cells` (squared distance of amplitudes), for a full pool.
-pub fn nearest(pm: &Premotor, cells: &[f64]) -> Option<usize> {
-    let mut best: Option<(usize, f64)> = None;
-    for node in 0..pm.m1.up.units() {
-        if pm.kinds[node] != NodeKind::Learned {
-            continue;
-        }
-        let mut stored = vec![0.0; cells.len()];
-        for l in pm.m1.up.incoming(node) {
+/// The largest difference between a node's stored posture and `cells` (on the cells' scale).
+pub fn distance(pm: &Premotor, node: usize, cells: &[f64]) -> f64 {
+    let mut stored = vec![0.0; cells.len()];
+    for l in pm.m1.up.incoming(node) {
+        if l.from < stored.len() {
             stored[l.from] = l.tau;
         }
-        let d: f64 = stored
-            .iter()
-            .zip(cells)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum();
-        if best.is_none_or(|(_, bd)| d < bd) {
-            best = Some((node, d));
-        }
     }
-    best.map(|(n, _)| n)
+    stored
+        .iter()
+        .zip(cells)
+        .map(|(s, c)| (s - c).abs())
+        .fold(0.0, f64::max)
 }
 
 /// Whether a node commands a whole posture: a learned node always (a node with no link to any cell is
@@ -289,23 +300,37 @@ pub fn winner_take_all(activity: &mut [f64], input: &[f64]) -> Option<usize> {
     best
 }
 
-/// Recruit a node for a posture: the recognised one, a free one, or (pool full) the nearest. ε and θ
-/// are the network's.
+/// Two observations of the same moment of a movement (one cerebellar unit, in another repetition) are
+/// the same posture when every cell agrees within this (10°): noise differs between repetitions.
+pub const SAME_OCCURRENCE: f64 = 10.0 / 180.0;
+
+/// Recruit a node for a posture: the node already learned for this moment of the movement (one of
+/// `occurrence`, the nodes the current cerebellar unit leads to) if it agrees within
+/// [`SAME_OCCURRENCE`], else the recognised one, a free one, or (pool full) the nearest. ε and θ are the
+/// network's.
 pub fn recruit(
     commands: &mut Commands,
     pm_entity: Entity,
     network: &mut DramaNetwork,
     pm: &mut Premotor,
     cells: &[f64],
+    occurrence: &[usize],
 ) -> (usize, Option<Entity>) {
     let (epsilon, theta) = (network.params.epsilon, network.params.theta);
+    let own = occurrence
+        .iter()
+        .map(|&n| (n, distance(pm, n, cells)))
+        .filter(|&(_, d)| d <= SAME_OCCURRENCE)
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((node, _)) = own {
+        return (node, None);
+    }
     if let Some(node) = recognize(pm, cells, epsilon, theta) {
         return (node, None);
     }
-    if pm.kinds.len() >= CAPACITY
-        && let Some(node) = nearest(pm, cells)
-    {
-        return (node, None);
+    if pm.kinds.len() >= CAPACITY {
+        pm.refused += 1;
+        return (usize::MAX, None);
     }
     let index = pm.kinds.len();
     let e = add_unit(commands, pm_entity, network, format!("pm_{index}"));
@@ -393,24 +418,37 @@ fn premotor_inputs(
     if drive.observing() && attention.event == Some(super::attention::AttentionEvent::Posture) {
         layers.activities(m1.layer1, layer1);
         super::motor_cortex::principal(layer1, cells_v);
-        let (node, spawned) = recruit(&mut commands, pm_e, &mut network, &mut pm, cells_v);
-        x.resize(pm.kinds.len(), 0.0);
-        x[node] = 1.0;
-        if let Some(e) = spawned {
-            commands.entity(e).insert(Input(1.0));
+        // the nodes this moment of the movement already leads to (learned in earlier repetitions)
+        let occurrence: Vec<usize> = cb
+            .current
+            .map(|unit| {
+                (0..cb.pm.up.units())
+                    .filter(|&n| cb.pm.up.get(unit, n).is_some())
+                    .collect()
+            })
+            .unwrap_or_default();
+        let (node, spawned) = recruit(
+            &mut commands,
+            pm_e,
+            &mut network,
+            &mut pm,
+            cells_v,
+            &occurrence,
+        );
+        if node < pm.kinds.len() {
+            x.resize(pm.kinds.len(), 0.0);
+            x[node] = 1.0;
+            if let Some(e) = spawned {
+                commands.entity(e).insert(Input(1.0));
+            }
+            pm.posture_event = Some(node);
+            network.learning_gate = true;
         }
-        pm.posture_event = Some(node);
-        network.learning_gate = true;
     } else if drive.motor_output() {
         // the cerebellum recalls postures through its projection, by its own window and threshold
         layers.activities(cb_e, cb_y);
         for (p, xp) in x.iter_mut().enumerate() {
-            *xp = crate::drama::kernel::retrieval_sum(
-                cb.pm.up.incoming(p),
-                cb_y,
-                cb_net.params.epsilon,
-                cb_net.params.theta,
-            );
+            *xp = crate::drama::kernel::retrieval_sum(cb.pm.up.incoming(p), cb_y, &cb_net.params);
         }
     }
     layers.set_inputs(pm_e, &x);
@@ -441,12 +479,16 @@ fn premotor_learning(
     }
 }
 
-/// PM's readout while the drive lets the imitator move: the posture the active node commands and the
+/// PM's readout while the drive lets the imitator move: the posture the cerebellum leads to next and
+/// when it is due (the current cerebellar unit's link to its PM node: what the imitator moves toward,
+/// so that it arrives when the node fires), else the posture the active node commands; and the
 /// primitives its innate nodes trigger.
 fn premotor_readout(
     drive: Res<super::drive::Drive>,
     mut pm_q: Query<(Entity, &DramaNetwork, &Premotor, &mut PremotorReadout)>,
+    cb_q: CbQuery,
     layers: crate::neural::LayersRead,
+    mut one: Local<Vec<f64>>,
 ) {
     let Ok((pm_e, network, pm, mut out)) = pm_q.single_mut() else {
         return;
@@ -454,11 +496,26 @@ fn premotor_readout(
     let out = &mut *out;
     let y = layers.activities(pm_e);
     out.commanding = false;
+    out.arrival = None;
     out.cells.clear();
     out.triggers.clear();
     out.triggers.resize(PRIMITIVES.len(), 0.0);
     if drive.motor_output() {
-        out.commanding = readout(pm, &y, network.params.theta, &mut out.cells);
+        let next = cb_q.single().ok().and_then(|(cb_e, cb_net, cb)| {
+            let unit = cb.current?;
+            let y_unit = layers.activities(cb_e).get(unit).copied()?;
+            super::cerebellum::next_posture(&cb.pm, unit, y_unit, &cb_net.params)
+        });
+        match next.filter(|&(node, _)| node < pm.kinds.len() && commands_posture(pm, node)) {
+            Some((node, ticks)) => {
+                one.clear();
+                one.resize(pm.kinds.len(), 0.0);
+                one[node] = 1.0;
+                out.commanding = readout(pm, &one, network.params.theta, &mut out.cells);
+                out.arrival = Some(ticks);
+            }
+            None => out.commanding = readout(pm, &y, network.params.theta, &mut out.cells),
+        }
         trigger_readout(pm, &y, &mut out.triggers);
     }
     if !out.commanding {

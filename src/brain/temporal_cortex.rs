@@ -27,6 +27,7 @@
 use bevy::prelude::*;
 use nalgebra::{Matrix3, Vector3};
 
+use super::constancy::{Constancy, Filtered};
 use crate::body::pose::{cells, decompose};
 use crate::body::skeleton::Skeleton;
 use crate::body::{BodyModel, kinematics};
@@ -154,8 +155,36 @@ pub fn recover_angles(
 #[derive(Component, Debug, Clone)]
 pub struct TemporalCortex {
     pub frames: Vec<FramePoints>,
-    /// The joint angles recovered this tick (rad), for display.
+    /// The joint angles recovered this tick (rad).
     pub perceived: Vec<f64>,
+    /// What is seen of each joint: the recovered angles made constant against noise
+    /// ([`super::constancy`]); the cells code these.
+    pub constancy: Constancy,
+    /// How the eyes' filter shapes noise, for the current `visual_smoothing`.
+    pub filtered: Filtered,
+    filtered_for: f64,
+}
+
+impl TemporalCortex {
+    /// The TC of a skeleton.
+    pub fn new(skeleton: &Skeleton) -> Self {
+        Self {
+            frames: frame_points(skeleton),
+            perceived: vec![0.0; skeleton.dof_count()],
+            constancy: Constancy::default(),
+            filtered: Filtered::new(1.0),
+            filtered_for: f64::NAN,
+        }
+    }
+
+    /// What is seen of each joint (rad).
+    pub fn seen(&self) -> &[f64] {
+        if self.constancy.seen.is_empty() {
+            &self.perceived
+        } else {
+            &self.constancy.seen
+        }
+    }
 }
 
 /// Recognises the imitatee's joint angles from what the eyes see and excites the TC cells.
@@ -163,24 +192,61 @@ pub struct TemporalCortexPlugin;
 
 impl Plugin for TemporalCortexPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(
+        use RecognizeSystems::*;
+        app.configure_sets(
             FixedUpdate,
-            recognize_angles
-                .in_set(TickSystems::Recognize)
-                .in_set(RecognizeSystems::TemporalCortex),
+            (TemporalCortex, Attention, Posture, MotorCortex)
+                .chain()
+                .in_set(TickSystems::Recognize),
+        )
+        .add_systems(
+            FixedUpdate,
+            (
+                recognize_angles.in_set(TemporalCortex),
+                take_posture.in_set(Posture),
+            ),
         );
     }
 }
 
-/// Order inside [`TickSystems::Recognize`].
+/// Order inside [`TickSystems::Recognize`]: TC sees, attention judges, TC takes the posture at a
+/// posture event, M1 layer 1 follows TC.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RecognizeSystems {
     TemporalCortex,
+    Attention,
+    Posture,
     MotorCortex,
+}
+
+/// At attention's posture event, the cells show the posture where the segment ended: each DOF's smoothed
+/// angle there where it moved, what was seen before where it did not ([`Constancy::posture_at`]).
+fn take_posture(
+    model: Res<BodyModel>,
+    attention: Query<&super::attention::Attention>,
+    mut tc: Query<(Entity, &mut TemporalCortex)>,
+    mut layers: Layers,
+    mut values: Local<Vec<f64>>,
+) {
+    let (Ok(attention), Ok((layer, mut tc))) = (attention.single(), tc.single_mut()) else {
+        return;
+    };
+    if attention.event != Some(super::attention::AttentionEvent::Posture) {
+        return;
+    }
+    let tc = &mut *tc;
+    let posture = tc.constancy.posture_at(
+        &tc.filtered,
+        attention.posture_ago as usize,
+        &attention.moved,
+    );
+    cells(&model.skeleton, posture, &mut values);
+    layers.set_activities(layer, &values);
 }
 
 fn recognize_angles(
     model: Res<BodyModel>,
+    params: Res<crate::params::Params>,
     vision: Query<&super::vision::Vision>,
     mut tc: Query<(Entity, &mut TemporalCortex)>,
     mut layers: Layers,
@@ -191,6 +257,13 @@ fn recognize_angles(
     };
     let (recovery, values) = &mut *scratch;
     let tc = &mut *tc;
+    if tc.filtered_for != params.visual_smoothing {
+        tc.filtered = Filtered::new(super::vision::smoothing_factor(params.visual_smoothing));
+        tc.filtered_for = params.visual_smoothing;
+    }
+    if vision.fresh_since_reset() {
+        tc.constancy.reset();
+    }
     recover_angles(
         &model.skeleton,
         &tc.frames,
@@ -198,7 +271,8 @@ fn recognize_angles(
         &mut tc.perceived,
         recovery,
     );
-    cells(&model.skeleton, &tc.perceived, values);
+    tc.constancy.update(&tc.perceived, &tc.filtered);
+    cells(&model.skeleton, tc.seen(), values);
     layers.set_activities(layer, values);
 }
 

@@ -29,6 +29,8 @@ pub struct Vision {
     pub past: std::collections::VecDeque<Vec<Vector3<f64>>>,
     /// No sample yet (the first sample initialises the filter).
     pub fresh: bool,
+    /// This tick's sample was the first since a reset.
+    restarted: bool,
 }
 
 impl Vision {
@@ -42,6 +44,11 @@ impl Vision {
     /// Forget the past (the next sample initialises the filter and shows no motion).
     pub fn reset(&mut self) {
         self.fresh = true;
+    }
+
+    /// This tick's sample is the first since a reset (what follows the eyes starts afresh too).
+    pub fn fresh_since_reset(&self) -> bool {
+        self.restarted
     }
 
     /// The positions [`BASELINE_TICKS`] ticks ago (or the oldest kept), and how many ticks back that is.
@@ -103,7 +110,8 @@ fn observe_imitatee(
 /// One sample through the eyes' filter (`a`: [`smoothing_factor`]); the first sample after a reset
 /// initialises it.
 pub fn see(v: &mut Vision, raw: &[Vector3<f64>], a: f64) {
-    if v.fresh || v.smoothed.len() != raw.len() {
+    v.restarted = v.fresh || v.smoothed.len() != raw.len();
+    if v.restarted {
         v.smoothed.clear();
         v.smoothed.extend_from_slice(raw);
         v.past.clear();

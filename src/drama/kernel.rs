@@ -65,6 +65,8 @@ pub struct DramaParams {
     pub floor: f64,
     /// d = τ_ii, the self-decay of every unit that does not override it.
     pub decay: f64,
+    /// Each link's window follows the spread of the delays it observed ([`window`]) instead of ε.
+    pub adaptive: bool,
 }
 
 impl Default for DramaParams {
@@ -75,6 +77,7 @@ impl Default for DramaParams {
             increment: 1.0,
             floor: 0.01,
             decay: 0.95,
+            adaptive: false,
         }
     }
 }
@@ -88,6 +91,43 @@ pub struct Link {
     pub tau: f64,
     /// w_ji: the confidence (number of co-activations × a).
     pub weight: f64,
+    /// The sum of squared deviations of the observed ratios from their running mean (Welford's M2,
+    /// updated with τ): their spread, which the adaptive window reads. Learning and fixed-ε retrieval
+    /// never read it.
+    pub spread: f64,
+}
+
+/// The adaptive window is this many standard deviations of a link's observed ratios (relative to τ)…
+pub const ADAPTIVE_SIGMAS: f64 = 3.0;
+/// … and no narrower than this many ticks of decay either side (`d^−1.5 − 1`): delays are known to the
+/// tick, and retrieval reads the previous tick, so a window must open a tick early to fire on time …
+pub const ADAPTIVE_MIN_TICKS: f64 = 1.5;
+/// … nor wider than this.
+pub const ADAPTIVE_MAX: f64 = 0.3;
+
+/// The relative width of link `j→i`'s temporal window in eq. 2's A. Fixed mode: ε. Adaptive mode (the
+/// paper's open problem, "reducing the error margin … decreases the robustness of the system to noisy
+/// inputs"): each link's own `ε_ji = clamp(K·σ_ji/τ_ji, d^−1.5 − 1, ε_max)`, σ_ji the standard
+/// deviation of the ratios it observed (K = [`ADAPTIVE_SIGMAS`], [`ADAPTIVE_MIN_TICKS`],
+/// [`ADAPTIVE_MAX`]): a delay that was the same in every repetition is recalled to the tick, a delay
+/// that varied with the tolerance its variation asks for. A link observed once has shown no spread and
+/// gets the narrowest window.
+#[inline]
+pub fn window(link: &Link, params: &DramaParams) -> f64 {
+    if !params.adaptive {
+        return params.epsilon;
+    }
+    let least = if params.decay > 0.0 && params.decay < 1.0 {
+        params.decay.powf(-ADAPTIVE_MIN_TICKS) - 1.0
+    } else {
+        params.epsilon
+    }
+    .min(ADAPTIVE_MAX);
+    let n = link.weight / params.increment;
+    if n < 1.5 || link.tau <= 0.0 {
+        return least;
+    }
+    (ADAPTIVE_SIGMAS * (link.spread.max(0.0) / n).sqrt() / link.tau).clamp(least, ADAPTIVE_MAX)
 }
 
 /// The sparse connections of one network: for each target unit, its learned incoming links sorted by
@@ -163,16 +203,41 @@ impl Connections {
     /// [`Projection`], the indices are in different spaces.)
     pub fn set(&mut self, from: usize, to: usize, tau: f64, weight: f64) {
         match self.find(from, to) {
-            Ok(k) if weight > 0.0 => self.links[k] = Link { from, tau, weight },
+            Ok(k) if weight > 0.0 => {
+                let spread = self.links[k].spread;
+                self.links[k] = Link {
+                    from,
+                    tau,
+                    weight,
+                    spread,
+                }
+            }
             Ok(k) => {
                 self.links.remove(k);
                 self.offsets[to + 1..].iter_mut().for_each(|o| *o -= 1);
             }
             Err(k) if weight > 0.0 => {
-                self.links.insert(k, Link { from, tau, weight });
+                self.links.insert(
+                    k,
+                    Link {
+                        from,
+                        tau,
+                        weight,
+                        spread: 0.0,
+                    },
+                );
                 self.offsets[to + 1..].iter_mut().for_each(|o| *o += 1);
             }
             Err(_) => {}
+        }
+    }
+
+    /// Set the spread of an existing link `from → to` (restoring a saved network).
+    pub fn set_spread(&mut self, from: usize, to: usize, spread: f64) {
+        if to < self.units()
+            && let Ok(k) = self.find(from, to)
+        {
+            self.links[k].spread = spread;
         }
     }
 
@@ -191,7 +256,9 @@ impl Connections {
                 Ok(k) => {
                     let link = &mut self.links[k];
                     let n = link.weight / increment;
+                    let old = link.tau;
                     link.tau = (link.tau * n + ratio) / (n + 1.0);
+                    link.spread += (ratio - old) * (ratio - link.tau);
                     link.weight += increment;
                 }
                 Err(_) => fresh.push((from, to, ratio)),
@@ -218,6 +285,7 @@ impl Connections {
                         from: fresh[f].0,
                         tau: fresh[f].2,
                         weight: increment,
+                        spread: 0.0,
                     });
                     f += 1;
                 } else {
@@ -232,7 +300,8 @@ impl Connections {
     }
 }
 
-/// `A_ji` of eq. 2: the source's previous activity lies strictly inside the temporal window of the link.
+/// `A_ji` of eq. 2: the source's previous activity lies strictly inside the temporal window of the link
+/// (of relative width `epsilon`: ε, or the link's own [`window`]).
 #[inline]
 pub fn temporal_match(link: &Link, y_from: f64, epsilon: f64) -> bool {
     link.weight > 0.0 && y_from > 0.0 && (y_from - link.tau).abs() < epsilon * link.tau
@@ -240,7 +309,8 @@ pub fn temporal_match(link: &Link, y_from: f64, epsilon: f64) -> bool {
 
 /// `Σ_j A_ji·B_ji` for one target: the number of links that satisfy the temporal condition and whose
 /// confidence is at least `max w / θ` among those.
-pub fn retrieval_sum(links: &[Link], previous: &[f64], epsilon: f64, theta: f64) -> f64 {
+pub fn retrieval_sum(links: &[Link], previous: &[f64], params: &DramaParams) -> f64 {
+    let theta = params.theta;
     // First pass: the confidences of the links that satisfy the temporal condition (kept on the stack
     // so the sources' activities are read once) and their maximum; then count those ≥ max/θ.
     const STACK: usize = 32;
@@ -248,7 +318,7 @@ pub fn retrieval_sum(links: &[Link], previous: &[f64], epsilon: f64, theta: f64)
     let mut count = 0usize;
     let mut max_weight = f64::NEG_INFINITY;
     for link in links {
-        if temporal_match(link, previous[link.from], epsilon) {
+        if temporal_match(link, previous[link.from], window(link, params)) {
             if count < STACK {
                 matched[count] = link.weight;
             }
@@ -265,7 +335,7 @@ pub fn retrieval_sum(links: &[Link], previous: &[f64], epsilon: f64, theta: f64)
     } else {
         links
             .iter()
-            .filter(|l| l.weight >= delta && temporal_match(l, previous[l.from], epsilon))
+            .filter(|l| l.weight >= delta && temporal_match(l, previous[l.from], window(l, params)))
             .count() as f64
     }
 }
@@ -290,7 +360,7 @@ pub fn retrieve(
     let n = conn.units();
     debug_assert!(previous.len() == n && input.len() == n && next.len() == n);
     for i in 0..n {
-        let retrieved = retrieval_sum(conn.incoming(i), previous, params.epsilon, params.theta);
+        let retrieved = retrieval_sum(conn.incoming(i), previous, params);
         next[i] = activation(input[i], decay(i), previous[i], retrieved, params.floor);
     }
 }
@@ -587,6 +657,14 @@ mod tests {
         assert_eq!(net.activity(), &[0.0, 1.0]);
     }
 
+    fn with_theta(theta: f64) -> DramaParams {
+        DramaParams {
+            epsilon: 0.1,
+            theta,
+            ..DramaParams::default()
+        }
+    }
+
     #[test]
     fn theta_selects_among_competing_connections() {
         let p = DramaParams {
@@ -631,8 +709,7 @@ mod tests {
             retrieval_sum(
                 counted.connections.incoming(3),
                 counted.activity(),
-                0.1,
-                2.0
+                &with_theta(2.0)
             ),
             2.0
         );
@@ -640,8 +717,7 @@ mod tests {
             retrieval_sum(
                 counted.connections.incoming(3),
                 counted.activity(),
-                0.1,
-                4.0
+                &with_theta(4.0)
             ),
             3.0
         );
@@ -649,15 +725,14 @@ mod tests {
             retrieval_sum(
                 counted.connections.incoming(3),
                 counted.activity(),
-                0.1,
-                1.0
+                &with_theta(1.0)
             ),
             1.0
         );
         // a non-matching strong link does not raise δ
         let prev = [0.2, 0.5, 0.5, 0.0];
         assert_eq!(
-            retrieval_sum(counted.connections.incoming(3), &prev, 0.1, 1.0),
+            retrieval_sum(counted.connections.incoming(3), &prev, &with_theta(1.0)),
             1.0
         );
     }
@@ -697,7 +772,8 @@ mod tests {
             Some(Link {
                 from: 0,
                 tau: 0.5,
-                weight: 1.0
+                weight: 1.0,
+                spread: 0.0
             })
         );
         assert_eq!(net.connections.get(1, 0), None);
@@ -804,6 +880,40 @@ mod tests {
     }
 
     #[test]
+    fn adaptive_windows_follow_each_links_spread_and_fixed_ones_ignore_it() {
+        let p = DramaParams {
+            decay: 0.99,
+            floor: 1e-6,
+            adaptive: true,
+            ..params()
+        };
+        // two links into unit 2: one always observed at the same ratio, one at varying ratios
+        let mut c = Connections::new(3);
+        for r in [0.5, 0.5, 0.5] {
+            c.reinforce(&[(0, 2, r)], 1.0);
+        }
+        for r in [0.45, 0.5, 0.55] {
+            c.reinforce(&[(1, 2, r)], 1.0);
+        }
+        let steady = c.get(0, 2).unwrap();
+        let varied = c.get(1, 2).unwrap();
+        assert_eq!(steady.spread, 0.0);
+        // Welford: the spread of 0.45, 0.5, 0.55 about their mean is 2·0.05²
+        assert!((varied.spread - 0.005).abs() < 1e-12, "{varied:?}");
+        let least = 0.99f64.powf(-ADAPTIVE_MIN_TICKS) - 1.0;
+        assert!((window(&steady, &p) - least).abs() < 1e-15);
+        let sd = (0.005f64 / 3.0).sqrt();
+        assert!((window(&varied, &p) - ADAPTIVE_SIGMAS * sd / 0.5).abs() < 1e-12);
+        // fixed mode: ε for every link, whatever it observed
+        let fixed = DramaParams {
+            adaptive: false,
+            ..p
+        };
+        assert_eq!(window(&steady, &fixed), fixed.epsilon);
+        assert_eq!(window(&varied, &fixed), fixed.epsilon);
+    }
+
+    #[test]
     fn projections_learn_both_directions() {
         let mut p = Projection::new(3, 2);
         // upper unit 1 driven at 1, lower units 0 and 2 active at 0.5 and 0.25
@@ -873,6 +983,7 @@ mod tests {
                 increment,
                 floor,
                 decay,
+                adaptive: false,
             })
     }
 

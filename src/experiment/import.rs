@@ -219,8 +219,8 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
             name: format!("Recording: {stem}"),
             description: format!("Imported from {} ({})", path.display(), r.format.name()),
             seed: 1,
-            // a person's movements are smooth: slower motor neurons make the imitator's smooth too
-            parameters: BTreeMap::from([("motor_time_constant".to_string(), 0.15)]),
+            // the defaults: the imitator follows a person's continuous motion as it follows a script
+            parameters: BTreeMap::new(),
             demonstration: DemonstrationSpec::Recording(RecordingSpec {
                 path: path_from_scene(path, scene_path),
                 start: 0.0,
@@ -245,9 +245,8 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
         )
         .map_err(|e| e.to_string())?;
         let text = format!(
-            "// Written by `mimesis import {}`: the recording played once, observed three times.\n\
-             // `motor_time_constant` 0.15 s: slower motor neurons than the scripted sequences' (0.02 s)\n\
-             // make the imitator's moves as smooth as a person's. Paths are relative to this file.\n{text}\n",
+            "// Written by `mimesis import {}`: the recording played once, observed three times, with\n\
+             // the default parameters. Paths are relative to this file.\n{text}\n",
             path.display()
         );
         crate::fsutil::write_atomic(scene_path, text.as_bytes())

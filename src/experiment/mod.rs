@@ -2,6 +2,7 @@
 //! recorder ([`recorder`]), the measures of imitation ([`metrics`]), the figures ([`figures`]) and
 //! `mimesis import` ([`import`]).
 
+pub mod epsilon;
 pub mod figures;
 pub mod history;
 pub mod import;

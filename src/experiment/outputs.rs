@@ -156,4 +156,3 @@ pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Re
     }
     Ok(())
 }
-

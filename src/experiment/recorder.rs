@@ -164,7 +164,14 @@ fn record(
         }
     }
     let r = &mut *recorder;
-    windows(r, &drive, &frame, tc.single().map(|(_, t)| t.perceived.as_slice()).unwrap_or(&[]));
+    windows(
+        r,
+        &drive,
+        &frame,
+        tc.single()
+            .map(|(_, t)| t.perceived.as_slice())
+            .unwrap_or(&[]),
+    );
     if let Some(s) = r.streams.as_mut()
         && let Err(e) = s.write(&frame, clock.seconds())
         && r.error.is_none()
@@ -193,10 +200,12 @@ fn windows(r: &mut Recorder, drive: &Drive, frame: &Frame, perceived: &[f64]) {
         r.demonstration.abandon();
     }
     if drive.phase == Phase::Observe {
-        r.demonstration.push(&frame.motor[0], &frame.angles[0], perceived);
+        r.demonstration
+            .push(&frame.motor[0], &frame.angles[0], perceived);
     }
     if drive.new_trial && drive.phase == Phase::Reproduce && drive.repetition == 0 {
-        r.reproduction.start(tick, drive.reproduce_ticks(1) as usize);
+        r.reproduction
+            .start(tick, drive.reproduce_ticks(1) as usize);
     }
     if drive.phase != Phase::Reproduce {
         r.reproduction.finish();

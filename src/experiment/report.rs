@@ -59,6 +59,8 @@ pub struct Metrics {
     pub reference_dmp_perceived_rmse_deg: Option<f64>,
     pub criteria: Vec<Criterion>,
     pub all_criteria_met: bool,
+    /// Each involved DOF's range, r and RMSE at the trajectory's best lag.
+    pub per_dof: Vec<DofReport>,
     pub learned_pm_m1_connections: usize,
     pub learned_cerebellum_connections: usize,
     pub pm_nodes: usize,
@@ -86,15 +88,23 @@ pub fn measures(world: &World) -> Measures {
     metrics::measure(&demo, &repro, &mask, kind)
 }
 
+/// One involved DOF in `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct DofReport {
+    pub dof: String,
+    pub range_deg: f64,
+    pub r: f64,
+    pub rmse_deg: f64,
+}
+
 /// Measure a finished run.
 pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures) {
     let m = measures(app.world());
     let (pm_links, pm_nodes) = learned_pm(app);
     let (cb_links, cb_units) = learned_cerebellum(app);
     let judged = criteria::criteria(&m);
-    let seconds = |ticks: &[usize]| -> Vec<f64> {
-        ticks.iter().map(|&t| t as f64 * TICK_SECONDS).collect()
-    };
+    let seconds =
+        |ticks: &[usize]| -> Vec<f64> { ticks.iter().map(|&t| t as f64 * TICK_SECONDS).collect() };
     let metrics = Metrics {
         metrics_schema: METRICS_SCHEMA,
         mimesis_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -118,6 +128,18 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
         reference_dmp_rmse_deg: m.reference_dmp_rmse_deg,
         reference_dmp_perceived_rmse_deg: m.reference_dmp_perceived_rmse_deg,
         all_criteria_met: criteria::all_met(&judged),
+        per_dof: m
+            .per_dof
+            .iter()
+            .map(|d| DofReport {
+                dof: app.world().resource::<BodyModel>().skeleton.dofs[d.dof]
+                    .name
+                    .clone(),
+                range_deg: d.range_deg,
+                r: d.r,
+                rmse_deg: d.rmse_deg,
+            })
+            .collect(),
         criteria: judged,
         learned_pm_m1_connections: pm_links,
         learned_cerebellum_connections: cb_links,

@@ -137,7 +137,11 @@ pub fn demonstration_window(
     let total = plan_ticks(&app);
     run_plan(&mut app, total + 10, |_| {});
     Ok(std::mem::take(
-        &mut app.world_mut().resource_mut::<Recorder>().demonstration.done,
+        &mut app
+            .world_mut()
+            .resource_mut::<Recorder>()
+            .demonstration
+            .done,
     ))
 }
 
@@ -254,7 +258,10 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     if loaded.is_some() {
         let window =
             demonstration_window(&scene, &file, &options.set).map_err(|e| e.to_string())?;
-        app.world_mut().resource_mut::<Recorder>().demonstration.done = window;
+        app.world_mut()
+            .resource_mut::<Recorder>()
+            .demonstration
+            .done = window;
     }
     let name = scene_path
         .file_stem()
@@ -285,4 +292,3 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
     }
     Ok(out)
 }
-

@@ -8,7 +8,7 @@
 //!
 //! ```ron
 //! (
-//!     format_version: 1,
+//!     format_version: 2,
 //!     skeleton: "mimesis-humanoid-65dof-v1",
 //!     scene: (name: "Sequence 1", path: "scenes/sequence1.ron", seed: 1, text: "…"),
 //!     saved_at_tick: 1801,
@@ -16,8 +16,9 @@
 //!     premotor: (decay: 0.0, floor: 0.01, units: 17, nodes: [Innate("walk"), …, Learned],
 //!                links: [], m1_up: [(from: 12, to: 12, tau: 0.44, weight: 3.0), …], m1_down: [...],
 //!                triggers: [...]),
-//!     cerebellum: (decay: 0.96, floor: 1e-9, units: 5, links: [(from: 0, to: 1, tau: 0.02, weight: 3.0), …],
-//!                  pm_up: [...], pm_down: [...]),
+//!     cerebellum: (decay: 0.94, floor: 1e-13, units: 5,
+//!                  links: [(from: 0, to: 1, tau: 0.02, weight: 3.0, spread: 0.0), …],
+//!                  pm_up: [...], pm_down: [...], moments: [50.0, 150.0, …], seen: [3, 3, …]),
 //! )
 //! ```
 
@@ -35,8 +36,12 @@ use crate::params::Params;
 mod snapshot;
 pub use snapshot::{install, largest_network, restore, take};
 
-/// The save format this build writes.
-pub const FORMAT_VERSION: u32 = 1;
+/// The save format this build writes. 2: the cerebellum's units carry their moments and sightings
+/// (`moments`, `seen`) and links their spread (`spread`, for adaptive windows); version-1 files are
+/// read and migrated ([`migrate_v1`]).
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest save format this build reads.
+pub const OLDEST_VERSION: u32 = 1;
 /// Largest save file read (bytes).
 pub const MAX_FILE_BYTES: u64 = 512 * 1024 * 1024;
 /// Number of M1 cells the projections connect (two per DOF).
@@ -50,6 +55,9 @@ pub struct SavedLink {
     pub to: usize,
     pub tau: f64,
     pub weight: f64,
+    /// The spread of the ratios the link observed (Welford's M2; format 2, 0 in older files).
+    #[serde(default)]
+    pub spread: f64,
 }
 
 /// Where the network came from.
@@ -100,6 +108,12 @@ pub struct SavedCerebellum {
     pub pm_up: Vec<SavedLink>,
     /// PM node → cerebellar unit.
     pub pm_down: Vec<SavedLink>,
+    /// Each unit's moment: when its movement starts in the repetition (ticks; format 2).
+    #[serde(default)]
+    pub moments: Vec<f64>,
+    /// In how many repetitions each unit's movement was seen (format 2).
+    #[serde(default)]
+    pub seen: Vec<u32>,
 }
 
 /// A save file.
@@ -161,11 +175,12 @@ fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
         for l in list {
             writeln!(
                 w,
-                "            (from: {}, to: {}, tau: {}, weight: {}),",
+                "            (from: {}, to: {}, tau: {}, weight: {}, spread: {}),",
                 l.from,
                 l.to,
                 fmt_f64(l.tau),
-                fmt_f64(l.weight)
+                fmt_f64(l.weight),
+                fmt_f64(l.spread)
             )?;
         }
         writeln!(w, "        ],")
@@ -197,6 +212,9 @@ fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
     links(w, "links", &c.links)?;
     links(w, "pm_up", &c.pm_up)?;
     links(w, "pm_down", &c.pm_down)?;
+    let moments: Vec<String> = c.moments.iter().map(|&m| fmt_f64(m)).collect();
+    writeln!(w, "        moments: [{}],", moments.join(", "))?;
+    writeln!(w, "        seen: {},", value(&c.seen)?.replace('\n', " "))?;
     writeln!(w, "    ),")?;
     writeln!(w, ")")
 }
@@ -260,11 +278,11 @@ pub fn parse(file: &str, text: &str) -> Result<SaveFile, SaveError> {
                 ),
             ));
         }
-        if version < FORMAT_VERSION {
+        if version < OLDEST_VERSION {
             return Err(err(
                 at,
                 format!(
-                    "format_version {version} is older than any format this build reads ({FORMAT_VERSION}): the first save format is 1"
+                    "format_version {version} is older than any format this build reads ({OLDEST_VERSION} to {FORMAT_VERSION}): the first save format is 1"
                 ),
             ));
         }
@@ -278,7 +296,37 @@ pub fn parse(file: &str, text: &str) -> Result<SaveFile, SaveError> {
         )
     })?;
     check(&save).map_err(|(place, message)| err(locate(text, &place), message))?;
-    Ok(save)
+    Ok(if save.format_version < FORMAT_VERSION {
+        migrate_v1(save)
+    } else {
+        save
+    })
+}
+
+/// A version-1 file in today's format. Version 1 had one cerebellar unit per onset *index* and replayed
+/// the chain from unit 0 when the drive started it; its units had no moments. Each unit's moment is
+/// recovered from the learned chain: unit 0 at the start of the repetition, each next unit after the
+/// delay its link `k → k+1` learned (`ln τ / ln d` ticks), so the migrated network replays the same
+/// chain at the same delays. Every unit counts as seen once (all are replayed, as in version 1); the
+/// links' spread, which version 1 did not keep, is 0.
+pub fn migrate_v1(mut s: SaveFile) -> SaveFile {
+    let c = &mut s.cerebellum;
+    let decay = c.decay;
+    let mut moments = vec![0.0; c.units];
+    for k in 1..c.units {
+        let delay = c
+            .links
+            .iter()
+            .find(|l| l.from == k - 1 && l.to == k)
+            .filter(|l| l.tau > 0.0 && l.tau < 1.0 && decay > 0.0 && decay < 1.0)
+            .map(|l| l.tau.ln() / decay.ln())
+            .unwrap_or(1.0);
+        moments[k] = moments[k - 1] + delay;
+    }
+    c.moments = moments;
+    c.seen = vec![1; c.units];
+    s.format_version = FORMAT_VERSION;
+    s
 }
 
 /// The `format_version` a document declares, if it can be read without parsing the rest.
@@ -502,6 +550,52 @@ pub fn check(s: &SaveFile) -> Result<(), Problem> {
     check_links("cerebellum.links", &c.links, c.units, c.units, true)?;
     check_links("cerebellum.pm_up", &c.pm_up, c.units, p.units, false)?;
     check_links("cerebellum.pm_down", &c.pm_down, p.units, c.units, false)?;
+    if s.format_version >= 2 {
+        if c.moments.len() != c.units {
+            return Err((
+                "cerebellum.moments".into(),
+                format!("{} moments listed for {} units", c.moments.len(), c.units),
+            ));
+        }
+        if let Some(k) = c
+            .moments
+            .iter()
+            .position(|m| !m.is_finite() || *m < -1e9 || *m > 1e9)
+        {
+            return Err((
+                "cerebellum.moments".into(),
+                format!(
+                    "moment {k} = {} is not a tick of a repetition",
+                    c.moments[k]
+                ),
+            ));
+        }
+        if c.seen.len() != c.units {
+            return Err((
+                "cerebellum.seen".into(),
+                format!("{} sightings listed for {} units", c.seen.len(), c.units),
+            ));
+        }
+    }
+    for (place, list) in [
+        ("premotor.links", &p.links),
+        ("premotor.m1_up", &p.m1_up),
+        ("premotor.m1_down", &p.m1_down),
+        ("premotor.triggers", &p.triggers),
+        ("cerebellum.links", &c.links),
+        ("cerebellum.pm_up", &c.pm_up),
+        ("cerebellum.pm_down", &c.pm_down),
+    ] {
+        if let Some(k) = list
+            .iter()
+            .position(|l| !(l.spread.is_finite() && l.spread >= 0.0))
+        {
+            return Err((
+                format!("{place}[{k}]"),
+                format!("spread = {} must be finite and ≥ 0", list[k].spread),
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -527,6 +621,7 @@ mod tests {
             to: 13,
             tau: 0.3,
             weight: 2.0,
+            spread: 0.0,
         }];
         f.premotor.m1_up = vec![
             SavedLink {
@@ -534,12 +629,14 @@ mod tests {
                 to: 12,
                 tau: 0.4,
                 weight: 3.0,
+                spread: 0.0,
             },
             SavedLink {
                 from: 9,
                 to: 13,
                 tau: 0.2,
                 weight: 1.0,
+                spread: 0.0,
             },
         ];
         f.premotor.m1_down = vec![SavedLink {
@@ -547,31 +644,38 @@ mod tests {
             to: 4,
             tau: 2.5,
             weight: 3.0,
+            spread: 0.0,
         }];
         f.premotor.triggers = vec![SavedLink {
             from: 0,
             to: 0,
             tau: 1.0,
             weight: 1.0,
+            spread: 0.0,
         }];
         f.cerebellum.units = 2;
+        f.cerebellum.moments = vec![0.0, 65.0];
+        f.cerebellum.seen = vec![3, 3];
         f.cerebellum.links = vec![SavedLink {
             from: 0,
             to: 1,
             tau: 0.02,
             weight: 3.0,
+            spread: 0.0,
         }];
         f.cerebellum.pm_up = vec![SavedLink {
             from: 0,
             to: 12,
             tau: 0.24,
             weight: 3.0,
+            spread: 0.0,
         }];
         f.cerebellum.pm_down = vec![SavedLink {
             from: 12,
             to: 0,
             tau: 4.1,
             weight: 3.0,
+            spread: 0.0,
         }];
         f.scene = Some(SceneOrigin {
             name: "s".into(),
@@ -597,6 +701,31 @@ mod tests {
     }
 
     #[test]
+    fn a_version_1_file_is_migrated_with_its_chain_timing() {
+        // version 1 had no moments, sightings or spreads
+        let text = valid_text()
+            .replace("format_version: 2", "format_version: 1")
+            .replace(", spread: 0.0", "");
+        let i = text.find("        moments:").unwrap();
+        let j = text[i..].find("    ),").unwrap();
+        let v1 = format!("{}{}", &text[..i], &text[i + j..]);
+        let f = parse("f.ron", &v1).unwrap();
+        assert_eq!(f.format_version, FORMAT_VERSION);
+        // unit 1 follows unit 0 after the delay its link learned: τ = d^Δ
+        let d = f.cerebellum.decay;
+        assert_eq!(f.cerebellum.moments[0], 0.0);
+        assert!((f.cerebellum.moments[1] - 0.02f64.ln() / d.ln()).abs() < 1e-9);
+        assert_eq!(f.cerebellum.seen, vec![1, 1]);
+        // a version-2 file must list its moments
+        let e = parse(
+            "f.ron",
+            &valid_text().replace("moments: [0.0, 65.0]", "moments: [0.0]"),
+        )
+        .unwrap_err();
+        assert!(e.message.contains("1 moments listed for 2 units"), "{e}");
+    }
+
+    #[test]
     fn semantic_errors_are_located() {
         let text = valid_text().replace("(from: 9, to: 13,", "(from: 9, to: 99,");
         let e = parse("f.ron", &text).unwrap_err();
@@ -615,7 +744,7 @@ mod tests {
             &valid_text().replace("units: 14", "units: 100000000"),
         )
         .unwrap_err();
-        assert!(e.message.contains("at most 256"), "{e}");
+        assert!(e.message.contains("at most 4096"), "{e}");
         let e = parse("f.ron", &valid_text().replace("tau: 0.3,", "tau: -0.3,")).unwrap_err();
         assert!(e.message.contains("tau = -0.3"), "{e}");
         let e = parse(

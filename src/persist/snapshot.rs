@@ -10,7 +10,7 @@ use super::{
 use crate::body::primitives::PRIMITIVES;
 use crate::body::skeleton::SKELETON_ID;
 use crate::brain::premotor::{NodeKind, Premotor};
-use crate::brain::{Learned, cerebellum, premotor};
+use crate::brain::{Learned, cerebellum};
 use crate::drama::kernel::{Connections, Projection};
 use crate::params::Params;
 
@@ -22,6 +22,7 @@ fn links_of(c: &Connections) -> Vec<SavedLink> {
             to,
             tau: l.tau,
             weight: l.weight,
+            spread: l.spread,
         })
         .collect()
 }
@@ -63,6 +64,16 @@ pub fn take(world: &mut World, scene: Option<SceneOrigin>) -> Option<SaveFile> {
             links: links_of(&learned.cerebellum_connections),
             pm_up: links_of(&cb.pm.up),
             pm_down: links_of(&cb.pm.down),
+            moments: {
+                let mut m = cb.moment.clone();
+                m.resize(learned.cerebellum_connections.units(), 0.0);
+                m
+            },
+            seen: {
+                let mut n = cb.seen.clone();
+                n.resize(learned.cerebellum_connections.units(), 1);
+                n
+            },
         },
     })
 }
@@ -81,6 +92,7 @@ fn connections(units: usize, links: &[SavedLink]) -> Connections {
     c.reinforce(&pairs, 1.0);
     for l in links {
         c.set(l.from, l.to, l.tau, l.weight);
+        c.set_spread(l.from, l.to, l.spread);
     }
     c
 }
@@ -107,6 +119,7 @@ pub fn restore(s: &SaveFile) -> Learned {
         triggers: connections(PRIMITIVES.len(), &p.triggers),
         kinds,
         posture_event: None,
+        refused: 0,
     };
     let cerebellum = cerebellum::Cerebellum {
         pm: Projection {
@@ -114,6 +127,9 @@ pub fn restore(s: &SaveFile) -> Learned {
             down: connections(c.units, &c.pm_down),
         },
         previous: vec![0.0; c.units],
+        moment: c.moments.clone(),
+        seen: c.seen.clone(),
+        pulsed: vec![false; c.units],
         ..Default::default()
     };
     Learned {
@@ -124,11 +140,14 @@ pub fn restore(s: &SaveFile) -> Learned {
     }
 }
 
+/// Units of each network in [`largest_network`].
+pub const LARGE: usize = 256;
+
 /// The largest network the bounds allow: every PM node and cerebellar unit linked to every other and to
 /// every M1 cell. For tests and benchmarks of saving and loading.
 pub fn largest_network() -> SaveFile {
-    let pm_units = premotor::CAPACITY;
-    let cb_units = cerebellum::CAPACITY;
+    let pm_units = LARGE;
+    let cb_units = LARGE;
     let all = |from_n: usize, to_n: usize, same: bool| -> Vec<SavedLink> {
         let mut v = Vec::with_capacity(from_n * to_n);
         for from in 0..from_n {
@@ -139,6 +158,7 @@ pub fn largest_network() -> SaveFile {
                         to,
                         tau: 0.5 + (from * 7 + to) as f64 * 1e-6,
                         weight: 1.0 + (to % 5) as f64,
+                        spread: 0.0,
                     });
                 }
             }
@@ -169,12 +189,14 @@ pub fn largest_network() -> SaveFile {
             triggers: all(pm_units, PRIMITIVES.len(), false),
         },
         cerebellum: SavedCerebellum {
-            decay: 0.96,
-            floor: 1e-9,
+            decay: Params::default().cerebellum_decay,
+            floor: Params::default().cerebellum_floor,
             units: cb_units,
             links: all(cb_units, cb_units, true),
             pm_up: all(cb_units, pm_units, false),
             pm_down: all(pm_units, cb_units, false),
+            moments: (0..cb_units).map(|k| k as f64 * 10.0).collect(),
+            seen: vec![3; cb_units],
         },
     }
 }

@@ -125,7 +125,11 @@ fn run(scene: &str, how: Broken) -> Metrics {
 
 fn check(scene: &str) {
     let intact = run(scene, Broken::Intact);
-    assert!(intact.all_criteria_met, "{scene}, intact: {:?}", intact.criteria);
+    assert!(
+        intact.all_criteria_met,
+        "{scene}, intact: {:?}",
+        intact.criteria
+    );
     for how in [
         Broken::Forgotten,
         Broken::Blinded,
@@ -139,7 +143,10 @@ fn check(scene: &str) {
             .filter(|c| !c.met)
             .map(|c| c.name.as_str())
             .collect();
-        assert!(!m.all_criteria_met, "{scene}, {how:?} met every criterion: {m:?}");
+        assert!(
+            !m.all_criteria_met,
+            "{scene}, {how:?} met every criterion: {m:?}"
+        );
         println!("{scene}, {how:?}: fails {failed:?}");
     }
 }
@@ -152,4 +159,9 @@ fn broken_imitators_fail_sequence_1() {
 #[test]
 fn broken_imitators_fail_sequence_3() {
     check("sequence3.ron");
+}
+
+#[test]
+fn broken_imitators_fail_a_recording() {
+    check("punch.ron");
 }

@@ -72,11 +72,14 @@ fn recurring_postures_get_their_own_occurrence() {
     let (m, _) = run_scene(&load("sequence2_scripted.ron"), &[]);
     assert_eq!(m.steps_demonstrated, 6);
     assert_imitated(&m, "scripted sequence 2");
-    assert_eq!(m.cerebellum_units, 6, "one cerebellar unit per occurrence");
-    assert_eq!(
-        m.pm_nodes - 12,
-        3,
-        "one PM node per distinct posture (12 innate)"
+    // every occurrence has its own units (a movement is learned as segments, so a few per step);
+    // a recurring posture reuses its PM node, so there are far fewer learned nodes than units
+    assert!(m.cerebellum_units >= 6, "{} units", m.cerebellum_units);
+    let learned_nodes = m.pm_nodes - 12;
+    assert!(
+        learned_nodes >= 3 && (learned_nodes as f64) <= 0.6 * m.cerebellum_units as f64,
+        "{learned_nodes} learned PM nodes for {} cerebellar units",
+        m.cerebellum_units
     );
 }
 
@@ -159,7 +162,7 @@ fn random_scenes_of_any_joints_are_imitated() {
 
 #[test]
 fn every_module_has_its_neurons_as_entities() {
-    let (_, mut app) = run_scene(&load("sequence1.ron"), &[]);
+    let (m, mut app) = run_scene(&load("sequence1.ron"), &[]);
     let mut q = app.world_mut().query::<(&Layer, &LayerNeurons)>();
     let sizes: BTreeMap<String, Vec<usize>> =
         q.iter(app.world())
@@ -180,19 +183,31 @@ fn every_module_has_its_neurons_as_entities() {
     );
     assert_eq!(
         sizes["premotor"],
-        vec![17],
-        "12 innate + 5 learned postures"
+        vec![m.pm_nodes],
+        "12 innate nodes and the learned postures"
     );
-    assert_eq!(sizes["cerebellum"], vec![5], "one unit per step");
+    assert!(m.pm_nodes >= 12 + 5, "{} PM nodes", m.pm_nodes);
+    assert_eq!(sizes["cerebellum"], vec![m.cerebellum_units]);
+    assert!(m.cerebellum_units >= 5, "at least one unit per step");
 }
 
 #[test]
-fn a_smaller_epsilon_replays_more_precisely() {
+fn adaptive_windows_keep_the_sequence_a_narrow_epsilon_loses() {
+    // The paper's trade-off in the whole model: at the cerebellum's decay (6 % per tick) a fixed
+    // window of ε = 0.02 is narrower than a tick, so a delay learned from onsets dated a tick or two
+    // apart in different repetitions can fall between ticks and the replay stops; a wide ε = 0.2 keeps
+    // the sequence but fires each step early. Adaptive windows, with the same narrow ε, keep it on time.
     let scene = load("sequence1.ron");
-    let (tight, _) = run_scene(&scene, &["epsilon=0.02".into()]);
-    let (loose, _) = run_scene(&scene, &["epsilon=0.2".into()]);
+    let (narrow, _) = run_scene(&scene, &["epsilon=0.02".into()]);
+    let (wide, _) = run_scene(&scene, &["epsilon=0.2".into()]);
+    let (adaptive, _) = run_scene(&scene, &["epsilon=0.02".into(), "epsilon_mode=1".into()]);
     assert!(
-        tight.onset_timing_error.unwrap() < loose.onset_timing_error.unwrap(),
-        "{tight:?} vs {loose:?}"
+        narrow.steps_reproduced < 5,
+        "narrow fixed window: {narrow:?}"
+    );
+    assert_imitated(&adaptive, "adaptive windows");
+    assert!(
+        adaptive.onset_timing_error.unwrap() < wide.onset_timing_error.unwrap(),
+        "{adaptive:?} vs {wide:?}"
     );
 }

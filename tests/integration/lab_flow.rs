@@ -46,7 +46,8 @@ fn run_until_idle(app: &mut App) {
 fn reproduced_steps(app: &App) -> usize {
     let r = app.world().resource::<Recorder>();
     let s = series(&r.reproduction.done);
-    mimesis::experiment::metrics::onsets(&s.pattern, mimesis::experiment::metrics::ONSET_RATE).len()
+    mimesis::experiment::metrics::onsets(&s.pattern, mimesis::experiment::metrics::ONSET_CHANGE)
+        .len()
 }
 
 #[test]
@@ -67,7 +68,9 @@ fn observe_tune_reproduce_save_reopen_load_reproduce() {
     send(&mut app, SimCommand::Observe { repetitions: 3 });
     assert_eq!(app.world().resource::<Drive>().phase, Phase::Observe);
     run_until_idle(&mut app);
-    assert_eq!(learned_cerebellum(&mut app).1, 5);
+    // at least a unit per step (a step's approach is learned as a few segments)
+    let units = learned_cerebellum(&mut app).1;
+    assert!(units >= 5, "{units} cerebellar units");
     send(
         &mut app,
         SimCommand::SetParameter {
@@ -112,6 +115,11 @@ fn observe_tune_reproduce_save_reopen_load_reproduce() {
         "a missing file is an error in the UI"
     );
     send(&mut app, SimCommand::LoadNetwork(path));
+    assert_eq!(
+        learned_cerebellum(&mut app).1,
+        units,
+        "the saved units come back"
+    );
     assert_eq!(
         app.world().resource::<Params>().epsilon,
         0.05,

@@ -6,6 +6,7 @@ mod common;
 mod controls;
 mod drama_cli;
 mod drama_ecs;
+mod generated;
 mod imitation;
 mod lab_flow;
 mod lab_window;

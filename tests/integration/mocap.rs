@@ -698,9 +698,71 @@ fn sequence_two_from_a_real_person_is_learned_and_reproduced() {
     );
     let m: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["all_criteria_met"], true, "{m}");
     assert_eq!(m["order_correct"].as_f64().unwrap(), 1.0, "{m}");
-    assert!(m["joint_correlation"].as_f64().unwrap() >= 0.8, "{m}");
+    assert!(m["joint_correlation"].as_f64().unwrap() >= 0.9, "{m}");
     // at least three cycles of oscillation: six reversals or more
     assert!(m["steps_demonstrated"].as_u64().unwrap() >= 6, "{m}");
     assert!(dir.join("fig6_demonstration.png").exists());
+}
+
+/// Every real recording Mimesis ships — the scenes' and the corpus's (`scenes/corpus/`: different
+/// people, sources, skeletons and movements, none tuned for) — is imitated to every criterion for
+/// recordings, with the default parameters; except the clips of [`HARD_CLIPS`], which are measured
+/// and reported (README) but not yet imitated to the bar.
+///
+/// `dance_a`: its arms pass overhead, where the shoulder's three angles are nearly singular (a
+/// 220° flexion range): the angles the imitator recovers from positions differ from the recorded
+/// ones (the DMP fitted to what it perceived is 6.9° off), and its trajectory RMSE is 10° (≤ 8°).
+const HARD_CLIPS: &[&str] = &["dance_a"];
+#[test]
+fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
+    let mut scenes: Vec<PathBuf> = ["sequence2", "punch", "walk", "jumps"]
+        .iter()
+        .map(|s| repo().join(format!("scenes/{s}.ron")))
+        .collect();
+    let mut corpus: Vec<PathBuf> = std::fs::read_dir(repo().join("scenes/corpus"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    corpus.sort();
+    assert!(corpus.len() >= 8, "the corpus holds {} clips", corpus.len());
+    scenes.extend(corpus);
+    let mut failures = Vec::new();
+    let mut corpus_met = 0;
+    for scene in &scenes {
+        let name = scene.file_stem().unwrap().to_string_lossy().to_string();
+        let dir = scratch_dir(&format!("corpus-{name}"));
+        mimesis_ok(
+            &[
+                "run",
+                &scene.display().to_string(),
+                "--out",
+                &dir.display().to_string(),
+            ],
+            &repo(),
+        );
+        let m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+        assert_eq!(m["demonstration"], "Recorded", "{name}: {m}");
+        if m["all_criteria_met"] == true && scene.parent().is_some_and(|p| p.ends_with("corpus")) {
+            corpus_met += 1;
+        }
+        if m["all_criteria_met"] != true && !HARD_CLIPS.contains(&name.as_str()) {
+            let missed: Vec<String> = m["criteria"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|c| c["met"] != true)
+                .map(|c| format!("{} = {} ({})", c["name"], c["value"], c["bound"]))
+                .collect();
+            failures.push(format!("{name}: {}", missed.join(", ")));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        corpus_met >= 8,
+        "{corpus_met} corpus clips meet every criterion"
+    );
 }

@@ -64,7 +64,8 @@ fn reproducing_from_a_saved_network_is_bit_identical() {
     // the save holds what it says
     let text = fs::read_to_string(dir.join("net.ron")).unwrap();
     for key in [
-        "format_version: 1",
+        "format_version: 2",
+        "moments:",
         "skeleton: \"mimesis-humanoid-65dof-v1\"",
         "premotor:",
         "cerebellum:",
@@ -236,6 +237,7 @@ fn a_million_ticks_of_observing_and_reproducing_stay_finite_and_bounded() {
     let mut app = build_app(&scene, "soak", &[]).unwrap();
     app.world_mut().resource_mut::<Recorder>().keep_history = true;
     let mut rss_start = None;
+    let mut learned_first: Option<(usize, usize)> = None;
     let mut checked = 0;
     let mut ticks = 0u64;
     while ticks < 1_000_000 {
@@ -262,9 +264,12 @@ fn a_million_ticks_of_observing_and_reproducing_stay_finite_and_bounded() {
         );
         let (_, pm_nodes) = mimesis::experiment::run::learned_pm(&mut app);
         let (_, cb_units) = mimesis::experiment::run::learned_cerebellum(&mut app);
+        // the same movement seen again and again is recognised, not learned anew: after the first
+        // check (dozens of repetitions) the networks do not grow
+        let first = *learned_first.get_or_insert((pm_nodes, cb_units));
         assert!(
-            pm_nodes <= mimesis::brain::premotor::CAPACITY && cb_units <= 8,
-            "recruitment bounded: {pm_nodes} nodes, {cb_units} units"
+            pm_nodes <= first.0 && cb_units <= first.1,
+            "recruitment bounded: {pm_nodes} nodes, {cb_units} units, {first:?} at the first check"
         );
         if checked == 2 {
             rss_start = rss_kib();

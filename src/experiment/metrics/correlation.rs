@@ -97,11 +97,21 @@ mod tests {
     fn channel_means_do_not_count_as_agreement() {
         // two channels far apart in mean; the reproduction holds both constant at their means
         let demo: Vec<Vec<f64>> = (0..100)
-            .map(|t| vec![1.5 + 0.1 * (t as f64 * 0.2).sin(), 0.2 + 0.1 * (t as f64 * 0.3).cos()])
+            .map(|t| {
+                vec![
+                    1.5 + 0.1 * (t as f64 * 0.2).sin(),
+                    0.2 + 0.1 * (t as f64 * 0.3).cos(),
+                ]
+            })
             .collect();
         let flat: Vec<Vec<f64>> = (0..100).map(|_| vec![1.5, 0.2]).collect();
         let noisy: Vec<Vec<f64>> = (0..100)
-            .map(|t| vec![1.5 + 0.01 * ((t * 7919) % 13) as f64, 0.2 + 0.01 * ((t * 104729) % 11) as f64])
+            .map(|t| {
+                vec![
+                    1.5 + 0.01 * ((t * 7919) % 13) as f64,
+                    0.2 + 0.01 * ((t * 104729) % 11) as f64,
+                ]
+            })
             .collect();
         // pooled, the means alone give a high r; per channel, a constant or unrelated channel scores ~0
         assert!(pooled(&demo, &noisy, &[0, 1], (0, 0), 100) > 0.9);

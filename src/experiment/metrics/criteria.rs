@@ -95,13 +95,15 @@ pub fn criteria(m: &Measures) -> Vec<Criterion> {
                 "joint_correlation",
                 format!("≥ {RECORDED_CORRELATION_MIN}"),
                 m.joint_correlation,
-                m.joint_correlation.is_some_and(|r| r >= RECORDED_CORRELATION_MIN),
+                m.joint_correlation
+                    .is_some_and(|r| r >= RECORDED_CORRELATION_MIN),
             ));
             out.push(criterion(
                 "trajectory_rmse_deg",
                 format!("≤ {TRAJECTORY_MAX_DEG}"),
                 m.trajectory_rmse_deg,
-                m.trajectory_rmse_deg.is_some_and(|e| e <= TRAJECTORY_MAX_DEG),
+                m.trajectory_rmse_deg
+                    .is_some_and(|e| e <= TRAJECTORY_MAX_DEG),
             ));
             let factor = if m.demonstration_seconds < SHORT_S {
                 DMP_FACTOR_SHORT

@@ -123,8 +123,7 @@ impl Dmp {
                 a[n - 1] = 0.0;
                 (0..n)
                     .map(|t| {
-                        tau * tau * a[t]
-                            - ALPHA_Y * (BETA_Y * (dmp.goal[d] - q[t]) - tau * v[t])
+                        tau * tau * a[t] - ALPHA_Y * (BETA_Y * (dmp.goal[d] - q[t]) - tau * v[t])
                     })
                     .collect()
             })
@@ -315,7 +314,12 @@ mod tests {
         let cols = y.clone();
         let coarse = Dmp::fit(&cols, 0.01, 4).unwrap().rollout(0.01, n);
         let fine = Dmp::fit(&cols, 0.01, 60).unwrap().rollout(0.01, n);
-        let err = |r: &[Vec<f64>]| r.iter().zip(&y).map(|(a, b)| (a[0] - b[0]).powi(2)).sum::<f64>();
+        let err = |r: &[Vec<f64>]| {
+            r.iter()
+                .zip(&y)
+                .map(|(a, b)| (a[0] - b[0]).powi(2))
+                .sum::<f64>()
+        };
         assert!(err(&fine) < err(&coarse) / 4.0);
         assert!(reference_rmse_deg(&y, &truth, &[], 0.01).is_none());
     }

@@ -1,9 +1,12 @@
 //! The measures of imitation: pure functions on recorded series. Definitions (also in README):
 //!
 //! * **Onsets** (a step starts): on a motor pattern — the avatar's motor-neuron activities, one row per
-//!   10 ms tick — `s(t) = max_i |a_i(t) − a_i(t−1)|`; an onset is a tick with `s(t) ≥` [`ONSET_RATE`]
-//!   preceded by at least [`QUIET_TICKS`] ticks with `s < ONSET_RATE`. For a recording, which has no
-//!   motor neurons, the motion's own segmentation ([`steps::segment_motion`]).
+//!   10 ms tick — a step is a change of some motor neuron by at least [`ONSET_CHANGE`] from where the
+//!   pattern was last quiet (at least [`QUIET_TICKS`] ticks with every neuron's rate under
+//!   [`QUIET_RATE`]), its onset the first tick it left that quiet ([`steps::onsets`]). For a recording, which has no
+//!   motor neurons, the motion's own segmentation ([`steps::segment_motion`]); the reproduction's
+//!   boundaries are looked for near the demonstration's, at the trajectory's best lag
+//!   ([`steps::segment_guided`]), and its own further boundaries are extra steps.
 //! * **Step postures**: the joint angles on the tick before the next onset (the last step: the last tick
 //!   of the window). **Involved DOF**: those whose angle ranges over more than [`INVOLVED_DEG`] during
 //!   the demonstration (for a recording, among the mapped DOF). Two postures' distance is the RMS of
@@ -47,8 +50,10 @@ pub use steps::{
     step_postures,
 };
 
-/// Smallest per-tick change of a motor neuron that starts a step.
-pub const ONSET_RATE: f64 = 0.003;
+/// Smallest change of a motor neuron from where the pattern was quiet that makes a step.
+pub const ONSET_CHANGE: f64 = 0.01;
+/// A motor neuron is quiet while it changes by less than this per tick.
+pub const QUIET_RATE: f64 = 1e-4;
 /// Ticks of quiet required before an onset.
 pub const QUIET_TICKS: usize = 10;
 /// Largest RMS distance (degrees, involved DOF) at which a reproduced posture matches a demonstrated one.
@@ -119,6 +124,18 @@ pub struct Measures {
     pub reproduced_matches: Vec<Option<usize>>,
     /// Involved DOF (indices).
     pub involved_dofs: Vec<usize>,
+    /// For each involved DOF: its range in the demonstration, its Pearson r and RMSE at the trajectory's
+    /// best lag.
+    pub per_dof: Vec<DofMeasure>,
+}
+
+/// One involved DOF's share of the trajectory measures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DofMeasure {
+    pub dof: usize,
+    pub range_deg: f64,
+    pub r: f64,
+    pub rmse_deg: f64,
 }
 
 /// The motor neurons whose activity ranges over more than [`INVOLVED_ACTIVITY`].
@@ -169,8 +186,16 @@ fn step_measures(
     (d_on, r_on): (&[usize], &[usize]),
     dofs: &[usize],
 ) -> StepMeasures {
-    let d_post = if d_on.is_empty() { Vec::new() } else { step_postures(&demo.angles, d_on) };
-    let r_post = if r_on.is_empty() { Vec::new() } else { step_postures(&repro.angles, r_on) };
+    let d_post = if d_on.is_empty() {
+        Vec::new()
+    } else {
+        step_postures(&demo.angles, d_on)
+    };
+    let r_post = if r_on.is_empty() {
+        Vec::new()
+    } else {
+        step_postures(&repro.angles, r_on)
+    };
     let matches = steps::match_steps(&d_post, &r_post, dofs);
     let matched_seq: Vec<(usize, usize)> = matches
         .iter()
@@ -209,12 +234,17 @@ fn step_measures(
         }
     }
     StepMeasures {
-        order_correct: if n == 0 { 0.0 } else { aligned.len() as f64 / n as f64 },
+        order_correct: if n == 0 {
+            0.0
+        } else {
+            aligned.len() as f64 / n as f64
+        },
         steps_reproduced: distinct.len(),
         steps_extra: r_on.len() - distinct.len(),
         onset_timing_error: (!timing.is_empty())
             .then(|| timing.iter().sum::<f64>() / timing.len() as f64),
-        posture_rmse_deg: (!sq.is_empty()).then(|| (sq.iter().sum::<f64>() / sq.len() as f64).sqrt()),
+        posture_rmse_deg: (!sq.is_empty())
+            .then(|| (sq.iter().sum::<f64>() / sq.len() as f64).sqrt()),
         matches,
     }
 }
@@ -231,20 +261,32 @@ fn excursion_deg(angles: &[Vec<f64>], dofs: &[usize]) -> f64 {
         .iter()
         .flat_map(|r| dofs.iter().map(move |&d| (r[d] - rest[d]).powi(2)))
         .sum();
-    (sq / (angles.len() * dofs.len()) as f64).sqrt().to_degrees()
+    (sq / (angles.len() * dofs.len()) as f64)
+        .sqrt()
+        .to_degrees()
 }
 
 /// Compare a reproduction with a demonstration. `mask` marks the DOF that count (mapped, for a
 /// recording).
 pub fn measure(demo: &Series, repro: &Series, mask: &[bool], kind: Kind) -> Measures {
-    let (d_on, r_on) = match kind {
-        Kind::Scripted => (onsets(&demo.pattern, ONSET_RATE), onsets(&repro.pattern, ONSET_RATE)),
-        Kind::Recorded => (
-            segment_motion(&demo.angles, mask),
-            segment_motion(&repro.angles, mask),
-        ),
-    };
     let dofs = involved(&demo.angles, mask);
+    let lags = (
+        (LAG_RANGE_S.0 / TICK).round() as i64,
+        (LAG_RANGE_S.1 / TICK).round() as i64,
+    );
+    let best = trajectory::best_lag(&demo.angles, &repro.angles, &dofs, lags.0, lags.1);
+    let (d_on, r_on) = match kind {
+        Kind::Scripted => (
+            onsets(&demo.pattern, ONSET_CHANGE),
+            onsets(&repro.pattern, ONSET_CHANGE),
+        ),
+        Kind::Recorded => {
+            let d_on = segment_motion(&demo.angles, mask);
+            let lag = best.map(|(l, _)| l).unwrap_or(0);
+            let r_on = steps::segment_guided(&repro.angles, &demo.angles, mask, &d_on, lag);
+            (d_on, r_on)
+        }
+    };
     let s = step_measures(demo, repro, mask, (&d_on, &r_on), &dofs);
     let first = d_on.first().copied().zip(r_on.first().copied());
     let (motor, motor_pooled) = match (kind, first) {
@@ -252,21 +294,46 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], kind: Kind) -> Meas
             let neurons = involved_neurons(&demo.pattern);
             let len = demo.pattern.len();
             (
-                Some(correlation::per_channel(&demo.pattern, &repro.pattern, &neurons, start, len)),
-                Some(correlation::pooled(&demo.pattern, &repro.pattern, &neurons, start, len)),
+                Some(correlation::per_channel(
+                    &demo.pattern,
+                    &repro.pattern,
+                    &neurons,
+                    start,
+                    len,
+                )),
+                Some(correlation::pooled(
+                    &demo.pattern,
+                    &repro.pattern,
+                    &neurons,
+                    start,
+                    len,
+                )),
             )
         }
         (Kind::Scripted, None) => (Some(0.0), Some(0.0)),
         (Kind::Recorded, _) => (None, None),
     };
-    let lags = (
-        (LAG_RANGE_S.0 / TICK).round() as i64,
-        (LAG_RANGE_S.1 / TICK).round() as i64,
-    );
-    let best = trajectory::best_lag(&demo.angles, &repro.angles, &dofs, lags.0, lags.1);
+    let mut per_dof = Vec::new();
     let (joint, warp) = match best {
         Some((lag, _)) => {
             let (a, b) = trajectory::aligned(&demo.angles, &repro.angles, lag);
+            for &d in &dofs {
+                let (x, y): (Vec<f64>, Vec<f64>) =
+                    a.iter().zip(&b).map(|(p, q)| (p[d], q[d])).unzip();
+                let (lo, hi) = demo
+                    .angles
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                        (lo.min(r[d]), hi.max(r[d]))
+                    });
+                let sq: f64 = x.iter().zip(&y).map(|(p, q)| (p - q).powi(2)).sum();
+                per_dof.push(DofMeasure {
+                    dof: d,
+                    range_deg: (hi - lo).to_degrees(),
+                    r: correlation::pearson(&x, &y),
+                    rmse_deg: (sq / x.len().max(1) as f64).sqrt().to_degrees(),
+                });
+            }
             let mut channels = ranging(&demo.angles, &dofs, CORRELATED_DEG);
             if channels.is_empty() {
                 channels = dofs.clone();
@@ -316,6 +383,7 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], kind: Kind) -> Meas
         reproduced_onsets: r_on,
         reproduced_matches: s.matches,
         involved_dofs: dofs,
+        per_dof,
     }
 }
 
@@ -354,7 +422,7 @@ mod tests {
     #[test]
     fn onsets_need_quiet_before() {
         let s = series(&[20, 60, 110], 160, &[[1.0, 0.0], [0.2, 0.5], [0.8, 1.0]]);
-        assert_eq!(onsets(&s.pattern, ONSET_RATE), vec![20, 60, 110]);
+        assert_eq!(onsets(&s.pattern, ONSET_CHANGE), vec![20, 60, 110]);
     }
 
     #[test]
@@ -363,7 +431,10 @@ mod tests {
         let d = series(&[20, 60, 110], 160, &p);
         let r = series(&[30, 70, 120], 170, &p);
         let m = measure(&d, &r, &MASK, Kind::Scripted);
-        assert_eq!((m.steps_demonstrated, m.steps_reproduced, m.steps_extra), (3, 3, 0));
+        assert_eq!(
+            (m.steps_demonstrated, m.steps_reproduced, m.steps_extra),
+            (3, 3, 0)
+        );
         assert_eq!(m.order_correct, 1.0);
         assert_eq!(m.onset_timing_error, Some(0.0));
         assert!(m.posture_rmse_deg.unwrap() < 1e-9);
@@ -392,7 +463,10 @@ mod tests {
         let m2 = measure(&d, &r2, &MASK, Kind::Scripted);
         // intervals 60 and 50 against 40 and 50
         assert!((m2.onset_timing_error.unwrap() - (20.0 / 40.0 + 0.0) / 2.0).abs() < 1e-12);
-        assert!(!criteria::all_met(&criteria::criteria(&m2)), "timing 0.25 > 0.10");
+        assert!(
+            !criteria::all_met(&criteria::criteria(&m2)),
+            "timing 0.25 > 0.10"
+        );
     }
 
     #[test]
@@ -400,7 +474,7 @@ mod tests {
         let p = [[1.0, 0.0], [0.2, 0.5], [0.8, 1.0]];
         let d = series(&[20, 60, 110], 160, &p);
         // the second step reproduced again at the end: still three distinct steps, one extra
-        let r = series(&[20, 60, 110, 140], 190, &[p[0], p[1], p[2], p[1]]);
+        let r = series(&[20, 60, 110, 160], 210, &[p[0], p[1], p[2], p[1]]);
         let m = measure(&d, &r, &MASK, Kind::Scripted);
         assert_eq!((m.steps_reproduced, m.steps_extra), (3, 1));
         assert!(m.steps_reproduced <= m.steps_demonstrated);
@@ -408,7 +482,11 @@ mod tests {
         // a perfect copy that also moves a DOF the demonstration never moves by 5°
         let r = series_with(&[20, 60, 110], 160, &p, 5f64.to_radians());
         let m = measure(&d, &r, &MASK, Kind::Scripted);
-        assert!((m.spurious_motion_deg - 5.0).abs() < 0.1, "{}", m.spurious_motion_deg);
+        assert!(
+            (m.spurious_motion_deg - 5.0).abs() < 0.1,
+            "{}",
+            m.spurious_motion_deg
+        );
         assert!(!criteria::all_met(&criteria::criteria(&m)));
     }
 

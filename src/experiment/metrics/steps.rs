@@ -2,7 +2,7 @@
 //! recordings), the posture each step reaches, which DOF a demonstration involves, and how reproduced
 //! steps match demonstrated ones (the longest common subsequence of their order).
 
-use super::{INVOLVED_DEG, MATCH_TOLERANCE_DEG, QUIET_TICKS, TIE_DEG};
+use super::{INVOLVED_DEG, MATCH_TOLERANCE_DEG, QUIET_RATE, QUIET_TICKS, TIE_DEG};
 
 /// Ticks of the moving average smoothing the joint speed of [`segment_motion`].
 pub const MOTION_SMOOTHING: usize = 7;
@@ -21,6 +21,101 @@ pub fn segment_motion(angles: &[Vec<f64>], mask: &[bool]) -> Vec<usize> {
     if n < 3 {
         return Vec::new();
     }
+    let speed = motion_speed(angles, mask);
+    let peak = speed.iter().cloned().fold(0.0, f64::max);
+    if peak <= 1e-9 {
+        return Vec::new();
+    }
+    let mut onsets = Vec::new();
+    if let Some(first) = (1..n).find(|&t| speed[t] > 0.2 * peak) {
+        onsets.push(first);
+    }
+    for t in 1..n - 1 {
+        if !(speed[t] <= speed[t - 1] && speed[t] < speed[t + 1]) {
+            continue;
+        }
+        let local = local_peak(&speed, t);
+        if speed[t] < 0.5 * local
+            && local > 0.2 * peak
+            && onsets.last().is_none_or(|&o| t >= o + MOTION_MIN_STEP)
+        {
+            onsets.push(t);
+        }
+    }
+    onsets
+}
+
+/// A reproduced step boundary is looked for this near (ticks) to where the demonstration's is.
+pub const GUIDE_TICKS: usize = 15;
+
+/// Steps of a reproduced recording, looked for where the demonstration's are (`demonstrated`, at the
+/// trajectory's best `lag`): the reproduction's own motion start (as [`segment_motion`]); for each later
+/// demonstrated boundary t, the moment within ±[`GUIDE_TICKS`] of t + lag (after the previous one) at
+/// which the reproduction is nearest the demonstrated posture at t (over the DOF of `mask`) — the
+/// moment it reproduces that step's end, if it does (whether it is near enough is the posture match's
+/// to decide); then the reproduction's own boundaries ([`segment_motion`]) that none of those is near:
+/// extra steps. Guided, because the speed minima of a pause or reversal a faithful reproduction shares
+/// can fall either side of a fixed depth threshold or a few ticks apart in fast motion, where a few
+/// ticks are many degrees.
+pub fn segment_guided(
+    angles: &[Vec<f64>],
+    demo: &[Vec<f64>],
+    mask: &[bool],
+    demonstrated: &[usize],
+    lag: i64,
+) -> Vec<usize> {
+    let own = segment_motion(angles, mask);
+    let n = angles.len();
+    if own.is_empty() || n < 3 {
+        return own;
+    }
+    let dofs: Vec<usize> = (0..angles[0].len())
+        .filter(|&d| mask.get(d).copied().unwrap_or(true))
+        .collect();
+    let mut out = vec![own[0]];
+    for &t in demonstrated.iter().skip(1) {
+        let Some(target) = t.checked_sub(1).and_then(|k| demo.get(k)) else {
+            continue;
+        };
+        let centre = t as i64 + lag;
+        let (a, b) = (
+            (centre - GUIDE_TICKS as i64).max(1) as usize,
+            ((centre + GUIDE_TICKS as i64 + 1).max(0) as usize).min(n),
+        );
+        let found = (a..b)
+            .filter(|&u| out.last().is_none_or(|&o| u > o))
+            .min_by(|&x, &y| {
+                rms_deg(&angles[x - 1], target, &dofs).total_cmp(&rms_deg(
+                    &angles[y - 1],
+                    target,
+                    &dofs,
+                ))
+            });
+        out.extend(found);
+    }
+    let guided = out.clone();
+    for &u in own.iter().skip(1) {
+        if guided.iter().all(|&g| g.abs_diff(u) >= MOTION_MIN_STEP) {
+            out.push(u);
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
+/// The largest speed within ±[`MOTION_NEIGHBOURHOOD`] of `t`.
+fn local_peak(speed: &[f64], t: usize) -> f64 {
+    let (a, b) = (
+        t.saturating_sub(MOTION_NEIGHBOURHOOD),
+        (t + MOTION_NEIGHBOURHOOD + 1).min(speed.len()),
+    );
+    speed[a..b].iter().cloned().fold(0.0, f64::max)
+}
+
+/// The joint speed of [`segment_motion`]: `|q(t) − q(t−1)|` over the DOF of `mask`, smoothed by a
+/// centred moving average of [`MOTION_SMOOTHING`] ticks.
+pub fn motion_speed(angles: &[Vec<f64>], mask: &[bool]) -> Vec<f64> {
+    let n = angles.len();
     let raw: Vec<f64> = (0..n)
         .map(|t| {
             if t == 0 {
@@ -37,56 +132,52 @@ pub fn segment_motion(angles: &[Vec<f64>], mask: &[bool]) -> Vec<usize> {
         })
         .collect();
     let h = MOTION_SMOOTHING / 2;
-    let speed: Vec<f64> = (0..n)
+    (0..n)
         .map(|t| {
             let (a, b) = (t.saturating_sub(h), (t + h + 1).min(n));
             raw[a..b].iter().sum::<f64>() / (b - a) as f64
         })
-        .collect();
-    let peak = speed.iter().cloned().fold(0.0, f64::max);
-    if peak <= 1e-9 {
-        return Vec::new();
-    }
-    let mut onsets = Vec::new();
-    if let Some(first) = (1..n).find(|&t| speed[t] > 0.2 * peak) {
-        onsets.push(first);
-    }
-    for t in 1..n - 1 {
-        if !(speed[t] <= speed[t - 1] && speed[t] < speed[t + 1]) {
-            continue;
-        }
-        let (a, b) = (
-            t.saturating_sub(MOTION_NEIGHBOURHOOD),
-            (t + MOTION_NEIGHBOURHOOD + 1).min(n),
-        );
-        let local = speed[a..b].iter().cloned().fold(0.0, f64::max);
-        if speed[t] < 0.5 * local
-            && local > 0.2 * peak
-            && onsets.last().is_none_or(|&o| t >= o + MOTION_MIN_STEP)
-        {
-            onsets.push(t);
-        }
-    }
-    onsets
+        .collect()
 }
 
-/// Onset ticks of a pattern by the rule above, with the given rate threshold.
-pub fn onsets(pattern: &[Vec<f64>], rate: f64) -> Vec<usize> {
+/// Onset ticks of a motor pattern: a step is a displacement of some channel by at least `change` from
+/// where the pattern was last quiet ([`QUIET_TICKS`] ticks with every channel's rate under
+/// [`QUIET_RATE`]; the window's start counts as quiet), and its onset the first tick after that quiet
+/// on which it moved. Dated back to where it left the quiet, so a step commanded at once and one ramped
+/// over a segment start on the same tick.
+pub fn onsets(pattern: &[Vec<f64>], change: f64) -> Vec<usize> {
     let mut out = Vec::new();
-    let mut quiet = QUIET_TICKS; // the window's start counts as quiet
+    let (mut quiet, mut armed, mut reference, mut moved) = (QUIET_TICKS, true, 0usize, None);
     for t in 1..pattern.len() {
-        let s = pattern[t]
+        let rate = pattern[t]
             .iter()
             .zip(&pattern[t - 1])
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        if s >= rate {
-            if quiet >= QUIET_TICKS {
-                out.push(t);
-            }
-            quiet = 0;
-        } else {
+        if rate < QUIET_RATE {
             quiet += 1;
+            if quiet >= QUIET_TICKS {
+                armed = true;
+                reference = t;
+                moved = None;
+            }
+        } else {
+            quiet = 0;
+            if armed && moved.is_none() {
+                moved = Some(t);
+            }
+        }
+        let displaced = pattern[t]
+            .iter()
+            .zip(&pattern[reference])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if let (true, Some(onset)) = (armed, moved)
+            && displaced >= change
+        {
+            out.push(onset);
+            armed = false;
+            moved = None;
         }
     }
     out
@@ -169,7 +260,10 @@ pub fn match_steps(
     let mut matches = Vec::with_capacity(reproduced.len());
     let mut previous: Option<usize> = None;
     for rp in reproduced {
-        let dist: Vec<f64> = demonstrated.iter().map(|dp| rms_deg(rp, dp, dofs)).collect();
+        let dist: Vec<f64> = demonstrated
+            .iter()
+            .map(|dp| rms_deg(rp, dp, dofs))
+            .collect();
         let best = dist.iter().cloned().fold(f64::INFINITY, f64::min);
         let m = if best > MATCH_TOLERANCE_DEG {
             None

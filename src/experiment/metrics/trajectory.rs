@@ -74,7 +74,9 @@ pub fn warp_rms(a: &[Vec<f64>], b: &[Vec<f64>], dofs: &[usize], band: usize) -> 
     let mut cost = vec![f64::INFINITY; n * width];
     let at = |i: usize, j: usize| -> Option<usize> {
         let k = j as i64 - i as i64 + band as i64;
-        (0..width as i64).contains(&k).then(|| i * width + k as usize)
+        (0..width as i64)
+            .contains(&k)
+            .then(|| i * width + k as usize)
     };
     let dist = |i: usize, j: usize| -> f64 {
         dofs.iter()
@@ -168,7 +170,13 @@ mod tests {
         let a = wave(300, 0.0, |t| t);
         assert!(warp_rms(&a, &a, &[0, 1], 50) < 1e-12);
         // the second half runs 20 % slow: the path strays from the diagonal by up to 30 ticks
-        let b = wave(300, 0.0, |t| if t < 150.0 { t } else { 150.0 + (t - 150.0) / 1.2 });
+        let b = wave(300, 0.0, |t| {
+            if t < 150.0 {
+                t
+            } else {
+                150.0 + (t - 150.0) / 1.2
+            }
+        });
         let w = warp_rms(&a, &b, &[0, 1], 50);
         assert!(w > 5.0 && w < 30.0, "{w}");
         // the band bounds it

@@ -5,7 +5,7 @@
 use bevy_egui::egui;
 
 use crate::control::SimCommand;
-use crate::params::{PARAMETERS, Params};
+use crate::params::{CHOICES, PARAMETERS, Params};
 
 /// The panel.
 pub fn show(ui: &mut egui::Ui, params: &Params, commands: &mut Vec<SimCommand>) {
@@ -16,6 +16,21 @@ pub fn show(ui: &mut egui::Ui, params: &Params, commands: &mut Vec<SimCommand>) 
             ui.label(egui::RichText::new(group).italics());
         }
         let mut v = params.get(spec.name).unwrap_or(spec.default);
+        // a parameter with named choices is a row of buttons, not a slider
+        if let Some((_, choices)) = CHOICES.iter().find(|(n, _)| *n == spec.name) {
+            ui.horizontal(|ui| {
+                ui.label(spec.name).on_hover_text(spec.doc);
+                for &(word, value) in choices.iter() {
+                    if ui.selectable_label(v == value, word).clicked() && v != value {
+                        commands.push(SimCommand::SetParameter {
+                            name: spec.name.to_string(),
+                            value,
+                        });
+                    }
+                }
+            });
+            continue;
+        }
         let log = spec.min > 0.0 && spec.max / spec.min > 100.0;
         let mut slider = egui::Slider::new(&mut v, spec.min..=spec.max)
             .logarithmic(log)

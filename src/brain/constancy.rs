@@ -1,0 +1,681 @@
+//! Perceptual constancy: what the temporal cortex reports of each joint is stable when the joint is
+//! still and follows it when it moves, whatever the noise in what the eyes see.
+//!
+//! Noise in the observed positions becomes noise in the recovered angles in inverse proportion to the
+//! lever of the points that reveal them: a few millimetres are a fraction of a degree at the elbow
+//! (a 26 cm forearm) and several degrees at a fingertip (a 2 cm phalanx) or in the twist of an upper arm
+//! (seen by a 3.5 cm epicondyle). So each DOF is judged on its own scale:
+//!
+//! * **its noise**: the standard deviation of the third difference of its recovered angle,
+//!   `θ(t) − 3θ(t−1) + 3θ(t−2) − θ(t−3)`, from the median of its absolute value over the last
+//!   [`NOISE_TICKS`] ticks (a smooth movement has almost no third difference, noise plenty; the median
+//!   ignores the jerk of a movement's start); the eyes' low-pass filter shapes how that noise shows in
+//!   every average ([`Filtered`], which also skips the filter's start-up after a reset). A DOF noisier
+//!   than [`UNRESOLVED_NOISE`] per tick is not [`resolved`](Constancy::resolved): nothing is read from it;
+//! * **its movement** ([`Constancy::motion`]): every split of the ticks since its last posture into
+//!   *before* and *after* — the likelihood-ratio test of a change in its mean — in units of `sigmas`
+//!   standard deviations of that difference under noise alone (and of a floor rate). Big moves are seen
+//!   at once, small moves in heavy noise later; the maximum-likelihood split **dates** the movement's
+//!   start, so one seen late is known to have started earlier;
+//! * **what is seen** of it: the mean of the last `span` angles (the fewest ticks, at most [`MAX_SPAN`],
+//!   that bring the mean's noise down to [`TARGET_NOISE`]), which what is seen follows only when they
+//!   differ by more than [`HYSTERESIS`] standard deviations of that mean: noise alone almost never moves
+//!   it, a real movement does at once;
+//! * **the shape of a movement** ([`Constancy::bend`]): how far its smoothed angle strays from the
+//!   straight line in time between a segment's ends, against a [`tolerance`](Constancy::tolerance) of
+//!   [`BEND_SIGMAS`] standard deviations (and no less than what attention asks);
+//! * **a posture** ([`Constancy::posture_at`]): each DOF's angle where a segment ended, read centred
+//!   (without the smoothing's lag) where the later angles are seen; kept at the previous posture's
+//!   value for a DOF that did not move meanwhile, and at the joint's neutral angle (0) when it is within
+//!   its noise of it.
+
+use std::collections::VecDeque;
+
+/// Ticks of third differences the noise estimate looks back over (2 s).
+pub const NOISE_TICKS: usize = 200;
+/// The noise estimate is refreshed every this many ticks.
+pub const NOISE_EVERY: usize = 20;
+/// Angles kept (ticks): the longest stretch a movement's change is judged over.
+pub const HISTORY: usize = 256;
+/// Angles seen since a reset before motion is judged.
+pub const SETTLE_TICKS: usize = 4;
+/// A joint noisier than this per tick (rad, 11.5°) is not attended ([`Constancy::resolved`]).
+pub const UNRESOLVED_NOISE: f64 = 0.2;
+/// Third differences the first noise estimate needs.
+pub const NOISE_SAMPLES: usize = 12;
+/// The mean a DOF is seen through is taken over enough ticks for its noise to fall to this (rad, 1°).
+pub const TARGET_NOISE: f64 = 0.0175;
+/// The longest mean for what is seen (ticks).
+pub const MAX_SPAN: usize = 32;
+/// What is seen follows its mean when they differ by more than this many standard deviations.
+pub const HYSTERESIS: f64 = 5.0;
+/// A DOF is part of a new posture when its mean moved since the last posture by more than this many
+/// standard deviations of the difference.
+pub const POSTURE_SIGMAS: f64 = 4.0;
+/// A movement bends where a DOF strays from a straight line by more than this many standard deviations
+/// of the difference of two smoothed angles (and more than the least tolerance attention asks for):
+/// judged at every tick of every segment, on every DOF, so far out in the noise's tail.
+pub const BEND_SIGMAS: f64 = 6.0;
+
+/// How white noise on the observed positions, low-pass filtered by the eyes (smoothing factor `a`),
+/// shows in the quantities constancy uses, relative to the standard deviation of its third difference:
+/// the standard deviation of the mean of `n` consecutive samples (`mean[n]`, n ≤ [`HISTORY`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Filtered {
+    pub mean: Vec<f64>,
+    /// Samples after the filter restarts (from one raw sample) before its output's noise is the
+    /// stationary one these ratios describe (the start's excess variance, `(1 − a)^{2t}`, under 1 %).
+    pub transient: usize,
+}
+
+impl Filtered {
+    /// The ratios for smoothing factor `a` (1: no filter).
+    pub fn new(a: f64) -> Filtered {
+        let a = a.clamp(1e-3, 1.0);
+        let len = ((30.0 / a).ceil() as usize).clamp(8, 30_000);
+        // the filter's impulse response
+        let h: Vec<f64> = (0..len).map(|k| a * (1.0 - a).powi(k as i32)).collect();
+        // the variance of a sum over the filtered noise of `c` (consecutive coefficients), from the
+        // autocorrelation of the filtered noise
+        let acf: Vec<f64> = (0..2 * HISTORY + 4)
+            .map(|lag| {
+                (0..len.saturating_sub(lag))
+                    .map(|k| h[k] * h[k + lag])
+                    .sum()
+            })
+            .collect();
+        let sd = |c: &[f64]| -> f64 {
+            let mut v = 0.0;
+            for (i, ci) in c.iter().enumerate() {
+                for (j, cj) in c.iter().enumerate() {
+                    v += ci * cj * acf[i.abs_diff(j)];
+                }
+            }
+            v.max(0.0).sqrt()
+        };
+        let third = sd(&[1.0, -3.0, 3.0, -1.0]);
+        let mean = (0..=HISTORY)
+            .map(|n| {
+                let n = n.max(1);
+                sd(&vec![1.0 / n as f64; n]) / third
+            })
+            .collect();
+        let transient = if a >= 1.0 {
+            0
+        } else {
+            (0.01f64.ln() / (2.0 * (1.0 - a).ln())).ceil() as usize
+        };
+        Filtered { mean, transient }
+    }
+}
+
+/// The median of `v` (0 when empty).
+pub fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let k = v.len() / 2;
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
+}
+
+/// Per-DOF constancy state.
+#[derive(Clone, Debug, Default)]
+pub struct Constancy {
+    /// What is seen of each DOF (rad).
+    pub seen: Vec<f64>,
+    /// The standard deviation of each DOF's third difference: its noise (rad).
+    pub jitter: Vec<f64>,
+    /// Each DOF's span for what is seen (ticks).
+    pub span: Vec<usize>,
+    /// The last posture taken ([`Constancy::posture_at`]).
+    pub held: Vec<f64>,
+    /// The last angles, newest last (at most [`HISTORY`]).
+    history: VecDeque<Vec<f64>>,
+    /// Each DOF's recent absolute third differences.
+    thirds: Vec<VecDeque<f64>>,
+    /// Per DOF, ticks since a posture last changed it (or the last reset): its movement is judged over
+    /// these only, so a movement taken into a posture is not seen again while a joint that took no part
+    /// keeps its whole history as the baseline a small move of it is seen against.
+    since_change: Vec<usize>,
+    since_reset: usize,
+    ticks: usize,
+    scratch: Vec<f64>,
+}
+
+impl Constancy {
+    /// Forget the recent angles (a new trial): what is seen follows the mean freely until a whole span
+    /// of new angles has been seen, no motion is judged until then, and the next posture starts from
+    /// what is then seen. The noise estimate, a property of the eyes, is kept.
+    pub fn reset(&mut self) {
+        self.history.clear();
+        self.held.clear();
+        self.since_change.iter_mut().for_each(|s| *s = 0);
+        self.since_reset = 0;
+    }
+
+    /// Angles seen since the last reset (at most [`HISTORY`]).
+    pub fn seen_ticks(&self) -> usize {
+        self.history.len()
+    }
+
+    /// The mean of DOF `d` over the last `n` angles (the latest angle when `n` is 0).
+    pub fn mean(&self, d: usize, n: usize) -> f64 {
+        let h = self.history.len();
+        let n = n.clamp(1, h.max(1));
+        if h == 0 {
+            return 0.0;
+        }
+        (h - n..h).map(|k| self.history[k][d]).sum::<f64>() / n as f64
+    }
+
+    /// One tick of recovered angles `raw`.
+    pub fn update(&mut self, raw: &[f64], filtered: &Filtered) {
+        let n = raw.len();
+        if self.thirds.len() != n {
+            *self = Constancy {
+                thirds: vec![VecDeque::new(); n],
+                jitter: vec![0.0; n],
+                span: vec![1; n],
+                ..Default::default()
+            };
+        }
+        // the eyes' filter restarted at the reset: its first samples are noisier than the rest
+        self.since_reset += 1;
+        if self.since_reset <= filtered.transient {
+            self.seen.clear();
+            self.seen.extend_from_slice(raw);
+            return;
+        }
+        if self.history.len() == HISTORY {
+            let mut recycled = self.history.pop_front().unwrap_or_default();
+            recycled.clear();
+            recycled.extend_from_slice(raw);
+            self.history.push_back(recycled);
+        } else {
+            self.history.push_back(raw.to_vec());
+        }
+        let h = self.history.len();
+        if h >= 4 {
+            for d in 0..n {
+                let j = self.history[h - 1][d] - 3.0 * self.history[h - 2][d]
+                    + 3.0 * self.history[h - 3][d]
+                    - self.history[h - 4][d];
+                let q = &mut self.thirds[d];
+                if q.len() == NOISE_TICKS {
+                    q.pop_front();
+                }
+                q.push_back(j.abs());
+            }
+        }
+        self.ticks += 1;
+        self.since_change.resize(n, 0);
+        self.since_change.iter_mut().for_each(|s| *s += 1);
+        if self.ticks % NOISE_EVERY == 1 || self.ticks < NOISE_EVERY {
+            for d in 0..n {
+                self.scratch.clear();
+                self.scratch.extend(self.thirds[d].iter().copied());
+                // the median of |x| of a Gaussian is 0.6745 σ
+                self.jitter[d] = median(&mut self.scratch) / 0.6745;
+                let mut m = 1;
+                while m < MAX_SPAN && filtered.mean[m] * self.jitter[d] > TARGET_NOISE {
+                    m += 1;
+                }
+                self.span[d] = m;
+            }
+        }
+        self.seen.resize(n, 0.0);
+        for d in 0..n {
+            let mean = self.mean(d, self.span[d]);
+            let band = HYSTERESIS * filtered.mean[self.span[d]] * self.jitter[d];
+            // until a whole span has been seen since a reset, what is seen follows the mean
+            if h <= self.span[d] || (mean - self.seen[d]).abs() > band {
+                self.seen[d] = mean;
+            }
+        }
+        if self.held.is_empty() && self.settled() {
+            self.held = self.seen.clone();
+        }
+    }
+
+    /// Enough angles have been seen since the last reset to judge motion: a few ticks, and a first
+    /// noise estimate (from as many third differences).
+    pub fn settled(&self) -> bool {
+        self.history.len() >= SETTLE_TICKS && self.ticks >= SETTLE_TICKS + NOISE_SAMPLES
+    }
+
+    /// The strongest evidence that some DOF moved since the last posture (or reset): for each DOF,
+    /// every split of the ticks since then into *before* and *after* (the likelihood-ratio test of a
+    /// change in its mean, with any lengths on either side), `|mean(after) − mean(before)|` in units
+    /// of its significance bound — `sigmas` standard deviations of that difference under the DOF's
+    /// noise alone, and no less than `floor` (rad per tick) times the time between the two halves'
+    /// centres. Returns the largest (above 1: something moves), its DOF, and how many ticks ago that
+    /// DOF's movement started (the length of *after* at the maximum-likelihood split of a step in its
+    /// mean, `|Δmean|·√(n₁n₂/(n₁+n₂))`). A movement taken into a posture is not seen
+    /// again: only ticks since the last posture count.
+    pub fn motion(&self, filtered: &Filtered, sigmas: f64, floor: f64) -> (f64, usize, usize) {
+        let mut best = (0.0, 0, 0);
+        let mut sums = Vec::with_capacity(HISTORY + 1);
+        for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
+            let (m, dated) = self.dof_motion(d, filtered, sigmas, floor, &mut sums);
+            if m > best.0 {
+                best = (m, d, dated);
+            }
+        }
+        best
+    }
+
+    /// [`motion`](Self::motion) of one DOF: its strength and dated start.
+    pub fn dof_motion(
+        &self,
+        d: usize,
+        filtered: &Filtered,
+        sigmas: f64,
+        floor: f64,
+        sums: &mut Vec<f64>,
+    ) -> (f64, usize) {
+        let h = self.history.len();
+        let len = h.min(self.since_change.get(d).copied().unwrap_or(0));
+        if len < 2 {
+            return (0.0, 0);
+        }
+        // sums[k]: the sum of the last k angles
+        sums.clear();
+        sums.push(0.0);
+        for k in 0..len {
+            let v = self.history[h - 1 - k][d];
+            sums.push(sums[k] + v);
+        }
+        let total = sums[len];
+        let (mut strongest, mut likeliest) = (0.0, (f64::NEG_INFINITY, 1));
+        for (after, &recent) in sums.iter().enumerate().take(len).skip(1) {
+            let before = len - after;
+            let change = (recent / after as f64 - (total - recent) / before as f64).abs();
+            let spread = (filtered.mean[after].powi(2) + filtered.mean[before].powi(2)).sqrt();
+            let bound = (sigmas * spread * self.jitter[d])
+                .max(floor * 0.5 * len as f64)
+                .max(1e-12);
+            strongest = f64::max(strongest, change / bound);
+            // the maximum-likelihood split of a step in the mean dates the movement's start
+            let score = change * ((after * before) as f64 / len as f64).sqrt();
+            if score > likeliest.0 {
+                likeliest = (score, after);
+            }
+        }
+        (strongest, likeliest.1)
+    }
+
+    /// DOF `d`'s smoothed angle `ago` ticks back: the mean of its [`span`](Constancy::span) angles
+    /// ending there (fewer where the history is shorter). It lags the angle by half a span.
+    pub fn smoothed(&self, d: usize, ago: usize) -> f64 {
+        let h = self.history.len();
+        if h == 0 {
+            return 0.0;
+        }
+        let end = h - ago.min(h - 1);
+        let n = self.span[d].clamp(1, end);
+        (end - n..end).map(|k| self.history[k][d]).sum::<f64>() / n as f64
+    }
+
+    /// DOF `d`'s angle `ago` ticks back without the lag where it can be: the mean of a span of angles
+    /// centred there, or, nearer now than half a span, of the last span (the later angles are not
+    /// seen yet).
+    pub fn centred(&self, d: usize, ago: usize) -> f64 {
+        let h = self.history.len();
+        if h == 0 {
+            return 0.0;
+        }
+        let n = self.span[d].clamp(1, h);
+        let end = (h - ago.min(h - 1) + n / 2).min(h);
+        let start = end.saturating_sub(n);
+        (start..end).map(|k| self.history[k][d]).sum::<f64>() / (end - start) as f64
+    }
+
+    /// The lag of DOF `d`'s smoothed angle (ticks).
+    pub fn lag(&self, d: usize) -> usize {
+        self.span.get(d).map_or(0, |s| s.saturating_sub(1) / 2)
+    }
+
+    /// DOF `d` is seen well enough to be judged: its per-tick noise (through the eyes' filter) is under
+    /// [`UNRESOLVED_NOISE`]. A joint seen worse (a fingertip's phalanx under a centimetre of noise, tens
+    /// of degrees per tick, its errors far from Gaussian) is not attended: no movement, bend or
+    /// departure is read from it, and postures hold it at its neutral angle.
+    pub fn resolved(&self, d: usize, filtered: &Filtered) -> bool {
+        filtered.mean[1] * self.jitter.get(d).copied().unwrap_or(0.0) <= UNRESOLVED_NOISE
+    }
+
+    /// How far DOF `d` may stray from a straight line before the movement is said to bend (rad): the
+    /// larger of `least` and [`BEND_SIGMAS`] standard deviations of the difference of two of its
+    /// smoothed angles.
+    pub fn tolerance(&self, d: usize, filtered: &Filtered, least: f64) -> f64 {
+        (BEND_SIGMAS * std::f64::consts::SQRT_2 * filtered.mean[self.span[d]] * self.jitter[d])
+            .max(least)
+    }
+
+    /// Where the movement of the last `len` ticks bends: the tick (ticks ago, strictly inside the
+    /// segment, corrected for the smoothing's lag) at which some DOF's smoothed angle strays farthest
+    /// from the straight line, in time, between its values `len` ticks ago and now — in units of that
+    /// DOF's [`tolerance`](Self::tolerance) — if that is more than 1. A movement that speeds up, slows
+    /// down, stops or turns bends; one at a steady rate does not. A DOF that stays within twice its
+    /// noise's share of the tolerance of where the segment started did not move in it, and its noise
+    /// is no bend.
+    pub fn bend(&self, len: usize, filtered: &Filtered, least: f64) -> Option<usize> {
+        let h = self.history.len();
+        let len = len.min(h.saturating_sub(1));
+        if len < 2 {
+            return None;
+        }
+        let mut best = (1.0, None);
+        let mut series = Vec::with_capacity(len + 1);
+        for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
+            series.clear();
+            series.extend((0..=len).map(|a| self.smoothed(d, a)));
+            let (now, then) = (series[0], series[len]);
+            let tol = self.tolerance(d, filtered, least);
+            let noise = self.tolerance(d, filtered, 0.0);
+            if series.iter().all(|&v| (v - then).abs() <= 2.0 * noise) {
+                continue;
+            }
+            for (a, &v) in series.iter().enumerate().take(len).skip(1) {
+                let line = now + (then - now) * a as f64 / len as f64;
+                let excess = (v - line).abs() / tol;
+                if excess > best.0 {
+                    best = (excess, Some(a + self.lag(d)));
+                }
+            }
+        }
+        best.1
+    }
+
+    /// The longest span among the DOF that moved over the last `len` ticks (whose smoothed angle
+    /// ranged beyond its noise's share of the tolerance): how far back a posture of theirs can be read
+    /// centred.
+    pub fn moving_span(&self, len: usize, filtered: &Filtered) -> usize {
+        let len = len.min(self.history.len().saturating_sub(1));
+        (0..self.jitter.len())
+            .filter(|&d| self.resolved(d, filtered))
+            .filter(|&d| {
+                let noise = self.tolerance(d, filtered, 0.0);
+                let (lo, hi) = (0..=len)
+                    .map(|a| self.smoothed(d, a))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                        (lo.min(v), hi.max(v))
+                    });
+                hi - lo > noise && hi - lo > 0.0
+            })
+            .map(|d| self.span[d])
+            .max()
+            .unwrap_or(1)
+    }
+
+    /// Every DOF's smoothed angle `ago` ticks back.
+    pub fn smoothed_posture(&self, ago: usize) -> Vec<f64> {
+        (0..self.jitter.len())
+            .map(|d| self.smoothed(d, ago))
+            .collect()
+    }
+
+    /// Some DOF's smoothed angle now differs from `from` by more than its tolerance.
+    pub fn departed(&self, from: &[f64], filtered: &Filtered, least: f64) -> bool {
+        from.len() == self.jitter.len()
+            && (0..from.len())
+                .filter(|&d| self.resolved(d, filtered))
+                .any(|d| (self.smoothed(d, 0) - from[d]).abs() > self.tolerance(d, filtered, least))
+    }
+
+    /// The posture `ago` ticks back, where a segment ended: each DOF's [centred](Self::centred) angle
+    /// there where it is seen to have moved (`moved`: by [`motion`](Self::motion)'s test, so that a
+    /// movement once detected is taken and not detected again) or moved since the last posture by more
+    /// than [`POSTURE_SIGMAS`] standard deviations (or any amount without noise); elsewhere the last
+    /// posture's value; at neutral within its noise of it. Becomes the last posture.
+    pub fn posture_at(&mut self, filtered: &Filtered, ago: usize, moved: &[bool]) -> &[f64] {
+        let n_dof = self.jitter.len();
+        if self.held.len() != n_dof {
+            self.held = self.seen.clone();
+        }
+        for d in 0..n_dof {
+            let value = self.centred(d, ago);
+            let noise = filtered.mean[self.span[d]] * self.jitter[d];
+            if !self.resolved(d, filtered) {
+                // a joint not seen well is taken to be at its neutral angle
+                self.held[d] = 0.0;
+                continue;
+            }
+            if moved.get(d).copied().unwrap_or(false) {
+                self.held[d] = value;
+                self.since_change[d] = 0;
+            } else {
+                self.keep(d, value, noise);
+            }
+        }
+        self.seen.clone_from(&self.held);
+        &self.held
+    }
+
+    /// DOF `d` of the last posture takes `value` if it differs by more than its noise allows.
+    fn keep(&mut self, d: usize, value: f64, noise: f64) {
+        let was = self.held[d];
+        if (value - self.held[d]).abs() > POSTURE_SIGMAS * noise * std::f64::consts::SQRT_2 {
+            self.held[d] = value;
+        }
+        // within its noise of the joint's neutral angle, a joint is at neutral
+        if self.held[d].abs() < POSTURE_SIGMAS * noise {
+            self.held[d] = 0.0;
+        }
+        if self.held[d] != was
+            && let Some(s) = self.since_change.get_mut(d)
+        {
+            *s = 0;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Gaussian sample (Box–Muller on a xorshift).
+    struct Noise(u64);
+    impl Noise {
+        fn next(&mut self) -> f64 {
+            let mut u = || {
+                self.0 ^= self.0 << 13;
+                self.0 ^= self.0 >> 7;
+                self.0 ^= self.0 << 17;
+                ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            };
+            let (a, b) = (u(), u());
+            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        }
+    }
+
+    /// Two DOF seen through noise of `sigma` (rad, white, then the eyes' filter `a`): one still, one
+    /// that steps by `step` at tick 300. Returns the state and, per tick, what is seen and the motion.
+    type Watched = (Constancy, Vec<[f64; 2]>, Vec<(f64, usize, usize)>);
+
+    fn watch(sigma: f64, a: f64, step: f64) -> Watched {
+        let f = Filtered::new(a);
+        let mut c = Constancy::default();
+        let mut noise = Noise(99);
+        let mut smoothed = [0.0f64; 2];
+        let (mut seen, mut motion) = (Vec::new(), Vec::new());
+        for t in 0..700 {
+            let truth = [0.3, if t >= 300 { 0.1 + step } else { 0.1 }];
+            for k in 0..2 {
+                let x = truth[k] + sigma * noise.next();
+                smoothed[k] = if t == 0 {
+                    x
+                } else {
+                    smoothed[k] + a * (x - smoothed[k])
+                };
+            }
+            c.update(&smoothed, &f);
+            seen.push([c.seen[0], c.seen[1]]);
+            motion.push(if c.settled() {
+                c.motion(&f, 5.0, 1e-4)
+            } else {
+                (0.0, 0, 0)
+            });
+        }
+        (c, seen, motion)
+    }
+
+    #[test]
+    fn the_noise_of_each_dof_is_estimated_through_the_eyes_filter() {
+        for (sigma, a) in [(0.02, 1.0), (0.05, 0.39), (0.1, 0.2)] {
+            let (c, _, _) = watch(sigma, a, 0.0);
+            let f = Filtered::new(a);
+            // the filtered noise's own standard deviation, from the estimate of its third difference
+            let estimate = c.jitter[0] * f.mean[1];
+            let expected = sigma * (a / (2.0 - a)).sqrt();
+            assert!(
+                (estimate / expected - 1.0).abs() < 0.2,
+                "σ {sigma}, a {a}: {estimate} vs {expected}"
+            );
+        }
+        let (low, _, _) = watch(0.005, 0.39, 0.0);
+        let (high, _, _) = watch(0.1, 0.39, 0.0);
+        assert!(
+            high.span[0] > low.span[0],
+            "noisier DOF average over more ticks"
+        );
+    }
+
+    #[test]
+    fn a_still_joint_is_seen_still_and_a_moving_one_moves() {
+        // 6° of noise per tick, a 12° step: the still DOF's seen angle barely changes, the step is
+        // seen, and noise alone never reads as motion
+        let (_, seen, motion) = watch(0.1, 0.39, 0.21);
+        let changes = seen[150..]
+            .windows(2)
+            .filter(|w| w[1][0] != w[0][0])
+            .count();
+        assert!(changes <= 3, "the still DOF changed {changes} times");
+        assert!((seen[299][0] - 0.3).abs() < 0.05);
+        assert!((seen[450][1] - 0.31).abs() < 0.05, "{}", seen[450][1]);
+        assert!(
+            motion[150..300].iter().all(|m| m.0 < 1.0),
+            "noise read as motion"
+        );
+        let first = (300..400)
+            .find(|&t| motion[t].0 > 1.0)
+            .expect("the step read as motion");
+        assert_eq!(motion[first].1, 1, "by the DOF that moved");
+        // without noise, what is seen is what is recovered, and the step is seen at once, dated to
+        // its tick; once the history holds only the new angle, nothing moves
+        let (_, seen, motion) = watch(0.0, 1.0, 0.21);
+        assert!((seen[305][1] - 0.31).abs() < 1e-12);
+        assert!(
+            motion[300].0 > 1.0 && motion[300].2 == 1,
+            "{:?}",
+            motion[300]
+        );
+        assert!(motion[300 + HISTORY].0 < 1.0);
+    }
+
+    #[test]
+    fn a_movement_is_dated_to_its_start() {
+        // with noise the step is seen late, but its start is found within a few ticks
+        for sigma in [0.0, 0.05, 0.1] {
+            let f = Filtered::new(0.39);
+            let mut c = Constancy::default();
+            let mut noise = Noise(7);
+            let mut x = 0.0;
+            for t in 0..500 {
+                let truth = if t >= 300 { 0.4 } else { 0.1 };
+                x = if t == 0 {
+                    truth
+                } else {
+                    x + 0.39 * (truth + sigma * noise.next() - x)
+                };
+                c.update(&[x], &f);
+                let (m, _, after) = c.motion(&f, 6.0, 1e-4);
+                if c.settled() && t >= 300 && m > 1.0 {
+                    let started = t + 1 - after;
+                    assert!(
+                        (started as i64 - 300).abs() <= 4,
+                        "σ {sigma}: dated {started} at {t}"
+                    );
+                    break;
+                }
+                assert!(t < 400, "σ {sigma}: never seen");
+            }
+        }
+    }
+
+    #[test]
+    fn a_movement_taken_into_a_posture_is_not_seen_again() {
+        let (mut c, _, motion) = watch(0.1, 0.39, 0.21);
+        assert!(motion[300..420].iter().any(|m| m.0 > 1.0));
+        let f = Filtered::new(0.39);
+        c.posture_at(&f, 0, &[false, true]);
+        assert!(c.motion(&f, 5.0, 1e-4).0 < 1.0);
+    }
+
+    #[test]
+    fn a_posture_keeps_what_did_not_move() {
+        let (mut c, _, _) = watch(0.1, 0.39, 0.21);
+        let f = Filtered::new(0.39);
+        let before = c.held.clone();
+        let p = c.posture_at(&f, 0, &[false, false]).to_vec();
+        assert_eq!(p[0], before[0], "the still DOF keeps its value");
+        assert!(
+            (p[1] - 0.31).abs() < 0.03,
+            "the moved DOF takes its new mean: {}",
+            p[1]
+        );
+    }
+
+    /// Clean angles of one DOF, `f(t)` for t in 0..n, through constancy.
+    fn clean(n: usize, f: impl Fn(usize) -> f64) -> (Constancy, Filtered) {
+        let filtered = Filtered::new(1.0);
+        let mut c = Constancy::default();
+        for t in 0..n {
+            c.update(&[f(t)], &filtered);
+        }
+        (c, filtered)
+    }
+
+    #[test]
+    fn a_steady_movement_does_not_bend_and_a_stop_does() {
+        let tol = 1.5f64.to_radians();
+        // 1° per tick for 30 ticks: straight
+        let (c, f) = clean(60, |t| (t.saturating_sub(30) as f64).to_radians());
+        assert_eq!(c.bend(29, &f, tol), None);
+        // a move that stops 10 ticks ago: the bend is there
+        let (c, f) = clean(60, |t| (t.clamp(20, 50) as f64 - 20.0).to_radians());
+        assert_eq!(c.bend(40, &f, tol), Some(9));
+        // a reversal 15 ticks ago
+        let (c, f) = clean(60, |t| {
+            (15.0 - (t as f64 - 44.0).abs()).max(0.0).to_radians()
+        });
+        assert_eq!(c.bend(25, &f, tol), Some(15));
+        // under the tolerance, a slight curve is no bend
+        let (c, f) = clean(60, |t| (0.001 * (t as f64 - 30.0).powi(2)).to_radians());
+        assert_eq!(c.bend(30, &f, tol), None);
+    }
+
+    #[test]
+    fn departures_and_tolerances_follow_the_noise() {
+        let (c, f) = clean(40, |_| 0.2);
+        assert!(!c.departed(&[0.2], &f, 0.01));
+        assert!(c.departed(&[0.2 + 0.011], &f, 0.01));
+        // with noise, the tolerance grows with it
+        let (noisy, _, _) = watch(0.1, 0.39, 0.0);
+        let fn_ = Filtered::new(0.39);
+        assert!(
+            noisy.tolerance(1, &fn_, 0.01) > 0.05,
+            "{}",
+            noisy.tolerance(1, &fn_, 0.01)
+        );
+    }
+
+    #[test]
+    fn a_posture_is_read_centred_where_it_can_be() {
+        // a ramp read 10 ticks back: centred, the value there; near now, the last span's mean
+        let (mut c, f) = clean(60, |t| t as f64 * 0.01);
+        c.span = vec![9];
+        assert!((c.centred(0, 10) - 0.49).abs() < 1e-9);
+        assert!((c.centred(0, 0) - 0.55).abs() < 1e-9);
+        let _ = f;
+    }
+}

@@ -1,0 +1,262 @@
+//! Scripted scenes nobody tuned for: 3 to 8 steps over any DOF — single small moves of fingers, thumbs,
+//! wrists, ankles and the waist included — 0.5 to 3 s apart, ending anywhere (not only at rest), each
+//! observed three times with 0, 3 or 10 mm of observation noise (10 mm only for scenes that move segments
+//! of 10 cm or more: on a 2 cm phalanx 10 mm is tens of degrees of noise per tick). Every scene must be
+//! learned and reproduced to every criterion, and attention must see no movement start where the script
+//! moves nothing (no false onsets).
+//!
+//! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure).
+
+use std::collections::BTreeMap;
+
+use mimesis::body::skeleton::Skeleton;
+use mimesis::experiment::run::{Metrics, build_app, measure, plan_ticks};
+use mimesis::plan::PhaseStep;
+use mimesis::scene::{DemonstrationSpec, ProgramSpec, Scene, StepSpec};
+
+/// A small deterministic generator (xorshift).
+struct Rng(u64);
+
+impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(0x1234_5678))
+    }
+    fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn pick<'a, T>(&mut self, v: &'a [T]) -> &'a T {
+        &v[((self.unit() * v.len() as f64) as usize).min(v.len() - 1)]
+    }
+}
+
+/// The segment a DOF moves is shorter than 10 cm (fingers, thumbs, the hand).
+fn short(sk: &Skeleton, dof: usize) -> bool {
+    sk.segments[sk.dofs[dof].segment].length < 0.1
+}
+
+/// DOF of the extremities and the trunk that a "small move" picks.
+fn distal_or_axial(sk: &Skeleton, allow_short: bool) -> Vec<usize> {
+    (0..sk.dof_count())
+        .filter(|&d| {
+            let n = &sk.dofs[d].name;
+            let part = [
+                "_index_", "_middle_", "_ring_", "_little_", "_thumb_", "_wrist.", "_ankle.",
+                "waist.",
+            ]
+            .iter()
+            .any(|p| n.contains(p));
+            part && (allow_short || !short(sk, d))
+        })
+        .collect()
+}
+
+/// A scene of `seed`: see the module doc. With `allow_short` false, no segment shorter than 10 cm moves.
+pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
+    let mut rng = Rng::new(seed);
+    let candidates: Vec<usize> = (0..sk.dof_count())
+        .filter(|&d| allow_short || !short(sk, d))
+        .collect();
+    let small = distal_or_axial(sk, allow_short);
+    let n_steps = 3 + (rng.unit() * 6.0) as usize;
+    let mut posture = vec![0.0f64; sk.dof_count()];
+    let mut at = 0.5;
+    let mut steps = Vec::new();
+    for k in 0..n_steps {
+        let mut targets = BTreeMap::new();
+        if rng.unit() < 0.35 {
+            // one small move of a distal or axial DOF: 15° to 25°, within its range
+            let d = *rng.pick(&small);
+            let dof = &sk.dofs[d];
+            let size = (15.0 + 10.0 * rng.unit()).to_radians();
+            let up = posture[d] + size <= dof.max * 0.95;
+            let down = posture[d] - size >= dof.min * 0.95;
+            let sign = match (up, down) {
+                (true, true) if rng.unit() < 0.5 => 1.0,
+                (true, true) => -1.0,
+                (true, false) => 1.0,
+                _ => -1.0,
+            };
+            let v = (posture[d] + sign * size).clamp(dof.min, dof.max);
+            targets.insert(dof.name.clone(), v.to_degrees().round());
+        }
+        while !targets.values().zip(targets.keys()).any(|(v, n)| {
+            (v.to_radians() - posture[sk.dof_index(n).unwrap()]).abs() >= 10f64.to_radians()
+        }) {
+            targets.clear();
+            for _ in 0..1 + (rng.unit() * 4.0) as usize {
+                let d = *rng.pick(&candidates);
+                let dof = &sk.dofs[d];
+                let v = if rng.unit() < 0.2 {
+                    0.0
+                } else {
+                    0.8 * (dof.min + (dof.max - dof.min) * rng.unit())
+                };
+                targets.insert(dof.name.clone(), v.to_degrees().round());
+            }
+        }
+        for (n, v) in &targets {
+            posture[sk.dof_index(n).unwrap()] = v.to_radians();
+        }
+        steps.push(StepSpec {
+            at: (at * 100.0f64).round() / 100.0,
+            label: format!("step {k}"),
+            targets,
+            primitives: vec![],
+        });
+        at += 0.5 + 2.5 * rng.unit();
+    }
+    let last = steps.last().unwrap().at;
+    Scene {
+        format_version: 1,
+        name: format!("generated {seed}"),
+        description: String::new(),
+        seed,
+        parameters: BTreeMap::new(),
+        demonstration: DemonstrationSpec::Program(ProgramSpec {
+            repetition_seconds: Some(((last + 1.5) * 100.0f64).round() / 100.0),
+            steps,
+        }),
+        phases: vec![
+            PhaseStep::Observe { repetitions: 3 },
+            PhaseStep::Rest { seconds: 1.0 },
+            PhaseStep::Reproduce { cycles: 1 },
+        ],
+    }
+}
+
+/// A run's measures, and the moments (ticks into the repetition) attention dated the start of each
+/// movement it saw while watching (onsets from a closed gate, not continuations of a movement).
+fn run(scene: &Scene, noise: f64) -> (Metrics, Vec<u64>) {
+    use bevy::prelude::*;
+    use bevy::time::TimeUpdateStrategy;
+    use mimesis::brain::attention::{Attention, AttentionEvent, Gate};
+    use mimesis::plan::Drive;
+    use mimesis::schedule::SimClock;
+    let mut app = build_app(scene, "generated", &[format!("observation_noise={noise}")]).unwrap();
+    let total = plan_ticks(&app);
+    mimesis::experiment::run::ensure_ready(&mut app);
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    let mut starts = Vec::new();
+    let mut was_closed = true;
+    for _ in 0..total + 10 {
+        app.update();
+        let world = app.world_mut();
+        if world.resource::<Drive>().finished {
+            break;
+        }
+        let mut q = world.query::<&Attention>();
+        let Ok(a) = q.single(world) else { continue };
+        let (event, started_ago, closed) = (
+            a.event,
+            a.started_ago,
+            matches!(a.gate, Gate::Closed | Gate::Confirming(_)),
+        );
+        let drive = world.resource::<Drive>();
+        if drive.observing() && event == Some(AttentionEvent::Onset) && was_closed {
+            let clock = world.resource::<SimClock>();
+            starts.push(
+                drive
+                    .repetition_tick(clock)
+                    .saturating_sub(started_ago as u64),
+            );
+        }
+        was_closed = closed;
+    }
+    (measure(&mut app, &scene.name, scene.seed).0, starts)
+}
+
+/// Why a run misses the bar (None: it meets it). `at`: the script's step times (ticks).
+fn miss(m: &Metrics, starts: &[u64], at: &[u64]) -> Option<String> {
+    let failed: Vec<String> = m
+        .criteria
+        .iter()
+        .filter(|c| !c.met)
+        .map(|c| format!("{} {:?} ({})", c.name, c.value, c.bound))
+        .collect();
+    if !failed.is_empty() {
+        return Some(failed.join(", "));
+    }
+    if m.steps_demonstrated != at.len() {
+        return Some(format!(
+            "{} of {} steps seen in the motor pattern",
+            m.steps_demonstrated,
+            at.len()
+        ));
+    }
+    // a movement starts where the script moves something: at a step, dated at most 0.1 s early
+    // (noise) or 0.4 s late (a small move seen late)
+    let false_starts: Vec<u64> = starts
+        .iter()
+        .copied()
+        .filter(|&t| !at.iter().any(|&a| t + 10 >= a && t <= a + 40))
+        .collect();
+    if !false_starts.is_empty() {
+        return Some(format!(
+            "movements seen where nothing moves, at ticks {false_starts:?}"
+        ));
+    }
+    None
+}
+
+/// Run `default_count` seeds (or `MIMESIS_GENERATED`); at least `least` of every 24 must meet the bar.
+fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, least: usize) {
+    let count = std::env::var("MIMESIS_GENERATED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default_count);
+    let sk = Skeleton::humanoid();
+    let mut failures = Vec::new();
+    for seed in first_seed..first_seed + count {
+        let scene = generated_scene(&sk, seed, allow_short);
+        let DemonstrationSpec::Program(p) = &scene.demonstration else {
+            unreachable!()
+        };
+        if let Ok(dir) = std::env::var("MIMESIS_GENERATED_DIR") {
+            let text = ron::ser::to_string_pretty(&scene, Default::default()).unwrap();
+            std::fs::write(format!("{dir}/gen_{seed}.ron"), text).unwrap();
+        }
+        let (m, starts) = run(&scene, noise);
+        let at: Vec<u64> = p
+            .steps
+            .iter()
+            .map(|s| (s.at * 100.0).round() as u64)
+            .collect();
+        if let Some(why) = miss(&m, &starts, &at) {
+            println!(
+                "noise {noise}: seed {seed}: {why}\n  {}",
+                ron::to_string(&scene.demonstration).unwrap()
+            );
+            failures.push(seed);
+        }
+    }
+    let met = count as usize - failures.len();
+    println!("noise {noise}: {met} of {count} met the bar");
+    assert!(
+        met * 24 >= least * count as usize,
+        "noise {noise}: {met} of {count} met the bar (at least {least} of 24 must); failed seeds {failures:?}"
+    );
+}
+
+#[test]
+fn generated_scenes_are_imitated_without_noise() {
+    sweep(0.0, true, 5000, 24, 24);
+}
+
+// With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
+// hold the measured rate as a floor, so a change that loses ground fails. The misses are false
+// movement starts at a repetition's first ticks and, at 10 mm, small ankle and waist moves.
+
+#[test]
+fn generated_scenes_are_imitated_with_3_mm_of_noise() {
+    sweep(0.003, true, 6000, 24, 7);
+}
+
+#[test]
+fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
+    sweep(0.01, false, 7000, 24, 3);
+}
