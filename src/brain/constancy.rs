@@ -286,22 +286,25 @@ impl Constancy {
             sums.push(sums[k] + v);
         }
         let total = sums[len];
-        let (mut strongest, mut likeliest) = (0.0, (f64::NEG_INFINITY, 1));
+        // compared squared (no square root per split): the ratio's and the score's maxima are the same
+        let noise2 = (sigmas * self.jitter[d]).powi(2);
+        let least2 = (floor * 0.5 * len as f64).powi(2).max(1e-24);
+        let (mut strongest2, mut likeliest) = (0.0f64, (f64::NEG_INFINITY, 1));
         for (after, &recent) in sums.iter().enumerate().take(len).skip(1) {
             let before = len - after;
-            let change = (recent / after as f64 - (total - recent) / before as f64).abs();
-            let spread = (filtered.mean[after].powi(2) + filtered.mean[before].powi(2)).sqrt();
-            let bound = (sigmas * spread * self.jitter[d])
-                .max(floor * 0.5 * len as f64)
-                .max(1e-12);
-            strongest = f64::max(strongest, change / bound);
-            // the maximum-likelihood split of a step in the mean dates the movement's start
-            let score = change * ((after * before) as f64 / len as f64).sqrt();
-            if score > likeliest.0 {
-                likeliest = (score, after);
+            let change = recent / after as f64 - (total - recent) / before as f64;
+            let change2 = change * change;
+            let spread2 = filtered.mean[after].powi(2) + filtered.mean[before].powi(2);
+            let bound2 = (noise2 * spread2).max(least2);
+            strongest2 = strongest2.max(change2 / bound2);
+            // the maximum-likelihood split of a step in the mean dates the movement's start:
+            // |Δmean|·√(n₁n₂/n), compared squared
+            let score2 = change2 * (after * before) as f64 / len as f64;
+            if score2 > likeliest.0 {
+                likeliest = (score2, after);
             }
         }
-        (strongest, likeliest.1)
+        (strongest2.sqrt(), likeliest.1)
     }
 
     /// DOF `d`'s smoothed angle `ago` ticks back: the mean of its [`span`](Constancy::span) angles
