@@ -36,6 +36,15 @@ use crate::plan::PhaseStep;
 
 /// The scene format this build writes and reads.
 pub const SCENE_FORMAT_VERSION: u32 = 1;
+/// The longest plan a scene may ask for (simulated seconds: 24 h). An hour-long run is honest; ten
+/// thousand hour-long cycles are a typo, refused before anything is allocated for them.
+pub const MAX_PLAN_SECONDS: f64 = 86_400.0;
+
+/// Simulated seconds a plan lasts for a demonstration repeating every `repetition_seconds`.
+pub fn plan_seconds(repetition_seconds: f64, phases: &[PhaseStep]) -> f64 {
+    let drive = crate::plan::Drive::new(repetition_seconds, phases.to_vec());
+    drive.plan_ticks() as f64 * crate::schedule::TICK_SECONDS
+}
 
 /// A scene file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -182,7 +191,20 @@ impl Scene {
                 return Err(Self::err(file, format!(" (phases[{k}])"), msg));
             }
         }
-        self.demonstration(file, &Skeleton::humanoid()).map(|_| ())
+        let demo = self.demonstration(file, &Skeleton::humanoid())?;
+        let total = plan_seconds(demo.repetition_seconds, &self.phases);
+        if total > MAX_PLAN_SECONDS {
+            return Err(Self::err(
+                file,
+                " (phases)",
+                format!(
+                    "the plan lasts {total:.0} s ({:.0} h of {:.1} s repetitions); a run lasts at most {MAX_PLAN_SECONDS} s (24 h)",
+                    total / 3600.0,
+                    demo.repetition_seconds
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The parameters: defaults overridden by the scene.
@@ -230,6 +252,17 @@ impl Scene {
                 let path = resolve_relative(&spec.path, file);
                 let recording = crate::demonstration::recording::load(&path, spec.fps)
                     .map_err(|e| bad(e.to_string()))?;
+                // one repetition is resampled tick by tick: bound it before it is allocated
+                let clip = recording.duration();
+                let played = (spec.end.unwrap_or(clip).min(clip) - spec.start.min(clip)).max(0.0)
+                    / spec.speed
+                    * spec.repeat as f64;
+                if played > MAX_PLAN_SECONDS {
+                    return Err(bad(format!(
+                        "a repetition plays {played:.0} s (speed {}, repeat {}); a run lasts at most {MAX_PLAN_SECONDS} s",
+                        spec.speed, spec.repeat
+                    )));
+                }
                 crate::demonstration::Demonstration::recording(&recording, spec, skeleton)
                     .map_err(bad)
             }

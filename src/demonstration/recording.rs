@@ -131,6 +131,37 @@ impl RecordingError {
 
 /// Largest recording file read (bytes).
 pub const MAX_FILE_BYTES: u64 = 256 * 1024 * 1024;
+/// The longest recording read (seconds: an hour of motion).
+pub const MAX_RECORDING_SECONDS: f64 = 3600.0;
+/// A frame lasts between these (seconds: 10 kHz to one frame per 10 s).
+pub const FRAME_SECONDS: (f64, f64) = (1e-4, 10.0);
+
+/// A recording's time span is within the documented maxima, before anything is resampled from it.
+fn check_span(file: &str, r: Recording) -> Result<Recording, RecordingError> {
+    let ft = r.frame_time;
+    if !(ft.is_finite() && ft >= FRAME_SECONDS.0 && ft <= FRAME_SECONDS.1) {
+        return Err(RecordingError::at_frame(
+            file,
+            1,
+            format!(
+                "a frame lasts {ft:?} s; frames last {} to {} s",
+                FRAME_SECONDS.0, FRAME_SECONDS.1
+            ),
+        ));
+    }
+    if r.duration() > MAX_RECORDING_SECONDS {
+        let beyond = (MAX_RECORDING_SECONDS / ft).floor() as usize;
+        return Err(RecordingError::at_frame(
+            file,
+            beyond,
+            format!(
+                "the recording spans {:.0} s; recordings are at most {MAX_RECORDING_SECONDS} s",
+                r.duration()
+            ),
+        ));
+    }
+    Ok(r)
+}
 
 /// Which format a path holds: by extension, or (for `.txt`/`.json`) by content.
 pub fn detect(path: &Path, head: &str) -> Option<Format> {
@@ -166,7 +197,8 @@ pub fn detect(path: &Path, head: &str) -> Option<Format> {
 pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> {
     let file = path.display().to_string();
     if path.is_dir() {
-        return super::keypoints::load_openpose_folder(path, fps.unwrap_or(30.0));
+        return super::keypoints::load_openpose_folder(path, fps.unwrap_or(30.0))
+            .and_then(|r| check_span(&file, r));
     }
     let meta = std::fs::metadata(path)
         .map_err(|e| RecordingError::whole(&file, format!("cannot read: {e}")))?;
@@ -188,7 +220,7 @@ pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> 
         )
     })?;
     let head: String = text.chars().take(4096).collect();
-    match detect(path, &head) {
+    let parsed = match detect(path, &head) {
         Some(Format::Bvh) => super::bvh::parse(&file, &text),
         Some(Format::DeepMimic) => super::deepmimic::parse(&file, &text),
         Some(Format::KeypointsCsv) => super::keypoints::parse_csv(&file, &text),
@@ -201,7 +233,8 @@ pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> 
             &file,
             "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV or OpenPose JSON)",
         )),
-    }
+    };
+    parsed.and_then(|r| check_span(&file, r))
 }
 
 /// Fill missing positions by linear interpolation between the nearest tracked frames (the ends hold the

@@ -172,3 +172,51 @@ fn sweep_prints_a_table_of_mean_metrics_with_its_seeds() {
         assert_eq!(row[10], "2/2", "{stdout}");
     }
 }
+
+#[test]
+fn absurd_durations_are_refused_with_their_place_and_an_hour_is_allowed() {
+    let dir = scratch_dir("absurd");
+    // a keypoint track whose two frames are 1e300 s apart
+    let csv = dir.join("far.csv");
+    fs::write(
+        &csv,
+        "frame,time,joint,x,y,confidence\n0,0,LShoulder,0.2,1.4,0.9\n1,1e300,LShoulder,0.2,1.4,0.9\n",
+    )
+    .unwrap();
+    let scene = dir.join("far.ron");
+    fs::write(
+        &scene,
+        "(format_version: 1, demonstration: Recording((path: \"far.csv\")), phases: [Observe(repetitions: 1)])",
+    )
+    .unwrap();
+    for command in ["check", "run"] {
+        let out = mimesis(&[command, scene.to_str().unwrap()], &dir);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{command}: {err}");
+        assert!(
+            err.contains("far.csv") && err.contains("frame 1") && err.contains("1e300"),
+            "{command}: {err}"
+        );
+    }
+    // ten thousand hour-long cycles: about 10^4 hours
+    let program = "demonstration: Program((repetition_seconds: 3600.0, steps: [(at: 0.5, targets: {\"left_elbow.flexion\": 10.0})]))";
+    fs::write(
+        &scene,
+        format!("(format_version: 1, {program}, phases: [Observe(repetitions: 1), Reproduce(cycles: 10000)])"),
+    )
+    .unwrap();
+    let out = mimesis(&["check", scene.to_str().unwrap()], &dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("far.ron") && err.contains("phases") && err.contains("86400"),
+        "{err}"
+    );
+    // an honest one-hour run stays allowed
+    fs::write(
+        &scene,
+        format!("(format_version: 1, {program}, phases: [Observe(repetitions: 1)])"),
+    )
+    .unwrap();
+    mimesis_ok(&["check", scene.to_str().unwrap()], &dir);
+}
