@@ -31,6 +31,45 @@
 
 use std::collections::VecDeque;
 
+/// The last [`HISTORY`] angles of every DOF, one column per DOF, each column written twice (at `p`
+/// and `p + HISTORY`) so that any run of recent angles is one contiguous slice, oldest first: the
+/// per-tick tests read columns, and a row per tick would be a pointer per angle.
+#[derive(Clone, Debug, Default)]
+struct Columns {
+    data: Vec<f64>,
+    dofs: usize,
+    /// Where the next angle goes (0..HISTORY).
+    next: usize,
+    /// Angles held (at most HISTORY).
+    len: usize,
+}
+
+impl Columns {
+    fn push(&mut self, row: &[f64]) {
+        if self.dofs != row.len() {
+            *self = Columns {
+                data: vec![0.0; row.len() * 2 * HISTORY],
+                dofs: row.len(),
+                ..Default::default()
+            };
+        }
+        let p = self.next;
+        for (d, &v) in row.iter().enumerate() {
+            self.data[d * 2 * HISTORY + p] = v;
+            self.data[d * 2 * HISTORY + p + HISTORY] = v;
+        }
+        self.next = (p + 1) % HISTORY;
+        self.len = (self.len + 1).min(HISTORY);
+    }
+
+    /// DOF `d`'s angles held, oldest first.
+    fn column(&self, d: usize) -> &[f64] {
+        // the newest is at `next − 1 (+ HISTORY)`
+        let end = self.next + HISTORY;
+        &self.data[d * 2 * HISTORY..][end - self.len..end]
+    }
+}
+
 /// Ticks of third differences the noise estimate looks back over (2 s).
 pub const NOISE_TICKS: usize = 200;
 /// The noise estimate is refreshed every this many ticks.
@@ -63,6 +102,11 @@ pub const BEND_SIGMAS: f64 = 6.0;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Filtered {
     pub mean: Vec<f64>,
+    /// `mean[n]²`, read by the change-point test at every split.
+    pub mean2: Vec<f64>,
+    /// Per length `len`, the least `mean[a]² + mean[len − a]²` over the splits `0 < a < len`: the
+    /// test's tightest bound, which tells when a DOF's range cannot beat the strongest so far.
+    pub least_spread2: Vec<f64>,
     /// Samples after the filter restarts (from one raw sample) before its output's noise is the
     /// stationary one these ratios describe (the start's excess variance, `(1 − a)^{2t}`, under 1 %).
     pub transient: usize,
@@ -94,10 +138,21 @@ impl Filtered {
             v.max(0.0).sqrt()
         };
         let third = sd(&[1.0, -3.0, 3.0, -1.0]);
+        // a mean of n: Σᵢⱼ acf(|i − j|) / n² = (n·acf(0) + 2 Σₗ (n − l)·acf(l)) / n², in O(n)
         let mean = (0..=HISTORY)
             .map(|n| {
                 let n = n.max(1);
-                sd(&vec![1.0 / n as f64; n]) / third
+                let v = n as f64 * acf[0]
+                    + 2.0 * (1..n).map(|l| (n - l) as f64 * acf[l]).sum::<f64>();
+                (v / (n * n) as f64).max(0.0).sqrt() / third
+            })
+            .collect::<Vec<f64>>();
+        let mean2: Vec<f64> = mean.iter().map(|m| m.powi(2)).collect();
+        let least_spread2 = (0..=HISTORY)
+            .map(|len| {
+                (1..len)
+                    .map(|a| mean2[a] + mean2[len - a])
+                    .fold(f64::INFINITY, f64::min)
             })
             .collect();
         let transient = if a >= 1.0 {
@@ -105,7 +160,12 @@ impl Filtered {
         } else {
             (0.01f64.ln() / (2.0 * (1.0 - a).ln())).ceil() as usize
         };
-        Filtered { mean, transient }
+        Filtered {
+            mean,
+            mean2,
+            least_spread2,
+            transient,
+        }
     }
 }
 
@@ -129,8 +189,8 @@ pub struct Constancy {
     pub span: Vec<usize>,
     /// The last posture taken ([`Constancy::posture_at`]).
     pub held: Vec<f64>,
-    /// The last angles, newest last (at most [`HISTORY`]).
-    history: VecDeque<Vec<f64>>,
+    /// The last angles (at most [`HISTORY`]), one column per DOF: see [`Columns`].
+    history: Columns,
     /// Each DOF's recent absolute third differences.
     thirds: Vec<VecDeque<f64>>,
     /// Per DOF, ticks since a posture last changed it (or the last reset): its movement is judged over
@@ -147,7 +207,7 @@ impl Constancy {
     /// of new angles has been seen, no motion is judged until then, and the next posture starts from
     /// what is then seen. The noise estimate, a property of the eyes, is kept.
     pub fn reset(&mut self) {
-        self.history.clear();
+        self.history.len = 0;
         self.held.clear();
         self.since_change.iter_mut().for_each(|s| *s = 0);
         self.since_reset = 0;
@@ -155,17 +215,17 @@ impl Constancy {
 
     /// Angles seen since the last reset (at most [`HISTORY`]).
     pub fn seen_ticks(&self) -> usize {
-        self.history.len()
+        self.history.len
     }
 
     /// The mean of DOF `d` over the last `n` angles (the latest angle when `n` is 0).
     pub fn mean(&self, d: usize, n: usize) -> f64 {
-        let h = self.history.len();
+        let h = self.history.len;
         let n = n.clamp(1, h.max(1));
         if h == 0 {
             return 0.0;
         }
-        (h - n..h).map(|k| self.history[k][d]).sum::<f64>() / n as f64
+        self.history.column(d)[h - n..].iter().sum::<f64>() / n as f64
     }
 
     /// One tick of recovered angles `raw`.
@@ -186,20 +246,12 @@ impl Constancy {
             self.seen.extend_from_slice(raw);
             return;
         }
-        if self.history.len() == HISTORY {
-            let mut recycled = self.history.pop_front().unwrap_or_default();
-            recycled.clear();
-            recycled.extend_from_slice(raw);
-            self.history.push_back(recycled);
-        } else {
-            self.history.push_back(raw.to_vec());
-        }
-        let h = self.history.len();
+        self.history.push(raw);
+        let h = self.history.len;
         if h >= 4 {
             for d in 0..n {
-                let j = self.history[h - 1][d] - 3.0 * self.history[h - 2][d]
-                    + 3.0 * self.history[h - 3][d]
-                    - self.history[h - 4][d];
+                let c = &self.history.column(d)[h - 4..];
+                let j = c[3] - 3.0 * c[2] + 3.0 * c[1] - c[0];
                 let q = &mut self.thirds[d];
                 if q.len() == NOISE_TICKS {
                     q.pop_front();
@@ -240,7 +292,7 @@ impl Constancy {
     /// Enough angles have been seen since the last reset to judge motion: a few ticks, and a first
     /// noise estimate (from as many third differences).
     pub fn settled(&self) -> bool {
-        self.history.len() >= SETTLE_TICKS && self.ticks >= SETTLE_TICKS + NOISE_SAMPLES
+        self.history.len >= SETTLE_TICKS && self.ticks >= SETTLE_TICKS + NOISE_SAMPLES
     }
 
     /// The strongest evidence that some DOF moved since the last posture (or reset): for each DOF,
@@ -253,15 +305,115 @@ impl Constancy {
     /// mean, `|Δmean|·√(n₁n₂/(n₁+n₂))`). A movement taken into a posture is not seen
     /// again: only ticks since the last posture count.
     pub fn motion(&self, filtered: &Filtered, sigmas: f64, floor: f64) -> (f64, usize, usize) {
-        let mut best = (0.0, 0, 0);
+        let mut best = (0.0, 0);
         let mut sums = Vec::with_capacity(HISTORY + 1);
         for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
-            let (m, dated) = self.dof_motion(d, filtered, sigmas, floor, &mut sums);
+            // no split can show more change than the DOF's range: skip what cannot beat the best
+            if self.motion_bound(d, filtered, sigmas, floor) <= best.0 {
+                continue;
+            }
+            let m = self.strength(d, filtered, sigmas, floor, &mut sums);
             if m > best.0 {
-                best = (m, d, dated);
+                best = (m, d);
             }
         }
-        best
+        if best.0 == 0.0 {
+            return (0.0, 0, 0);
+        }
+        let dated = self.dof_motion(best.1, filtered, sigmas, floor, &mut sums).1;
+        (best.0, best.1, dated)
+    }
+
+    /// The ticks DOF `d`'s movement is judged over, and their sums newest first (`sums[k]`: the sum
+    /// of the last k angles).
+    fn split_sums(&self, d: usize, sums: &mut Vec<f64>) -> usize {
+        let h = self.history.len;
+        let len = h.min(self.since_change.get(d).copied().unwrap_or(0));
+        if len < 2 {
+            return len;
+        }
+        sums.clear();
+        sums.push(0.0);
+        let mut sum = 0.0;
+        for &v in self.history.column(d)[h - len..].iter().rev() {
+            sum += v;
+            sums.push(sum);
+        }
+        len
+    }
+
+    /// The squared noise and floor bounds of DOF `d`'s test over `len` ticks.
+    fn bounds2(&self, d: usize, len: usize, sigmas: f64, floor: f64) -> (f64, f64) {
+        let noise2 = (sigmas * self.jitter[d]).powi(2);
+        let least2 = (floor * 0.5 * len as f64).powi(2).max(1e-24);
+        (noise2, least2)
+    }
+
+    /// An upper bound of [`strength`](Self::strength): the DOF's range over the ticks judged against
+    /// the test's tightest bound.
+    fn motion_bound(&self, d: usize, filtered: &Filtered, sigmas: f64, floor: f64) -> f64 {
+        let h = self.history.len;
+        let len = h.min(self.since_change.get(d).copied().unwrap_or(0));
+        if len < 2 {
+            return 0.0;
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+        let window = &self.history.column(d)[h - len..];
+        let mut chunks = window.chunks_exact(4);
+        for c in &mut chunks {
+            for i in 0..4 {
+                lo[i] = lo[i].min(c[i]);
+                hi[i] = hi[i].max(c[i]);
+            }
+        }
+        for &v in chunks.remainder() {
+            lo[0] = lo[0].min(v);
+            hi[0] = hi[0].max(v);
+        }
+        let range = hi.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+            - lo.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
+        let tightest2 = (noise2 * filtered.least_spread2[len]).max(least2);
+        // a little above the exact ratio's largest value, so rounding never skips a DOF that would win
+        (range * range / tightest2).sqrt() * (1.0 + 1e-9)
+    }
+
+    /// [`dof_motion`](Self::dof_motion)'s strength alone (the same value), in four independent lanes.
+    fn strength(
+        &self,
+        d: usize,
+        filtered: &Filtered,
+        sigmas: f64,
+        floor: f64,
+        sums: &mut Vec<f64>,
+    ) -> f64 {
+        let len = self.split_sums(d, sums);
+        if len < 2 {
+            return 0.0;
+        }
+        let total = sums[len];
+        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
+        let m2 = &filtered.mean2;
+        let ratio = |after: usize| {
+            let before = len - after;
+            let recent = sums[after];
+            let change = recent / after as f64 - (total - recent) / before as f64;
+            let bound2 = (noise2 * (m2[after] + m2[before])).max(least2);
+            change * change / bound2
+        };
+        let mut lanes = [0.0f64; 4];
+        let mut after = 1;
+        while after + 4 <= len {
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                *lane = lane.max(ratio(after + i));
+            }
+            after += 4;
+        }
+        while after < len {
+            lanes[0] = lanes[0].max(ratio(after));
+            after += 1;
+        }
+        lanes.iter().fold(0.0f64, |a, &b| a.max(b)).sqrt()
     }
 
     /// [`motion`](Self::motion) of one DOF: its strength and dated start.
@@ -273,28 +425,19 @@ impl Constancy {
         floor: f64,
         sums: &mut Vec<f64>,
     ) -> (f64, usize) {
-        let h = self.history.len();
-        let len = h.min(self.since_change.get(d).copied().unwrap_or(0));
+        let len = self.split_sums(d, sums);
         if len < 2 {
             return (0.0, 0);
         }
-        // sums[k]: the sum of the last k angles
-        sums.clear();
-        sums.push(0.0);
-        for k in 0..len {
-            let v = self.history[h - 1 - k][d];
-            sums.push(sums[k] + v);
-        }
         let total = sums[len];
         // compared squared (no square root per split): the ratio's and the score's maxima are the same
-        let noise2 = (sigmas * self.jitter[d]).powi(2);
-        let least2 = (floor * 0.5 * len as f64).powi(2).max(1e-24);
+        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
         let (mut strongest2, mut likeliest) = (0.0f64, (f64::NEG_INFINITY, 1));
         for (after, &recent) in sums.iter().enumerate().take(len).skip(1) {
             let before = len - after;
             let change = recent / after as f64 - (total - recent) / before as f64;
             let change2 = change * change;
-            let spread2 = filtered.mean[after].powi(2) + filtered.mean[before].powi(2);
+            let spread2 = filtered.mean2[after] + filtered.mean2[before];
             let bound2 = (noise2 * spread2).max(least2);
             strongest2 = strongest2.max(change2 / bound2);
             // the maximum-likelihood split of a step in the mean dates the movement's start:
@@ -310,27 +453,27 @@ impl Constancy {
     /// DOF `d`'s smoothed angle `ago` ticks back: the mean of its [`span`](Constancy::span) angles
     /// ending there (fewer where the history is shorter). It lags the angle by half a span.
     pub fn smoothed(&self, d: usize, ago: usize) -> f64 {
-        let h = self.history.len();
+        let h = self.history.len;
         if h == 0 {
             return 0.0;
         }
         let end = h - ago.min(h - 1);
         let n = self.span[d].clamp(1, end);
-        (end - n..end).map(|k| self.history[k][d]).sum::<f64>() / n as f64
+        self.history.column(d)[end - n..end].iter().sum::<f64>() / n as f64
     }
 
     /// DOF `d`'s angle `ago` ticks back without the lag where it can be: the mean of a span of angles
     /// centred there, or, nearer now than half a span, of the last span (the later angles are not
     /// seen yet).
     pub fn centred(&self, d: usize, ago: usize) -> f64 {
-        let h = self.history.len();
+        let h = self.history.len;
         if h == 0 {
             return 0.0;
         }
         let n = self.span[d].clamp(1, h);
         let end = (h - ago.min(h - 1) + n / 2).min(h);
         let start = end.saturating_sub(n);
-        (start..end).map(|k| self.history[k][d]).sum::<f64>() / (end - start) as f64
+        self.history.column(d)[start..end].iter().sum::<f64>() / (end - start) as f64
     }
 
     /// The lag of DOF `d`'s smoothed angle (ticks).
@@ -362,7 +505,7 @@ impl Constancy {
     /// noise's share of the tolerance of where the segment started did not move in it, and its noise
     /// is no bend.
     pub fn bend(&self, len: usize, filtered: &Filtered, least: f64) -> Option<usize> {
-        let h = self.history.len();
+        let h = self.history.len;
         let len = len.min(h.saturating_sub(1));
         if len < 2 {
             return None;
@@ -393,7 +536,7 @@ impl Constancy {
     /// ranged beyond its noise's share of the tolerance): how far back a posture of theirs can be read
     /// centred.
     pub fn moving_span(&self, len: usize, filtered: &Filtered) -> usize {
-        let len = len.min(self.history.len().saturating_sub(1));
+        let len = len.min(self.history.len.saturating_sub(1));
         (0..self.jitter.len())
             .filter(|&d| self.resolved(d, filtered))
             .filter(|&d| {

@@ -514,20 +514,26 @@ fn frame_basis(
     if let (Some(roots), Some(rest)) = (&r.root_rotation, &r.rest)
         && !r.planar
     {
-        let frames = vec![rest.iter().map(|p| Some(*p)).collect::<Vec<_>>()];
-        let zero = Recording {
-            frames,
-            root_rotation: None,
-            rest: None,
-            ..r.clone()
-        };
-        let (_, basis0) = frame_basis(&zero, m, 0, plane)?;
+        // the frame found in the zero pose, turned by the root: only this frame and the rest pose are read
+        // (copying the recording per frame made loading quadratic)
+        let zero: Vec<Option<Vector3<f64>>> = rest.iter().map(|p| Some(*p)).collect();
+        let (_, basis0) = pose_basis(&zero, m, false, plane)?;
         let at = |name: &str| m.landmarks.get(name).and_then(|&j| r.frames[f][j]);
         let mid = |a: &str, b: &str| Some((at(a)? + at(b)?) / 2.0);
         let origin = at("pelvis").or_else(|| mid("left_hip", "right_hip"))?;
         return Some((origin, roots[f] * basis0));
     }
-    let at = |name: &str| m.landmarks.get(name).and_then(|&j| r.frames[f][j]);
+    pose_basis(&r.frames[f], m, r.planar, plane)
+}
+
+/// The pelvis frame of one pose's joint positions.
+fn pose_basis(
+    pose: &[Option<Vector3<f64>>],
+    m: &Mapping,
+    planar: bool,
+    plane: Plane,
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    let at = |name: &str| m.landmarks.get(name).and_then(|&j| pose.get(j).copied().flatten());
     let mid = |a: &str, b: &str| Some((at(a)? + at(b)?) / 2.0);
     let lateral = at("left_hip")
         .zip(at("right_hip"))
@@ -544,7 +550,7 @@ fn frame_basis(
         .or_else(|| mid("left_shoulder", "right_shoulder"))
         .or_else(|| at("head"))
         .or_else(|| at("waist"));
-    if r.planar {
+    if planar {
         // 2D: the image plane; up from the body when it shows it, else image-up
         let mut up = upper
             .map(|u| u - origin)
