@@ -250,23 +250,34 @@ impl Scene {
                     return Err(bad("start must be ≥ 0 and end after start".into()));
                 }
                 let path = resolve_relative(&spec.path, file);
-                let recording = crate::demonstration::recording::load(&path, spec.fps)
-                    .map_err(|e| bad(e.to_string()))?;
-                // one repetition is resampled tick by tick: bound it before it is allocated
-                let clip = recording.duration();
-                let played = (spec.end.unwrap_or(clip).min(clip) - spec.start.min(clip)).max(0.0)
-                    / spec.speed
-                    * spec.repeat as f64;
-                if played > MAX_PLAN_SECONDS {
-                    return Err(bad(format!(
-                        "a repetition plays {played:.0} s (speed {}, repeat {}); a run lasts at most {MAX_PLAN_SECONDS} s",
-                        spec.speed, spec.repeat
-                    )));
-                }
-                crate::demonstration::Demonstration::recording(&recording, spec, skeleton)
-                    .map_err(bad)
+                crate::demonstration::cache::compiled(&path, spec, skeleton, || {
+                    Self::compile_recording(&path, spec, skeleton, bad)
+                })
             }
         }
+    }
+
+    /// Read, bound, map and retarget a recorded demonstration.
+    fn compile_recording(
+        path: &Path,
+        spec: &crate::demonstration::RecordingSpec,
+        skeleton: &Skeleton,
+        bad: impl Fn(String) -> SceneError,
+    ) -> Result<crate::demonstration::Demonstration, SceneError> {
+        let recording = crate::demonstration::recording::load(path, spec.fps)
+            .map_err(|e| bad(e.to_string()))?;
+        // one repetition is resampled tick by tick: bound it before it is allocated
+        let clip = recording.duration();
+        let played = (spec.end.unwrap_or(clip).min(clip) - spec.start.min(clip)).max(0.0)
+            / spec.speed
+            * spec.repeat as f64;
+        if played > MAX_PLAN_SECONDS {
+            return Err(bad(format!(
+                "a repetition plays {played:.0} s (speed {}, repeat {}); a run lasts at most {MAX_PLAN_SECONDS} s",
+                spec.speed, spec.repeat
+            )));
+        }
+        crate::demonstration::Demonstration::recording(&recording, spec, skeleton).map_err(bad)
     }
 
     /// Compile the demonstration's program against a skeleton.

@@ -64,6 +64,32 @@ pub fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     }
 }
 
+/// `r ← r · axis_rotation(axis, angle)`. About a principal axis only two of `r`'s columns change,
+/// each a combination of two (the full product adds zeros to the same sums, in the same order).
+#[inline]
+fn turn(r: &mut Matrix3<f64>, axis: &Vector3<f64>, angle: f64) {
+    let principal =
+        |k: usize| axis[k].abs() == 1.0 && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0;
+    // (the column pair (i, j) rotated by the angle whose sine is s: i ← c·i + s·j, j ← c·j − s·i)
+    let mut mix = |i: usize, j: usize, s: f64, c: f64| {
+        let (a, b) = (r.column(i).into_owned(), r.column(j).into_owned());
+        r.set_column(i, &(a * c + b * s));
+        r.set_column(j, &(b * c - a * s));
+    };
+    if principal(0) {
+        let (s, c) = angle.sin_cos();
+        mix(1, 2, s * axis.x, c);
+    } else if principal(1) {
+        let (s, c) = angle.sin_cos();
+        mix(2, 0, s * axis.y, c);
+    } else if principal(2) {
+        let (s, c) = angle.sin_cos();
+        mix(0, 1, s * axis.z, c);
+    } else {
+        *r *= axis_rotation(axis, angle);
+    }
+}
+
 /// The rotation of a joint relative to its parent: the product of its DOF rotations in order.
 pub fn joint_rotation(skeleton: &Skeleton, segment: usize, angles: &[f64]) -> Matrix3<f64> {
     let mut r = Matrix3::identity();
@@ -101,7 +127,7 @@ pub fn forward_into(skeleton: &Skeleton, placement: &Placement, angles: &[f64], 
         let mut frames = [parent_rot; 3];
         for (slot, &d) in seg.dofs.iter().enumerate() {
             frames[slot] = r;
-            r *= axis_rotation(&skeleton.dofs[d].axis, angles[d]);
+            turn(&mut r, &skeleton.dofs[d].axis, angles[d]);
         }
         pose.origin[s] = origin;
         pose.rotation[s] = r;

@@ -286,6 +286,7 @@ pub struct BodyScratch {
     pub pose: Option<Pose>,
     gravity: Vec<f64>,
     subtree: Vec<(f64, Vector3<f64>)>,
+    constants: Vec<Substep>,
 }
 
 /// `substeps` substeps of `h` of the whole body: gravity at the current pose (held for the substeps:
@@ -315,23 +316,59 @@ pub fn step_body(
         &mut scratch.gravity,
         &mut scratch.subtree,
     );
-    for (d, dof) in skeleton.dofs.iter().enumerate() {
+    // every DOF advances one substep before any takes the next: the same arithmetic as
+    // [`integrate`] (the tick's constants hoisted), but 65 independent chains to pipeline, not one
+    let n = skeleton.dofs.len();
+    let c = &mut scratch.constants;
+    c.clear();
+    c.extend(skeleton.dofs.iter().enumerate().map(|(d, dof)| {
         let inertia = scales[d].inertia * p.mass_scale;
-        let (mut q, mut w) = (angles[d], velocities[d]);
-        for _ in 0..substeps {
-            (q, w) = integrate(
-                q,
-                w,
-                &drives[d],
-                scratch.gravity[d],
-                inertia,
-                dof.min,
-                dof.max,
-                h,
-            );
+        let (k, b) = (drives[d].stiffness, drives[d].damping);
+        Substep {
+            rate: h / inertia,
+            divisor: 1.0 + h * b / inertia + h * h * k / inertia,
+            stiffness: k,
+            equilibrium: drives[d].equilibrium,
+            gravity: scratch.gravity[d],
+            min: dof.min,
+            max: dof.max,
         }
-        angles[d] = q;
-        velocities[d] = w;
+    }));
+    let (angles, velocities) = (&mut angles[..n], &mut velocities[..n]);
+    for _ in 0..substeps {
+        for ((q, w), c) in angles.iter_mut().zip(velocities.iter_mut()).zip(c.iter()) {
+            (*q, *w) = c.step(*q, *w, h);
+        }
+    }
+}
+
+/// One DOF's [`integrate`] with the tick's constants computed once.
+#[derive(Clone, Copy, Debug)]
+struct Substep {
+    rate: f64,
+    divisor: f64,
+    stiffness: f64,
+    equilibrium: f64,
+    gravity: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Substep {
+    #[inline(always)]
+    fn step(&self, theta: f64, omega: f64, h: f64) -> (f64, f64) {
+        let mut w = (omega
+            + self.rate * (self.gravity + self.stiffness * (self.equilibrium - theta)))
+            / self.divisor;
+        let mut q = theta + h * w;
+        if q > self.max {
+            q = self.max;
+            w = w.min(0.0);
+        } else if q < self.min {
+            q = self.min;
+            w = w.max(0.0);
+        }
+        (q, w)
     }
 }
 

@@ -142,8 +142,8 @@ impl Filtered {
         let mean = (0..=HISTORY)
             .map(|n| {
                 let n = n.max(1);
-                let v = n as f64 * acf[0]
-                    + 2.0 * (1..n).map(|l| (n - l) as f64 * acf[l]).sum::<f64>();
+                let v =
+                    n as f64 * acf[0] + 2.0 * (1..n).map(|l| (n - l) as f64 * acf[l]).sum::<f64>();
                 (v / (n * n) as f64).max(0.0).sqrt() / third
             })
             .collect::<Vec<f64>>();
@@ -320,7 +320,9 @@ impl Constancy {
         if best.0 == 0.0 {
             return (0.0, 0, 0);
         }
-        let dated = self.dof_motion(best.1, filtered, sigmas, floor, &mut sums).1;
+        let dated = self
+            .dof_motion(best.1, filtered, sigmas, floor, &mut sums)
+            .1;
         (best.0, best.1, dated)
     }
 

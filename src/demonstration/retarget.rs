@@ -533,7 +533,11 @@ fn pose_basis(
     planar: bool,
     plane: Plane,
 ) -> Option<(Vector3<f64>, Matrix3<f64>)> {
-    let at = |name: &str| m.landmarks.get(name).and_then(|&j| pose.get(j).copied().flatten());
+    let at = |name: &str| {
+        m.landmarks
+            .get(name)
+            .and_then(|&j| pose.get(j).copied().flatten())
+    };
     let mid = |a: &str, b: &str| Some((at(a)? + at(b)?) / 2.0);
     let lateral = at("left_hip")
         .zip(at("right_hip"))
