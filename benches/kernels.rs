@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the pure kernels: one DRAMA retrieval step (N units, ~10 learned connections
-//! per unit) and one 10 ms body tick (65 DOF, gravity and ten 1 ms substeps).
+//! per unit), one 10 ms body tick (65 DOF, gravity and ten 1 ms substeps), and loading each shipped
+//! clip as its scene plays it (read, map, retarget, resample to 10 ms ticks, moves from and to rest).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -116,5 +117,43 @@ fn body_substep(cr: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, drama_retrieval, body_substep);
+/// Every shipped scene that plays a recording: read the file and compile the demonstration, as
+/// `mimesis check` and `run` do (uncached).
+fn load_clips(cr: &mut Criterion) {
+    use mimesis::demonstration::{Demonstration, recording};
+    use mimesis::scene::{DemonstrationSpec, Scene, resolve_relative};
+    let skeleton = Skeleton::humanoid();
+    let mut group = cr.benchmark_group("load_clip");
+    group.sample_size(10);
+    let mut scenes: Vec<_> = ["scenes", "scenes/corpus"]
+        .iter()
+        .flat_map(|dir| std::fs::read_dir(dir).into_iter().flatten().flatten())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    scenes.sort();
+    for path in scenes {
+        let scene = Scene::load(&path).expect("a shipped scene loads");
+        let DemonstrationSpec::Recording(spec) = &scene.demonstration else {
+            continue;
+        };
+        let file = path.display().to_string();
+        let clip = resolve_relative(&spec.path, &file);
+        let frames = recording::load(&clip, spec.fps)
+            .expect("a shipped clip loads")
+            .frames
+            .len();
+        group.throughput(Throughput::Elements(frames as u64));
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        group.bench_function(BenchmarkId::new("read_and_compile", name), |b| {
+            b.iter(|| {
+                let r = recording::load(&clip, spec.fps).unwrap();
+                black_box(Demonstration::recording(&r, spec, &skeleton).unwrap());
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, drama_retrieval, body_substep, load_clips);
 criterion_main!(benches);

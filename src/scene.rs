@@ -229,55 +229,18 @@ impl Scene {
                 Ok(crate::demonstration::Demonstration::program(program))
             }
             DemonstrationSpec::Recording(spec) => {
-                let place = " (demonstration)";
-                let bad = |m: String| Self::err(file, place, m);
-                if !(spec.speed.is_finite() && spec.speed > 0.01 && spec.speed <= 100.0) {
-                    return Err(bad(format!("speed {} must be in (0.01, 100]", spec.speed)));
-                }
-                if spec.repeat == 0 || spec.repeat > 1000 {
-                    return Err(bad(format!("repeat {} must be 1 to 1000", spec.repeat)));
-                }
-                if !(spec.transition.is_finite() && (0.0..=10.0).contains(&spec.transition)) {
-                    return Err(bad(format!(
-                        "transition {} must be in [0, 10] s",
-                        spec.transition
-                    )));
-                }
-                if !spec.start.is_finite()
-                    || spec.start < 0.0
-                    || spec.end.is_some_and(|e| !e.is_finite() || e <= spec.start)
-                {
-                    return Err(bad("start must be ≥ 0 and end after start".into()));
+                let bad = |m: String| Self::err(file, " (demonstration)", m);
+                if let Some(problem) = recording_spec_problem(spec) {
+                    return Err(bad(problem));
                 }
                 let path = resolve_relative(&spec.path, file);
                 crate::demonstration::cache::compiled(&path, spec, skeleton, || {
-                    Self::compile_recording(&path, spec, skeleton, bad)
+                    let recording = crate::demonstration::recording::load(&path, spec.fps)
+                        .map_err(|e| bad(e.to_string()))?;
+                    recorded_demonstration(&recording, spec, skeleton).map_err(bad)
                 })
             }
         }
-    }
-
-    /// Read, bound, map and retarget a recorded demonstration.
-    fn compile_recording(
-        path: &Path,
-        spec: &crate::demonstration::RecordingSpec,
-        skeleton: &Skeleton,
-        bad: impl Fn(String) -> SceneError,
-    ) -> Result<crate::demonstration::Demonstration, SceneError> {
-        let recording = crate::demonstration::recording::load(path, spec.fps)
-            .map_err(|e| bad(e.to_string()))?;
-        // one repetition is resampled tick by tick: bound it before it is allocated
-        let clip = recording.duration();
-        let played = (spec.end.unwrap_or(clip).min(clip) - spec.start.min(clip)).max(0.0)
-            / spec.speed
-            * spec.repeat as f64;
-        if played > MAX_PLAN_SECONDS {
-            return Err(bad(format!(
-                "a repetition plays {played:.0} s (speed {}, repeat {}); a run lasts at most {MAX_PLAN_SECONDS} s",
-                spec.speed, spec.repeat
-            )));
-        }
-        crate::demonstration::Demonstration::recording(&recording, spec, skeleton).map_err(bad)
     }
 
     /// Compile the demonstration's program against a skeleton.
@@ -396,6 +359,53 @@ impl Scene {
 }
 
 /// A path from a scene: as given (from the working folder), else from the scene file's folder, else from
+/// What is wrong with how a scene plays a recording (its ranges), if anything.
+pub fn recording_spec_problem(spec: &crate::demonstration::RecordingSpec) -> Option<String> {
+    if !(spec.speed.is_finite() && spec.speed > 0.01 && spec.speed <= 100.0) {
+        return Some(format!("speed {} must be in (0.01, 100]", spec.speed));
+    }
+    if spec.repeat == 0 || spec.repeat > 1000 {
+        return Some(format!("repeat {} must be 1 to 1000", spec.repeat));
+    }
+    if !(spec.transition.is_finite() && (0.0..=10.0).contains(&spec.transition)) {
+        return Some(format!(
+            "transition {} must be in [0, 10] s",
+            spec.transition
+        ));
+    }
+    if !spec.start.is_finite()
+        || spec.start < 0.0
+        || spec.end.is_some_and(|e| !e.is_finite() || e <= spec.start)
+    {
+        return Some("start must be ≥ 0 and end after start".into());
+    }
+    None
+}
+
+/// A read recording played as `spec` says (whose ranges [`recording_spec_problem`] passed), bounded
+/// before its ticks are allocated: mapped, retargeted and resampled to the scene's demonstration.
+pub fn recorded_demonstration(
+    recording: &crate::demonstration::recording::Recording,
+    spec: &crate::demonstration::RecordingSpec,
+    skeleton: &Skeleton,
+) -> Result<crate::demonstration::Demonstration, String> {
+    let clip = recording.duration();
+    // a loop plays whole loops from anywhere in it; else the part from start to end
+    let part = if spec.wrap {
+        clip
+    } else {
+        (spec.end.unwrap_or(clip).min(clip) - spec.start.min(clip)).max(0.0)
+    };
+    let played = part / spec.speed * spec.repeat as f64;
+    if played > MAX_PLAN_SECONDS {
+        return Err(format!(
+            "a repetition plays {played:.0} s (speed {}, repeat {}); a run lasts at most {MAX_PLAN_SECONDS} s",
+            spec.speed, spec.repeat
+        ));
+    }
+    crate::demonstration::Demonstration::recording(recording, spec, skeleton)
+}
+
 /// its parent (a scene in `scenes/` naming `assets/…`).
 pub fn resolve_relative(path: &str, scene_file: &str) -> PathBuf {
     let p = PathBuf::from(path);
@@ -478,6 +488,27 @@ mod tests {
         assert!(e.message.contains("not after the previous step"), "{e}");
     }
 
+    #[test]
+    fn the_whole_path_fuzz_starts_from_recordings_that_play() {
+        use crate::demonstration::recording::{self, fuzz};
+        for (name, text) in fuzz::sources() {
+            let spec: crate::demonstration::RecordingSpec =
+                ron::from_str(&format!("(path: \"{name}\")")).unwrap();
+            let r = if name.ends_with(".json") {
+                let frames = vec![(name.to_string(), text); 25];
+                crate::demonstration::keypoints::parse_openpose_frames(name, &frames, 25.0)
+            } else {
+                recording::parse(std::path::Path::new(name), name, text, None)
+            }
+            .unwrap();
+            let d = recorded_demonstration(&r, &spec, &Skeleton::humanoid()).unwrap();
+            assert!(
+                d.playback.is_some_and(|p| p.mapped.iter().any(|&m| m)),
+                "{name}"
+            );
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
@@ -496,6 +527,55 @@ mod tests {
             if let Some(prefix) = text.get(..cut) {
                 let e = Scene::parse("t.ron", prefix).unwrap_err();
                 prop_assert!(e.to_string().starts_with("t.ron:"), "{}", e);
+            }
+        }
+
+        /// From bytes to the scene's demonstration: each loader, the bounds, mapping, retargeting,
+        /// resampling and the moves from and to rest, under any way of playing it the scene allows.
+        #[test]
+        fn recordings_never_panic_on_their_whole_path(
+            which in 0usize..4,
+            edits in prop::collection::vec((any::<usize>(), any::<u8>(), 0u8..3), 0..6),
+            speed in prop_oneof![Just(1.0), 0.011f64..100.0],
+            repeat in prop_oneof![Just(1u32), 1u32..1000],
+            start in prop_oneof![Just(0.0), 0.0f64..100.0],
+            end in prop::option::of(0.0f64..1e6),
+            wrap in any::<bool>(),
+            transition in 0.0f64..10.0,
+        ) {
+            use crate::demonstration::recording::{self, fuzz};
+            let (name, text) = fuzz::sources()[which].clone();
+            let text = String::from_utf8_lossy(&fuzz::mutate(text.into_bytes(), &edits)).to_string();
+            let spec = crate::demonstration::RecordingSpec {
+                path: name.into(),
+                start,
+                end: end.map(|e| start + e),
+                speed,
+                repeat,
+                wrap,
+                fps: None,
+                plane: Default::default(),
+                retarget: Default::default(),
+                transition,
+            };
+            prop_assert!(recording_spec_problem(&spec).is_none());
+            let parsed = if name.ends_with(".json") {
+                // an OpenPose folder: the frame as a second of frames
+                let frames = vec![(name.to_string(), text); 25];
+                crate::demonstration::keypoints::parse_openpose_frames(name, &frames, 25.0)
+                    .and_then(|r| recording::check_span(name, r))
+            } else {
+                recording::parse(std::path::Path::new(name), name, text, None)
+            };
+            match parsed {
+                Ok(r) => {
+                    if let Ok(d) = recorded_demonstration(&r, &spec, &Skeleton::humanoid()) {
+                        let p = d.playback.expect("a recording plays");
+                        prop_assert!(p.ticks.len() as f64 * crate::schedule::TICK_SECONDS <= MAX_PLAN_SECONDS + 30.0);
+                        prop_assert!(p.ticks.iter().flatten().all(|a| a.is_finite()));
+                    }
+                }
+                Err(e) => prop_assert!(e.to_string().starts_with(name), "{}", e),
             }
         }
 

@@ -137,7 +137,7 @@ pub const MAX_RECORDING_SECONDS: f64 = 3600.0;
 pub const FRAME_SECONDS: (f64, f64) = (1e-4, 10.0);
 
 /// A recording's time span is within the documented maxima, before anything is resampled from it.
-fn check_span(file: &str, r: Recording) -> Result<Recording, RecordingError> {
+pub(crate) fn check_span(file: &str, r: Recording) -> Result<Recording, RecordingError> {
     let ft = r.frame_time;
     if !(ft.is_finite() && ft >= FRAME_SECONDS.0 && ft <= FRAME_SECONDS.1) {
         return Err(RecordingError::at_frame(
@@ -219,22 +219,33 @@ pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> 
             format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         )
     })?;
+    parse(path, &file, text, fps)
+}
+
+/// Parse a recording's text as the format its path and content say (see [`detect`]), within the
+/// documented maxima: what [`load`] does once the file is read. `file` names it in errors.
+pub fn parse(
+    path: &Path,
+    file: &str,
+    text: String,
+    fps: Option<f64>,
+) -> Result<Recording, RecordingError> {
     let head: String = text.chars().take(4096).collect();
     let parsed = match detect(path, &head) {
-        Some(Format::Bvh) => super::bvh::parse(&file, &text),
-        Some(Format::DeepMimic) => super::deepmimic::parse(&file, &text),
-        Some(Format::KeypointsCsv) => super::keypoints::parse_csv(&file, &text),
+        Some(Format::Bvh) => super::bvh::parse(file, &text),
+        Some(Format::DeepMimic) => super::deepmimic::parse(file, &text),
+        Some(Format::KeypointsCsv) => super::keypoints::parse_csv(file, &text),
         Some(Format::OpenPose) => super::keypoints::parse_openpose_frames(
-            &file,
-            &[(file.clone(), text)],
+            file,
+            &[(file.to_string(), text)],
             fps.unwrap_or(30.0),
         ),
         None => Err(RecordingError::whole(
-            &file,
+            file,
             "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV or OpenPose JSON)",
         )),
     };
-    parsed.and_then(|r| check_span(&file, r))
+    parsed.and_then(|r| check_span(file, r))
 }
 
 /// Fill missing positions by linear interpolation between the nearest tracked frames (the ends hold the
@@ -242,36 +253,41 @@ pub fn load(path: &Path, fps: Option<f64>) -> Result<Recording, RecordingError> 
 pub fn interpolate_missing(r: &mut Recording) -> usize {
     let mut filled = 0;
     for j in 0..r.joints.len() {
-        let known: Vec<usize> = (0..r.frames.len())
-            .filter(|&f| r.frames[f][j].is_some())
-            .collect();
-        if known.is_empty() || known.len() == r.frames.len() {
-            continue;
-        }
-        for f in 0..r.frames.len() {
+        // one pass: each gap is filled from the tracked frames on either side of it
+        let mut before: Option<usize> = None;
+        let mut f = 0;
+        while f < r.frames.len() {
             if r.frames[f][j].is_some() {
+                before = Some(f);
+                f += 1;
                 continue;
             }
-            let after = known.iter().copied().find(|&k| k > f);
-            let before = known.iter().copied().rev().find(|&k| k < f);
-            let v = match (before, after) {
-                (Some(a), Some(b)) => {
-                    let (pa, pb) = (r.frames[a][j].unwrap(), r.frames[b][j].unwrap());
-                    pa + (pb - pa) * ((f - a) as f64 / (b - a) as f64)
-                }
-                (Some(a), None) => r.frames[a][j].unwrap(),
-                (None, Some(b)) => r.frames[b][j].unwrap(),
-                (None, None) => continue,
-            };
-            r.frames[f][j] = Some(v);
-            filled += 1;
+            let after = (f + 1..r.frames.len()).find(|&k| r.frames[k][j].is_some());
+            if before.is_none() && after.is_none() {
+                break; // never tracked: stays missing
+            }
+            let end = after.unwrap_or(r.frames.len());
+            for g in f..end {
+                let v = match (before, after) {
+                    (Some(a), Some(b)) => {
+                        let (pa, pb) = (r.frames[a][j].unwrap(), r.frames[b][j].unwrap());
+                        pa + (pb - pa) * ((g - a) as f64 / (b - a) as f64)
+                    }
+                    (Some(a), None) => r.frames[a][j].unwrap(),
+                    (None, Some(b)) => r.frames[b][j].unwrap(),
+                    (None, None) => continue,
+                };
+                r.frames[g][j] = Some(v);
+                filled += 1;
+            }
+            f = end;
         }
     }
     filled
 }
 
 #[cfg(test)]
-mod fuzz {
+pub(crate) mod fuzz {
     //! No input makes a loader, the mapping or the retargeting panic; every refusal names the file.
     use super::*;
     use proptest::prelude::*;
@@ -316,7 +332,41 @@ mod fuzz {
         Ok(())
     }
 
-    fn sources() -> [(Format, String); 3] {
+    /// A valid source of each format, named with the extension [`super::detect`] reads it by.
+    pub(crate) fn sources() -> [(&'static str, String); 4] {
+        // BODY_25: the first 15 keypoints tracked, eyes, ears and feet not
+        let openpose = format!(
+            "{{\"version\":1.3,\"people\":[{{\"pose_keypoints_2d\":[320,100,0.9,320,140,0.9,280,140,0.9,270,200,0.9,265,250,0.9,360,140,0.9,370,200,0.9,375,250,0.9,320,260,0.9,300,260,0.9,300,340,0.9,300,420,0.9,340,260,0.9,340,340,0.9,340,420,0.9{}]}}]}}",
+            ",0,0,0".repeat(10)
+        );
+        [
+            ("f.bvh", BVH.to_string()),
+            ("f.txt", deepmimic()),
+            ("f.csv", CSV.to_string()),
+            ("f.json", openpose),
+        ]
+    }
+
+    /// `bytes` with `edits` applied: (position, byte, kind) — replace, delete, or put a digit, a sign
+    /// or a point in a number (the values change, not only the syntax).
+    pub(crate) fn mutate(mut bytes: Vec<u8>, edits: &[(usize, u8, u8)]) -> Vec<u8> {
+        for &(pos, byte, kind) in edits {
+            if bytes.is_empty() {
+                break;
+            }
+            let pos = pos % bytes.len();
+            match kind {
+                0 => bytes[pos] = byte,
+                1 => {
+                    bytes.remove(pos);
+                }
+                _ => bytes[pos] = b"0123456789-.e"[byte as usize % 13],
+            }
+        }
+        bytes
+    }
+
+    fn formats() -> [(Format, String); 3] {
         [
             (Format::Bvh, BVH.to_string()),
             (Format::DeepMimic, deepmimic()),
@@ -336,7 +386,7 @@ mod fuzz {
 
         #[test]
         fn mutations_never_panic(which in 0usize..3, edits in prop::collection::vec((any::<usize>(), any::<u8>(), 0u8..3), 1..6)) {
-            let (format, text) = sources()[which].clone();
+            let (format, text) = formats()[which].clone();
             let mut bytes = text.into_bytes();
             for (pos, byte, kind) in edits {
                 if bytes.is_empty() { break; }
@@ -353,7 +403,7 @@ mod fuzz {
 
         #[test]
         fn truncations_never_panic(which in 0usize..3, cut in 0usize..3000) {
-            let (format, text) = sources()[which].clone();
+            let (format, text) = formats()[which].clone();
             let cut = cut % text.len();
             exercise(format, "t.rec", &text[..cut])?;
         }
@@ -361,7 +411,7 @@ mod fuzz {
 
     #[test]
     fn the_fuzzed_sources_are_valid() {
-        for (format, text) in sources() {
+        for (format, text) in formats() {
             exercise(format, "v.rec", &text).unwrap();
             let ok = match format {
                 Format::Bvh => crate::demonstration::bvh::parse("v", &text).is_ok(),

@@ -98,7 +98,8 @@ pub struct Recorder {
     pub streams: Option<Streams>,
     /// The imitatee's last complete observed repetition (what the measures compare against).
     pub demonstration: Latest,
-    /// The imitator's last reproduction: its first cycle plus 20 % (what the measures judge).
+    /// The imitator's last reproduction: its first cycle plus 20 % (what the measures judge), or the
+    /// first cycle alone when more follow.
     pub reproduction: Latest,
     pub history: History,
     /// Keep the lab's history (off in batch runs).
@@ -190,7 +191,7 @@ fn record(
 
 /// The measured windows follow the drive: each observed repetition fills a window of the imitatee (with
 /// what the imitator perceived), which replaces the previous one once complete; each reproduction fills
-/// one of the imitator over its first cycle plus 20 %.
+/// one of the imitator over its first cycle plus 20 % (only the first cycle when more follow).
 fn windows(r: &mut Recorder, drive: &Drive, frame: &Frame, perceived: &[f64]) {
     let tick = frame.tick;
     if drive.new_trial && drive.phase == Phase::Observe {
@@ -204,8 +205,14 @@ fn windows(r: &mut Recorder, drive: &Drive, frame: &Frame, perceived: &[f64]) {
             .push(&frame.motor[0], &frame.angles[0], perceived);
     }
     if drive.new_trial && drive.phase == Phase::Reproduce && drive.repetition == 0 {
-        r.reproduction
-            .start(tick, drive.reproduce_ticks(1) as usize);
+        // the 20 % after a cycle catches its late steps; when another cycle follows, that is the
+        // next cycle's start, not extra steps of this one
+        let ticks = if drive.count > 1 {
+            drive.repetition_ticks
+        } else {
+            drive.reproduce_ticks(1)
+        };
+        r.reproduction.start(tick, ticks as usize);
     }
     if drive.phase != Phase::Reproduce {
         r.reproduction.finish();

@@ -289,6 +289,18 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
             "\ntiming: {simulated:.2} s simulated in {wall:.2} s wall: {:.1}× real time",
             simulated / wall.max(1e-9)
         ));
+        if let Some(kib) = peak_memory_kib() {
+            out.push_str(&format!("\nmemory: peak {:.1} MiB", kib as f64 / 1024.0));
+        }
     }
     Ok(out)
+}
+
+/// The process's peak resident memory (KiB), where the system says (Linux: `VmHWM`).
+pub fn peak_memory_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }

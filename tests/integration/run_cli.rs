@@ -220,3 +220,42 @@ fn absurd_durations_are_refused_with_their_place_and_an_hour_is_allowed() {
     .unwrap();
     mimesis_ok(&["check", scene.to_str().unwrap()], &dir);
 }
+
+/// The peak resident memory `run --timing` reports (MiB).
+fn peak_mib(stdout: &str) -> f64 {
+    stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("memory: peak "))
+        .and_then(|v| v.trim_end_matches(" MiB").parse().ok())
+        .unwrap_or_else(|| panic!("no peak memory in {stdout}"))
+}
+
+#[test]
+#[ignore = "simulates an hour (about a minute of wall time)"]
+fn memory_stays_flat_over_an_hour_of_reproduction() {
+    let dir = scratch_dir("flat_memory");
+    let program = "demonstration: Program((repetition_seconds: 6.0, steps: [\
+        (at: 0.5, targets: {\"left_elbow.flexion\": 70.0, \"right_knee.flexion\": 30.0}), \
+        (at: 2.0, targets: {\"left_shoulder.flexion\": 60.0}), \
+        (at: 3.5, targets: {\"left_elbow.flexion\": 10.0, \"right_knee.flexion\": 0.0, \"left_shoulder.flexion\": 0.0})]))";
+    let mut peaks = Vec::new();
+    // a minute and an hour: 2 observed repetitions, a rest, then reproduction cycles of 6 s
+    for cycles in [8, 598] {
+        let scene = dir.join(format!("long{cycles}.ron"));
+        fs::write(
+            &scene,
+            format!("(format_version: 1, {program}, phases: [Observe(repetitions: 2), Rest(seconds: 1.0), Reproduce(cycles: {cycles})])"),
+        )
+        .unwrap();
+        let out = mimesis_ok(&["run", scene.to_str().unwrap(), "--timing"], &dir);
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        // however many cycles follow, the first is judged, and the next one's start is no extra step
+        assert!(stdout.contains("\"all_criteria_met\": true"), "{stdout}");
+        peaks.push(peak_mib(&stdout));
+    }
+    let (minute, hour) = (peaks[0], peaks[1]);
+    assert!(
+        hour <= 1.2 * minute,
+        "peak memory {hour:.1} MiB over an hour against {minute:.1} MiB over a minute"
+    );
+}
