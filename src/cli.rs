@@ -50,9 +50,30 @@ pub enum Command {
         #[arg(long, value_name = "FILE", conflicts_with = "save")]
         load: Option<PathBuf>,
     },
-    /// Run a scene over a grid of ε and observation noise, several seeds each; print a Markdown table.
+    /// Run scenes over a grid of ε, observation noise and any parameter, several seeds each, on every
+    /// core; print a Markdown table of means ± standard deviations.
     Sweep {
-        scene: String,
+        /// The scene (or give several with --scenes).
+        #[arg(required_unless_present_any = ["scenes", "merge"])]
+        scene: Option<String>,
+        /// More scenes, comma-separated (each a row group of the table).
+        #[arg(long, value_delimiter = ',')]
+        scenes: Vec<String>,
+        /// A further axis of the grid: NAME=v1,v2,… for any parameter (repeatable).
+        #[arg(long = "grid", value_name = "NAME=V1,V2,…")]
+        grid: Vec<String>,
+        /// Runs at once (default: every core); the table is the same for any number.
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Run only the I-th of N deterministic slices of the grid (for a cluster; see --merge).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Write each run's measures to FILE, one JSON object per line.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Print the table of the whole sweep from the --json files of its shards (runs nothing).
+        #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["scene", "scenes", "shard", "json"])]
+        merge: Vec<PathBuf>,
         /// Values of ε, comma-separated.
         #[arg(long, value_delimiter = ',', default_values_t = [0.02, 0.05, 0.1, 0.2])]
         epsilon: Vec<f64>,
@@ -178,15 +199,42 @@ pub fn main() -> ExitCode {
         }
         Some(Command::Sweep {
             scene,
+            scenes,
+            grid,
+            jobs,
+            shard,
+            json,
+            merge,
             epsilon,
             noise,
             seeds,
             set,
         }) => {
-            let path = crate::scene::resolve(&scene);
-            report(crate::experiment::sweep::sweep_command(
-                &path, &epsilon, &noise, &seeds, &set,
-            ))
+            use crate::experiment::sweep;
+            if !merge.is_empty() {
+                return report(sweep::merge_command(&merge));
+            }
+            let spec = (|| -> Result<sweep::SweepSpec, String> {
+                Ok(sweep::SweepSpec {
+                    scenes: scene
+                        .iter()
+                        .chain(&scenes)
+                        .map(|s| crate::scene::resolve(s))
+                        .collect(),
+                    epsilons: epsilon,
+                    noises: noise,
+                    grid: grid
+                        .iter()
+                        .map(|g| sweep::parse_grid(g))
+                        .collect::<Result<_, _>>()?,
+                    seeds,
+                    set,
+                    jobs,
+                    shard: shard.as_deref().map(sweep::parse_shard).transpose()?,
+                    json,
+                })
+            })();
+            report(spec.and_then(|spec| sweep::sweep_command(&spec)))
         }
         Some(Command::Epsilon { sequences, decay }) => {
             use crate::experiment::epsilon;

@@ -167,10 +167,139 @@ fn sweep_prints_a_table_of_mean_metrics_with_its_seeds() {
     for (row, epsilon) in rows.iter().zip(["0.05", "0.1"]) {
         assert_eq!(row[1], epsilon);
         assert_eq!(row[3], "2", "two seeds per cell");
-        // clean input at these ε: sequence 1 is reproduced in full on both seeds
-        assert_eq!(row[4], "1.000", "{stdout}");
+        // clean input at these ε: sequence 1 is reproduced in full on both seeds (no spread)
+        assert_eq!(row[4], "1.000 ± 0.000", "{stdout}");
         assert_eq!(row[10], "2/2", "{stdout}");
     }
+}
+
+/// A small grid over two scenes and a further parameter: 2 scenes × 2 θ × 2 seeds.
+fn grid_args(dir: &std::path::Path) -> Vec<String> {
+    let short = dir.join("short.ron");
+    fs::write(
+        &short,
+        "(format_version: 1, name: \"short\", demonstration: Program((repetition_seconds: 3.0, steps: [\
+         (at: 0.5, targets: {\"left_elbow.flexion\": 80.0}), (at: 1.7, targets: {\"left_elbow.flexion\": 0.0})])), \
+         phases: [Observe(repetitions: 2), Rest(seconds: 0.5), Reproduce(cycles: 1)])",
+    )
+    .unwrap();
+    let seq1 = repo().join("scenes/sequence1.ron");
+    [
+        "sweep",
+        short.to_str().unwrap(),
+        "--scenes",
+        seq1.to_str().unwrap(),
+        "--epsilon",
+        "0.1",
+        "--noise",
+        "0",
+        "--grid",
+        "theta=2,3",
+        "--seeds",
+        "1,2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn run(args: &[String], extra: &[&str], dir: &std::path::Path) -> String {
+    let mut all: Vec<&str> = args.iter().map(String::as_str).collect();
+    all.extend_from_slice(extra);
+    String::from_utf8_lossy(&mimesis_ok(&all, dir).stdout).to_string()
+}
+
+#[test]
+fn sweeps_are_the_same_on_any_number_of_cores_and_shards() {
+    let dir = scratch_dir("sweep_scale");
+    let args = grid_args(&dir);
+    let serial = run(&args, &["--jobs", "1"], &dir);
+    let parallel = run(&args, &["--jobs", "2"], &dir);
+    assert_eq!(serial, parallel);
+    // both scenes, the θ axis, spreads
+    let rows: Vec<&str> = serial.lines().filter(|l| l.contains(" ± ")).collect();
+    assert_eq!(rows.len(), 4, "{serial}");
+    assert!(
+        serial.contains("| scene | ε | noise (mm) | theta | runs |"),
+        "{serial}"
+    );
+    assert!(
+        rows.iter()
+            .any(|r| r.contains("short.ron") && r.contains("| 3 | 2 |")),
+        "{serial}"
+    );
+    assert!(rows.iter().any(|r| r.contains("sequence1.ron")), "{serial}");
+    // three shards (8 runs do not divide evenly), merged: the same table
+    let mut parts = Vec::new();
+    for i in 1..=3 {
+        let part = dir.join(format!("part{i}.jsonl"));
+        let shard = format!("{i}/3");
+        run(
+            &args,
+            &["--shard", &shard, "--json", part.to_str().unwrap()],
+            &dir,
+        );
+        parts.push(part);
+    }
+    let lines: usize = parts
+        .iter()
+        .map(|p| fs::read_to_string(p).unwrap().lines().count())
+        .sum();
+    assert_eq!(lines, 8, "every run in exactly one shard");
+    let mut merge = vec!["sweep", "--merge"];
+    merge.extend(parts.iter().map(|p| p.to_str().unwrap()));
+    let merged = String::from_utf8_lossy(&mimesis_ok(&merge, &dir).stdout).to_string();
+    assert_eq!(merged, serial);
+    // a missing shard or one merged twice is refused
+    let out = mimesis(&merge[..4], &dir);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing"));
+    let mut twice = merge.clone();
+    twice.push(parts[0].to_str().unwrap());
+    let out = mimesis(&twice, &dir);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("twice"));
+    // an unknown parameter on the grid is a clear error
+    let mut bad: Vec<&str> = args.iter().map(String::as_str).collect();
+    bad.extend(["--grid", "no_such=1"]);
+    let out = mimesis(&bad, &dir);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no_such"));
+}
+
+#[test]
+#[ignore = "needs GNU parallel (installed by .ci/run)"]
+fn gnu_parallel_runs_the_shards_of_a_sweep() {
+    let dir = scratch_dir("sweep_parallel");
+    let args = grid_args(&dir);
+    let serial = run(&args, &["--jobs", "1"], &dir);
+    let bin = env!("CARGO_BIN_EXE_mimesis");
+    let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+    let status = std::process::Command::new("parallel")
+        .current_dir(&dir)
+        .arg("--halt")
+        .arg("now,fail=1")
+        .arg(format!(
+            "{bin} {} --jobs 1 --shard {{}}/4 --json part{{}}.jsonl",
+            quoted.join(" ")
+        ))
+        .args([":::", "1", "2", "3", "4"])
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("GNU parallel runs");
+    assert!(status.success());
+    let merged = run(
+        &[
+            "sweep".into(),
+            "--merge".into(),
+            "part1.jsonl".into(),
+            "part2.jsonl".into(),
+            "part3.jsonl".into(),
+            "part4.jsonl".into(),
+        ],
+        &[],
+        &dir,
+    );
+    assert_eq!(merged, serial);
 }
 
 #[test]
