@@ -80,7 +80,7 @@ fn shape(
     let name = seg.name.as_str();
     if name == "head" {
         (
-            meshes.add(Sphere::new(0.1)),
+            meshes.add(Sphere::new(0.1).mesh().uv(16, 10)),
             Transform::from_translation(Vec3::new(0.0, 0.1, 0.01)),
         )
     } else if name == "waist" {
@@ -111,7 +111,12 @@ fn shape(
             Vec3::NEG_Y
         };
         (
-            meshes.add(Capsule3d::new(radius, (length - 2.0 * radius).max(0.001))),
+            meshes.add(
+                Capsule3d::new(radius, (length - 2.0 * radius).max(0.001))
+                    .mesh()
+                    .latitudes(6)
+                    .longitudes(10),
+            ),
             Transform::from_translation(end * 0.5)
                 .with_rotation(Quat::from_rotation_arc(Vec3::Y, dir)),
         )
