@@ -534,7 +534,7 @@ mod tests {
         /// resampling and the moves from and to rest, under any way of playing it the scene allows.
         #[test]
         fn recordings_never_panic_on_their_whole_path(
-            which in 0usize..4,
+            which in 0usize..5,
             edits in prop::collection::vec((any::<usize>(), any::<u8>(), 0u8..3), 0..6),
             speed in prop_oneof![Just(1.0), 0.011f64..100.0],
             repeat in prop_oneof![Just(1u32), 1u32..1000],
@@ -557,6 +557,7 @@ mod tests {
                 plane: Default::default(),
                 retarget: Default::default(),
                 transition,
+                avatar: Default::default(),
             };
             prop_assert!(recording_spec_problem(&spec).is_none());
             let parsed = if name.ends_with(".json") {

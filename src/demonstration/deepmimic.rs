@@ -162,6 +162,7 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
         root_rotation: Some(roots),
         rest: Some(rest),
         warnings,
+        angles: None,
     })
 }
 

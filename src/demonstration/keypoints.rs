@@ -294,6 +294,7 @@ fn finish(
         root_rotation: None,
         rest: None,
         warnings: Vec::new(),
+        angles: None,
     };
     let filled = super::recording::interpolate_missing(&mut r);
     if missing > 0 {

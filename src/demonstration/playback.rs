@@ -49,6 +49,9 @@ pub struct RecordingSpec {
     /// recording alone.
     #[serde(default = "default_transition")]
     pub transition: f64,
+    /// Which avatar's columns a joint-angle table (a run's `joints.csv`) plays.
+    #[serde(default)]
+    pub avatar: super::angles::Avatar,
 }
 
 fn default_transition() -> f64 {
@@ -82,12 +85,23 @@ impl Demonstration {
         spec: &RecordingSpec,
         skeleton: &crate::body::skeleton::Skeleton,
     ) -> Result<Self, String> {
-        let mut r = r.clone();
-        recording::interpolate_missing(&mut r);
-        let mapping =
-            retarget::map(&r, &spec.retarget).map_err(|e| format!("{}: {e}", r.source))?;
         let plane = r.planar.then_some(spec.plane);
-        let angles = retarget::retarget(&r, &mapping, skeleton, spec.plane);
+        let angles = if let Some(track) = &r.angles {
+            // the avatar's own angles: nothing to retarget
+            let (angles, mapped) =
+                super::angles::to_skeleton(&r.source, track, spec.avatar, skeleton)?;
+            retarget::Retargeted {
+                angles,
+                mapped,
+                frame_time: r.frame_time,
+            }
+        } else {
+            let mut r = r.clone();
+            recording::interpolate_missing(&mut r);
+            let mapping =
+                retarget::map(&r, &spec.retarget).map_err(|e| format!("{}: {e}", r.source))?;
+            retarget::retarget(&r, &mapping, skeleton, spec.plane)
+        };
         let played = retarget::resample(
             &angles,
             spec.start,

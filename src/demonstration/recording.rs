@@ -15,6 +15,8 @@ pub enum Format {
     KeypointsCsv,
     /// A folder of OpenPose BODY_25 `*_keypoints.json` frames.
     OpenPose,
+    /// Mimesis's joint-angle table (`time` and a column per DOF in degrees, as `joints.csv`).
+    JointAngles,
 }
 
 impl Format {
@@ -24,6 +26,7 @@ impl Format {
             Format::DeepMimic => "DeepMimic clip",
             Format::KeypointsCsv => "2D keypoint track (CSV)",
             Format::OpenPose => "OpenPose BODY_25 frames (JSON)",
+            Format::JointAngles => "joint-angle table (CSV)",
         }
     }
 }
@@ -48,6 +51,9 @@ pub struct Recording {
     /// the pelvis frame is found whatever the recording's axis conventions.
     pub rest: Option<Vec<Vector3<f64>>>,
     pub warnings: Vec<String>,
+    /// A joint-angle table's angles (then there are no joint positions: `joints` is empty and each
+    /// frame holds none).
+    pub angles: Option<super::angles::AngleTrack>,
 }
 
 impl Recording {
@@ -174,6 +180,7 @@ pub fn detect(path: &Path, head: &str) -> Option<Format> {
         .unwrap_or_default();
     match ext.as_str() {
         "bvh" => Some(Format::Bvh),
+        "csv" if super::angles::is_table(head) => Some(Format::JointAngles),
         "csv" => Some(Format::KeypointsCsv),
         _ => {
             let t = head.trim_start();
@@ -185,6 +192,8 @@ pub fn detect(path: &Path, head: &str) -> Option<Format> {
                 Some(Format::OpenPose)
             } else if t.starts_with("frame,") {
                 Some(Format::KeypointsCsv)
+            } else if super::angles::is_table(head) {
+                Some(Format::JointAngles)
             } else {
                 None
             }
@@ -235,6 +244,7 @@ pub fn parse(
         Some(Format::Bvh) => super::bvh::parse(file, &text),
         Some(Format::DeepMimic) => super::deepmimic::parse(file, &text),
         Some(Format::KeypointsCsv) => super::keypoints::parse_csv(file, &text),
+        Some(Format::JointAngles) => super::angles::parse(file, &text),
         Some(Format::OpenPose) => super::keypoints::parse_openpose_frames(
             file,
             &[(file.to_string(), text)],
@@ -242,7 +252,7 @@ pub fn parse(
         ),
         None => Err(RecordingError::whole(
             file,
-            "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV or OpenPose JSON)",
+            "not a recording this build reads (BVH, DeepMimic clip, keypoint CSV, OpenPose JSON or a joint-angle table)",
         )),
     };
     parsed.and_then(|r| check_span(file, r))
@@ -296,6 +306,8 @@ pub(crate) mod fuzz {
     const BVH: &str = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT LeftUpLeg\n {\n  OFFSET 9 -5 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  JOINT LeftLeg\n  {\n   OFFSET 0 -42 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n   End Site\n   {\n    OFFSET 0 -41 0\n   }\n  }\n }\n JOINT Spine\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  JOINT LeftArm\n  {\n   OFFSET 14 15 0\n   CHANNELS 3 Zrotation Xrotation Yrotation\n   JOINT LeftForeArm\n   {\n    OFFSET 27 0 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site\n    {\n     OFFSET 25 0 0\n    }\n   }\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.04\n0 90 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n0 90 0 0 0 0 10 0 0 20 0 0 0 0 0 0 0 0 30 0 0\n";
     const CSV: &str = "frame,time,joint,x,y,confidence\n0,0,LShoulder,0.2,1.4,0.9\n0,0,LElbow,0.2,1.1,0.9\n0,0,LWrist,0.2,0.85,0.9\n0,0,RShoulder,-0.2,1.4,0.9\n1,0.04,LShoulder,0.2,1.4,0.9\n1,0.04,LElbow,0.25,1.1,0.9\n1,0.04,LWrist,0.4,1.0,0.9\n1,0.04,RShoulder,-0.2,1.4,0.9\n";
 
+    const ANGLES: &str = "# a run's joints.csv\ntime,imitatee.left_elbow.flexion_deg,imitatee.left_shoulder.flexion_deg,imitator.left_elbow.flexion_deg\n0,0,0,0\n0.01,5,2,4\n0.02,10,4,9\n0.03,15,6,14\n0.04,20,8,19\n";
+
     fn deepmimic() -> String {
         let q = "1,0,0,0";
         let frame = format!("[0.0333,0,0.85,0,{q},{q},{q},{q},0.3,{q},{q},0.5,{q},0,{q},{q},0]");
@@ -308,6 +320,7 @@ pub(crate) mod fuzz {
             Format::Bvh => crate::demonstration::bvh::parse(name, text),
             Format::DeepMimic => crate::demonstration::deepmimic::parse(name, text),
             Format::KeypointsCsv => crate::demonstration::keypoints::parse_csv(name, text),
+            Format::JointAngles => crate::demonstration::angles::parse(name, text),
             Format::OpenPose => crate::demonstration::keypoints::parse_openpose_frames(
                 name,
                 &[
@@ -333,7 +346,7 @@ pub(crate) mod fuzz {
     }
 
     /// A valid source of each format, named with the extension [`super::detect`] reads it by.
-    pub(crate) fn sources() -> [(&'static str, String); 4] {
+    pub(crate) fn sources() -> [(&'static str, String); 5] {
         // BODY_25: the first 15 keypoints tracked, eyes, ears and feet not
         let openpose = format!(
             "{{\"version\":1.3,\"people\":[{{\"pose_keypoints_2d\":[320,100,0.9,320,140,0.9,280,140,0.9,270,200,0.9,265,250,0.9,360,140,0.9,370,200,0.9,375,250,0.9,320,260,0.9,300,260,0.9,300,340,0.9,300,420,0.9,340,260,0.9,340,340,0.9,340,420,0.9{}]}}]}}",
@@ -344,6 +357,7 @@ pub(crate) mod fuzz {
             ("f.txt", deepmimic()),
             ("f.csv", CSV.to_string()),
             ("f.json", openpose),
+            ("j.csv", ANGLES.to_string()),
         ]
     }
 

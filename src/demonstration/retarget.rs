@@ -933,6 +933,7 @@ mod tests {
             root_rotation: Some(vec![Matrix3::identity()]),
             rest: Some(idx.iter().map(|&i| rest[i] - rest[0]).collect()),
             warnings: vec![],
+            angles: None,
         }
     }
 
@@ -996,6 +997,7 @@ mod tests {
             root_rotation: None,
             rest: None,
             warnings: Vec::new(),
+            angles: None,
         }
     }
 

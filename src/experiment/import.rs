@@ -172,14 +172,47 @@ pub fn keypoints_csv(r: &Recording, mapping: &retarget::Mapping, plane: Plane) -
 
 /// `mimesis import FILE`.
 pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, String> {
+    use crate::demonstration::angles::{self, Avatar};
     let mut r = recording::load(path, options.fps).map_err(|e| e.to_string())?;
-    recording::interpolate_missing(&mut r);
-    let mapping =
-        retarget::map(&r, &BTreeMap::new()).map_err(|e| format!("{}: {e}", path.display()))?;
     let skeleton = Skeleton::humanoid();
-    let retargeted = retarget::retarget(&r, &mapping, &skeleton, options.plane);
-    let mapped = retargeted.mapped.iter().filter(|&&m| m).count();
-    let mut out = describe(&r, &mapping, mapped);
+    let mut avatar = Avatar::Imitatee;
+    let (retargeted, mapping, mut out) = if let Some(track) = &r.angles {
+        // the avatar's own angles: the imitatee's columns, else the imitator's
+        let file = path.display().to_string();
+        let (angles, mapped) =
+            angles::to_skeleton(&file, track, avatar, &skeleton).or_else(|_| {
+                avatar = Avatar::Imitator;
+                angles::to_skeleton(&file, track, avatar, &skeleton)
+            })?;
+        let out = format!(
+            "{file}: {}, {} frames at {:.2} frames per second ({:.4} s per frame): {:.2} s\nplays the {avatar:?}'s columns: {} of the avatar's {} DOF\n",
+            r.format.name(),
+            r.frames.len(),
+            1.0 / r.frame_time,
+            r.frame_time,
+            r.duration(),
+            mapped.iter().filter(|&&m| m).count(),
+            skeleton.dof_count()
+        );
+        let frame_time = r.frame_time;
+        (
+            retarget::Retargeted {
+                angles,
+                mapped,
+                frame_time,
+            },
+            None,
+            out,
+        )
+    } else {
+        recording::interpolate_missing(&mut r);
+        let mapping =
+            retarget::map(&r, &BTreeMap::new()).map_err(|e| format!("{}: {e}", path.display()))?;
+        let retargeted = retarget::retarget(&r, &mapping, &skeleton, options.plane);
+        let mapped = retargeted.mapped.iter().filter(|&&m| m).count();
+        let out = describe(&r, &mapping, mapped);
+        (retargeted, Some(mapping), out)
+    };
     if let Some(png) = &options.snapshots {
         let n = retargeted.angles.len();
         let picks: Vec<Vec<f64>> = (0..6)
@@ -200,7 +233,13 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
         if r.planar {
             return Err(format!("{}: already a 2D track", path.display()));
         }
-        crate::fsutil::write_atomic(csv, keypoints_csv(&r, &mapping, options.plane).as_bytes())
+        let Some(mapping) = &mapping else {
+            return Err(format!(
+                "{}: a joint-angle table has no joint positions to project",
+                path.display()
+            ));
+        };
+        crate::fsutil::write_atomic(csv, keypoints_csv(&r, mapping, options.plane).as_bytes())
             .map_err(|e| format!("{}: {e}", csv.display()))?;
         let _ = writeln!(
             out,
@@ -232,6 +271,7 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 plane: options.plane,
                 retarget: BTreeMap::new(),
                 transition: 0.5,
+                avatar,
             }),
             phases: vec![
                 crate::plan::PhaseStep::Observe { repetitions: 3 },

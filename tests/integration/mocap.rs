@@ -766,3 +766,58 @@ fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
         "{corpus_met} corpus clips meet every criterion"
     );
 }
+
+/// `metrics.json` of a run, as JSON.
+fn metrics(out: &std::process::Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout).expect("run prints metrics.json")
+}
+
+#[test]
+fn a_runs_joints_csv_is_a_recording_of_either_avatar() {
+    let dir = scratch_dir("joint_table");
+    let scene = repo().join("scenes/sequence1.ron");
+    mimesis_ok(&["run", scene.to_str().unwrap(), "--out", "first"], &dir);
+    let table = dir.join("first/joints.csv");
+    let r = recording::load(&table, None).unwrap();
+    assert_eq!(r.format, Format::JointAngles);
+    // sequence 1: three repetitions of 6 s, a rest of 1 s, then the imitator's reproduction
+    let play = |avatar: &str, start: f64, end: f64, name: &str| {
+        let s = dir.join(name);
+        std::fs::write(
+            &s,
+            format!(
+                "(format_version: 1, demonstration: Recording((path: \"first/joints.csv\", avatar: {avatar}, start: {start}, end: Some({end}))), phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)])"
+            ),
+        )
+        .unwrap();
+        metrics(&mimesis_ok(&["run", s.to_str().unwrap()], &dir))
+    };
+    // the imitatee's first repetition, and the imitator's reproduction: the imitator teaches the next
+    for (avatar, start, end) in [("Imitatee", 0.0, 6.0), ("Imitator", 19.0, 25.5)] {
+        let m = play(avatar, start, end, &format!("{avatar}.ron"));
+        assert_eq!(m["demonstration"], "Recorded");
+        assert_eq!(m["all_criteria_met"], true, "{avatar}: {m}");
+        assert!(
+            m["steps_demonstrated"].as_u64().unwrap() >= 4,
+            "{avatar}: {m}"
+        );
+    }
+    // negative control: the imitator's stretch while it only watched holds nothing to imitate
+    let idle = play("Imitator", 0.0, 6.0, "idle.ron");
+    assert_eq!(idle["all_criteria_met"], false, "{idle}");
+    // a table naming a DOF the avatar lacks, or with a broken value, is refused with its place
+    refused(
+        &dir,
+        "bad.csv",
+        "time,left_elbow.flexion_deg,tail.wag_deg\n0,0,0\n0.01,1,1\n",
+        ": column 3",
+        "tail.wag_deg",
+    );
+    refused(
+        &dir,
+        "bad2.csv",
+        "time,left_elbow.flexion_deg\n0,0\n0.01,1e999\n",
+        ":3:2",
+        "not a finite number",
+    );
+}
