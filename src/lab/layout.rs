@@ -35,6 +35,7 @@ pub fn layout(
 ) -> Result {
     let ctx = contexts.ctx_mut()?.clone();
     let dt = view.time.delta_secs_f64();
+    state.pace.frame(dt, view.clock.tick, !view.control.paused);
     if dt > 0.0 {
         state.fps = if state.fps == 0.0 {
             1.0 / dt

@@ -52,6 +52,8 @@ pub struct UiState {
     pub network_path: String,
     /// Frames per second, smoothed.
     pub fps: f64,
+    /// How fast the simulation really runs, against the speed asked for.
+    pub pace: super::panels::status::Pace,
     pub notice: Option<Notice>,
 }
 
@@ -96,6 +98,7 @@ impl Default for UiState {
             },
             network_path: String::new(),
             fps: 0.0,
+            pace: Default::default(),
             notice: None,
         }
     }
