@@ -15,6 +15,9 @@ use crate::body::skeleton::Skeleton;
 
 /// Demonstrations kept (the most recently compiled).
 const KEPT: usize = 4;
+/// A demonstration larger than this many angles (20 MB; about 8.5 minutes of 65 DOF at 100 Hz) is not
+/// kept: memory for a long clip matters more than compiling it twice.
+const LARGEST: usize = 2_500_000;
 
 #[derive(PartialEq)]
 struct Key {
@@ -51,6 +54,13 @@ pub fn compiled<E>(
         return Ok(d);
     }
     let demonstration = compile()?;
+    let size = demonstration
+        .playback
+        .as_ref()
+        .map_or(0, |p| p.ticks.iter().map(Vec::len).sum::<usize>());
+    if size > LARGEST {
+        return Ok(demonstration);
+    }
     if let Ok(mut c) = COMPILED.lock() {
         c.retain(|(k, _)| *k != key);
         if c.len() >= KEPT {
