@@ -253,33 +253,6 @@ pub fn gravity_torques(
     }));
 }
 
-/// One semi-implicit step of one DOF; returns (θ', ω').
-#[allow(clippy::too_many_arguments)]
-pub fn integrate(
-    theta: f64,
-    omega: f64,
-    drive: &Drive,
-    gravity: f64,
-    inertia: f64,
-    min: f64,
-    max: f64,
-    h: f64,
-) -> (f64, f64) {
-    let k = drive.stiffness;
-    let b = drive.damping;
-    let mut w = (omega + h / inertia * (gravity + k * (drive.equilibrium - theta)))
-        / (1.0 + h * b / inertia + h * h * k / inertia);
-    let mut q = theta + h * w;
-    if q > max {
-        q = max;
-        w = w.min(0.0);
-    } else if q < min {
-        q = min;
-        w = w.max(0.0);
-    }
-    (q, w)
-}
-
 /// Scratch space for [`step_body`].
 #[derive(Default, Clone, Debug)]
 pub struct BodyScratch {
@@ -316,8 +289,8 @@ pub fn step_body(
         &mut scratch.gravity,
         &mut scratch.subtree,
     );
-    // every DOF advances one substep before any takes the next: the same arithmetic as
-    // [`integrate`] (the tick's constants hoisted), but 65 independent chains to pipeline, not one
+    // every DOF advances one substep before any takes the next ([`Substep`], the tick's constants
+    // hoisted): 65 independent chains to pipeline, not one
     let n = skeleton.dofs.len();
     let c = &mut scratch.constants;
     c.clear();
@@ -342,7 +315,8 @@ pub fn step_body(
     }
 }
 
-/// One DOF's [`integrate`] with the tick's constants computed once.
+/// One DOF's semi-implicit step, with the tick's constants computed once: ω' from the spring and
+/// damper implicit, θ' = θ + h·ω', stopped at the joint's limits.
 #[derive(Clone, Copy, Debug)]
 struct Substep {
     rate: f64,

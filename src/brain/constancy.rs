@@ -329,8 +329,7 @@ impl Constancy {
     /// The ticks DOF `d`'s movement is judged over, and their sums newest first (`sums[k]`: the sum
     /// of the last k angles).
     fn split_sums(&self, d: usize, sums: &mut Vec<f64>) -> usize {
-        let h = self.history.len;
-        let len = h.min(self.since_change.get(d).copied().unwrap_or(0));
+        let (h, len) = (self.history.len, self.judged_len(d));
         if len < 2 {
             return len;
         }
@@ -344,6 +343,13 @@ impl Constancy {
         len
     }
 
+    /// How many of the last ticks DOF `d`'s movement is judged over: those since its last posture.
+    fn judged_len(&self, d: usize) -> usize {
+        self.history
+            .len
+            .min(self.since_change.get(d).copied().unwrap_or(0))
+    }
+
     /// The squared noise and floor bounds of DOF `d`'s test over `len` ticks.
     fn bounds2(&self, d: usize, len: usize, sigmas: f64, floor: f64) -> (f64, f64) {
         let noise2 = (sigmas * self.jitter[d]).powi(2);
@@ -354,8 +360,7 @@ impl Constancy {
     /// An upper bound of [`strength`](Self::strength): the DOF's range over the ticks judged against
     /// the test's tightest bound.
     fn motion_bound(&self, d: usize, filtered: &Filtered, sigmas: f64, floor: f64) -> f64 {
-        let h = self.history.len;
-        let len = h.min(self.since_change.get(d).copied().unwrap_or(0));
+        let (h, len) = (self.history.len, self.judged_len(d));
         if len < 2 {
             return 0.0;
         }
@@ -427,29 +432,24 @@ impl Constancy {
         floor: f64,
         sums: &mut Vec<f64>,
     ) -> (f64, usize) {
-        let len = self.split_sums(d, sums);
+        let strength = self.strength(d, filtered, sigmas, floor, sums);
+        let len = self.judged_len(d);
         if len < 2 {
             return (0.0, 0);
         }
+        // (`sums` as `strength` left them) the maximum-likelihood split of a step in the mean dates
+        // the movement's start: |Δmean|·√(n₁n₂/n), compared squared
         let total = sums[len];
-        // compared squared (no square root per split): the ratio's and the score's maxima are the same
-        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
-        let (mut strongest2, mut likeliest) = (0.0f64, (f64::NEG_INFINITY, 1));
+        let mut likeliest = (f64::NEG_INFINITY, 1);
         for (after, &recent) in sums.iter().enumerate().take(len).skip(1) {
             let before = len - after;
             let change = recent / after as f64 - (total - recent) / before as f64;
-            let change2 = change * change;
-            let spread2 = filtered.mean2[after] + filtered.mean2[before];
-            let bound2 = (noise2 * spread2).max(least2);
-            strongest2 = strongest2.max(change2 / bound2);
-            // the maximum-likelihood split of a step in the mean dates the movement's start:
-            // |Δmean|·√(n₁n₂/n), compared squared
-            let score2 = change2 * (after * before) as f64 / len as f64;
+            let score2 = change * change * (after * before) as f64 / len as f64;
             if score2 > likeliest.0 {
                 likeliest = (score2, after);
             }
         }
-        (strongest2.sqrt(), likeliest.1)
+        (strength, likeliest.1)
     }
 
     /// DOF `d`'s smoothed angle `ago` ticks back: the mean of its [`span`](Constancy::span) angles
