@@ -134,7 +134,7 @@ fn load_clips(cr: &mut Criterion) {
     scenes.sort();
     for path in scenes {
         let scene = Scene::load(&path).expect("a shipped scene loads");
-        let DemonstrationSpec::Recording(spec) = &scene.demonstration else {
+        let Some(DemonstrationSpec::Recording(spec)) = &scene.demonstration else {
             continue;
         };
         let file = path.display().to_string();

@@ -47,8 +47,12 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         save: Option<PathBuf>,
         /// Skip observing: reproduce from the networks saved in FILE.
-        #[arg(long, value_name = "FILE", conflicts_with = "save")]
+        #[arg(long, value_name = "FILE")]
         load: Option<PathBuf>,
+        /// With --load: keep the scene's observe phases, so the loaded network learns more skills (and
+        /// --save writes it grown).
+        #[arg(long, requires = "load")]
+        learn: bool,
     },
     /// Run scenes over a grid of ε, observation noise and any parameter, several seeds each, on every
     /// core; print a Markdown table of means ± standard deviations.
@@ -185,7 +189,14 @@ pub fn main() -> ExitCode {
             timing,
             save,
             load,
+            learn,
         }) => {
+            if save.is_some() && load.is_some() && !learn {
+                eprintln!(
+                    "error: --save with --load needs --learn (a loaded network learns only with --learn)"
+                );
+                return ExitCode::FAILURE;
+            }
             let path = crate::scene::resolve(&scene);
             let options = crate::experiment::run::RunOptions {
                 out,
@@ -194,6 +205,7 @@ pub fn main() -> ExitCode {
                 progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
                 save,
                 load,
+                learn,
             };
             report(crate::experiment::run::run_command(&path, &options))
         }
@@ -254,7 +266,8 @@ pub fn main() -> ExitCode {
             let path = crate::scene::resolve(&scene);
             report(
                 crate::scene::Scene::load(&path)
-                    .map(|s| format!("{}: ok ({} phases)", path.display(), s.phases.len()))
+                    .and_then(|s| crate::experiment::stage::prepare(s, &path, &[]))
+                    .map(|s| format!("{}: ok ({} phases)", path.display(), s.scene.phases.len()))
                     .map_err(|e| e.to_string()),
             )
         }

@@ -48,6 +48,29 @@ pub enum SimCommand {
     ResetParameters,
     /// PM and cerebellum back to their innate state.
     Forget,
+    /// Observe a skill of the scene (its demonstration) this many times.
+    ObserveSkill {
+        skill: String,
+        repetitions: u32,
+    },
+    /// Reproduce a learned skill by name.
+    RecallSkill {
+        skill: String,
+        cycles: u32,
+    },
+    /// Show the first `steps` steps of a skill of the scene and let the imitator recognise it (and,
+    /// with `complete`, perform the rest).
+    RecognizeSkill {
+        skill: String,
+        steps: u32,
+        complete: bool,
+    },
+    /// Forget one learned skill (its cerebellar chain).
+    ForgetSkill(String),
+    RenameSkill {
+        from: String,
+        to: String,
+    },
     /// Save the learned network (creating the file's folder if needed).
     SaveNetwork(PathBuf),
     LoadNetwork(PathBuf),
@@ -156,21 +179,25 @@ fn ticks_to_onsets(world: &World, n: u32) -> u64 {
 fn ticks_to_phase_ends(world: &World, n: u32) -> u64 {
     let drive = world.resource::<Drive>();
     let clock = world.resource::<SimClock>();
+    let skill = Some(drive.skill_name().to_string());
     let length = |p: Phase| match p {
-        Phase::Observe => drive.step_ticks(PhaseStep::Observe {
+        Phase::Observe => drive.step_ticks(&PhaseStep::Observe {
             repetitions: drive.count,
+            skill: skill.clone(),
         }),
         Phase::Rest => drive.rest_ticks,
-        Phase::Reproduce => drive.step_ticks(PhaseStep::Reproduce {
+        Phase::Reproduce => drive.step_ticks(&PhaseStep::Reproduce {
             cycles: drive.count,
+            skill: skill.clone(),
         }),
+        Phase::Recognize => drive.reproduce_ticks(1),
         Phase::Idle => 1,
     };
     let mut ahead = length(drive.phase)
         .saturating_sub(drive.elapsed(clock))
         .max(1);
     if drive.following_plan {
-        for &step in drive
+        for step in drive
             .plan
             .iter()
             .skip(drive.next_step)
@@ -258,6 +285,84 @@ fn apply(world: &mut World, command: SimCommand) {
                 .resource_mut::<ControlStatus>()
                 .info("parameters reset to the paper's values");
         }
+        SimCommand::ObserveSkill { skill, repetitions } => {
+            if scene_has_skill(world, &skill) {
+                request(
+                    world,
+                    DriveRequest::Step(PhaseStep::Observe {
+                        repetitions: repetitions.max(1),
+                        skill: Some(skill),
+                    }),
+                );
+            }
+        }
+        SimCommand::RecallSkill { skill, cycles } => {
+            let learned = world
+                .query::<&crate::brain::cerebellum::Cerebellum>()
+                .iter(world)
+                .next()
+                .is_some_and(|c| c.skill_for(&skill).is_some());
+            if !learned {
+                world
+                    .resource_mut::<ControlStatus>()
+                    .error(format!("no skill `{skill}` learned yet"));
+            } else if scene_has_skill(world, &skill) {
+                request(
+                    world,
+                    DriveRequest::Step(PhaseStep::Reproduce {
+                        cycles: cycles.max(1),
+                        skill: Some(skill),
+                    }),
+                );
+            }
+        }
+        SimCommand::RecognizeSkill {
+            skill,
+            steps,
+            complete,
+        } => {
+            let drive = world.resource::<Drive>();
+            let onsets = drive
+                .skills
+                .iter()
+                .find(|s| s.name == skill)
+                .map(|s| s.onsets.len());
+            match onsets {
+                Some(n) if steps >= 1 && steps as usize <= n => request(
+                    world,
+                    DriveRequest::Step(PhaseStep::Recognize {
+                        skill,
+                        steps,
+                        complete,
+                    }),
+                ),
+                Some(n) => world.resource_mut::<ControlStatus>().error(format!(
+                    "a cue of {steps} steps, but `{skill}` has {n} steps"
+                )),
+                None => {
+                    scene_has_skill(world, &skill);
+                }
+            }
+        }
+        SimCommand::ForgetSkill(name) => {
+            if crate::brain::forget_skill(world, &name) {
+                world
+                    .resource_mut::<ControlStatus>()
+                    .info(format!("forgot the skill `{name}`"));
+            } else {
+                world
+                    .resource_mut::<ControlStatus>()
+                    .error(format!("no skill `{name}` to forget"));
+            }
+        }
+        SimCommand::RenameSkill { from, to } => {
+            match crate::brain::rename_skill(world, &from, &to) {
+                Ok(()) => world
+                    .resource_mut::<ControlStatus>()
+                    .info(format!("renamed `{from}` to `{}`", to.trim())),
+                Err(e) => world.resource_mut::<ControlStatus>().error(e),
+            }
+        }
         SimCommand::Forget => {
             crate::brain::forget(world);
             world
@@ -279,6 +384,20 @@ fn apply(world: &mut World, command: SimCommand) {
             }
         }
     }
+}
+
+/// Whether the scene has a demonstration of `skill` (else the status line says so).
+fn scene_has_skill(world: &mut World, skill: &str) -> bool {
+    let drive = world.resource::<Drive>();
+    if drive.skills.iter().any(|s| s.name == skill) {
+        return true;
+    }
+    let names: Vec<String> = drive.skills.iter().map(|s| s.name.clone()).collect();
+    world.resource_mut::<ControlStatus>().error(format!(
+        "the scene has no demonstration of `{skill}` (its skills: {}); open the scene it was learned from",
+        names.join(", ")
+    ));
+    false
 }
 
 fn learned_units(world: &mut World) -> usize {

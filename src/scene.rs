@@ -18,6 +18,11 @@
 //! )
 //! ```
 //!
+//! A scene may teach several named **skills**: `demonstrations: { "wave": Program((…)), "reach":
+//! Recording((…)) }` instead of `demonstration` (which means one skill named `"main"`), with phases that
+//! name them: `Observe(repetitions: 3, skill: "wave")`, `Reproduce(cycles: 1, skill: "wave")`,
+//! `Recognize(skill: "wave", steps: 2, complete: true)`. A phase naming no skill plays the first.
+//!
 //! A program step sets joint targets in degrees (DOF names as `mimesis skeleton` prints them) and may
 //! trigger spinal primitives; targets accumulate within a repetition (each repetition starts again from
 //! the rest posture) and are held by the imitatee's spinal cord until changed.
@@ -40,12 +45,6 @@ pub const SCENE_FORMAT_VERSION: u32 = 1;
 /// thousand hour-long cycles are a typo, refused before anything is allocated for them.
 pub const MAX_PLAN_SECONDS: f64 = 86_400.0;
 
-/// Simulated seconds a plan lasts for a demonstration repeating every `repetition_seconds`.
-pub fn plan_seconds(repetition_seconds: f64, phases: &[PhaseStep]) -> f64 {
-    let drive = crate::plan::Drive::new(repetition_seconds, phases.to_vec());
-    drive.plan_ticks() as f64 * crate::schedule::TICK_SECONDS
-}
-
 /// A scene file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -60,9 +59,67 @@ pub struct Scene {
     /// Parameter overrides by name.
     #[serde(default)]
     pub parameters: BTreeMap<String, f64>,
-    pub demonstration: DemonstrationSpec,
+    /// The one demonstration of a single-skill scene (the skill `"main"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub demonstration: Option<DemonstrationSpec>,
+    /// Named demonstrations: the skills of a repertoire, in the order written.
+    #[serde(default, skip_serializing_if = "Skills::is_empty")]
+    pub demonstrations: Skills,
     pub phases: Vec<PhaseStep>,
 }
+
+/// A scene's named demonstrations in the order written; two with one name are refused when read.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Skills(pub Vec<(String, DemonstrationSpec)>);
+
+impl Skills {
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl Serialize for Skills {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Skills {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Skills;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a map of skill names to demonstrations")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Skills, A::Error> {
+                let mut out: Vec<(String, DemonstrationSpec)> = Vec::new();
+                while let Some((name, spec)) = map.next_entry::<String, DemonstrationSpec>()? {
+                    if out.iter().any(|(n, _)| *n == name) {
+                        return Err(serde::de::Error::custom(format!(
+                            "two skills are named `{name}`"
+                        )));
+                    }
+                    out.push((name, spec));
+                }
+                Ok(Skills(out))
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
+}
+
+pub use crate::plan::MAX_SKILL_NAME;
+/// The most skills a scene teaches.
+pub const MAX_SKILLS: usize = 256;
 
 /// What the imitatee does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -174,25 +231,78 @@ impl Scene {
             ));
         }
         self.params(file)?;
+        match (&self.demonstration, self.demonstrations.is_empty()) {
+            (None, true) => {
+                return Err(Self::err(
+                    file,
+                    "",
+                    "no demonstration: give `demonstration` or `demonstrations`",
+                ));
+            }
+            (Some(_), false) => {
+                return Err(Self::err(
+                    file,
+                    " (demonstrations)",
+                    "give either `demonstration` (one skill) or `demonstrations` (named skills), not both",
+                ));
+            }
+            _ => {}
+        }
+        if self.demonstrations.0.len() > MAX_SKILLS {
+            return Err(Self::err(
+                file,
+                " (demonstrations)",
+                format!("at most {MAX_SKILLS} skills"),
+            ));
+        }
+        for (name, _) in &self.demonstrations.0 {
+            if name.trim().is_empty() || name.chars().count() > MAX_SKILL_NAME {
+                return Err(Self::err(
+                    file,
+                    format!(" (demonstrations.`{name}`)"),
+                    format!("a skill's name has 1 to {MAX_SKILL_NAME} characters"),
+                ));
+            }
+        }
         if self.phases.is_empty() {
             return Err(Self::err(file, " (phases)", "the plan has no phase"));
         }
+        let names = self.skill_names();
         for (k, p) in self.phases.iter().enumerate() {
             let bad = match *p {
-                PhaseStep::Observe { repetitions } => (repetitions == 0 || repetitions > 10_000)
-                    .then_some("repetitions must be 1 to 10000"),
+                PhaseStep::Observe { repetitions, .. } => (repetitions == 0
+                    || repetitions > 10_000)
+                    .then(|| "repetitions must be 1 to 10000".to_string()),
                 PhaseStep::Rest { seconds } => (!(0.0..=3600.0).contains(&seconds))
-                    .then_some("rest seconds must be in [0, 3600]"),
-                PhaseStep::Reproduce { cycles } => {
-                    (cycles == 0 || cycles > 10_000).then_some("cycles must be 1 to 10000")
+                    .then(|| "rest seconds must be in [0, 3600]".to_string()),
+                PhaseStep::Reproduce { cycles, .. } => (cycles == 0 || cycles > 10_000)
+                    .then(|| "cycles must be 1 to 10000".to_string()),
+                PhaseStep::Recognize { steps, .. } => {
+                    (steps == 0).then(|| "a cue shows at least 1 step".to_string())
                 }
             };
+            let bad = bad.or_else(|| {
+                p.skill()
+                    .filter(|n| !names.iter().any(|m| m == n))
+                    .map(|n| format!("no skill is named `{n}`; the scene's: {}", names.join(", ")))
+            });
             if let Some(msg) = bad {
                 return Err(Self::err(file, format!(" (phases[{k}])"), msg));
             }
         }
-        let demo = self.demonstration(file, &Skeleton::humanoid())?;
-        let total = plan_seconds(demo.repetition_seconds, &self.phases);
+        let skills = self.demonstrations_compiled(file, &Skeleton::humanoid())?;
+        let drive = crate::plan::Drive::with_skills(
+            skills
+                .iter()
+                .map(|(name, d)| crate::plan::SkillPlan {
+                    name: name.clone(),
+                    repetition_ticks: crate::plan::repetition_ticks(d.repetition_seconds),
+                    onsets: vec![],
+                })
+                .collect(),
+            self.phases.clone(),
+        );
+        let total = drive.plan_ticks() as f64 * crate::schedule::TICK_SECONDS;
         if total > MAX_PLAN_SECONDS {
             return Err(Self::err(
                 file,
@@ -200,11 +310,49 @@ impl Scene {
                 format!(
                     "the plan lasts {total:.0} s ({:.0} h of {:.1} s repetitions); a run lasts at most {MAX_PLAN_SECONDS} s (24 h)",
                     total / 3600.0,
-                    demo.repetition_seconds
+                    skills[0].1.repetition_seconds
                 ),
             ));
         }
         Ok(())
+    }
+
+    /// The skills' names, in order (`"main"` for a single demonstration).
+    pub fn skill_names(&self) -> Vec<String> {
+        self.skill_specs().into_iter().map(|(n, _)| n).collect()
+    }
+
+    /// The skills and their demonstrations, in order.
+    pub fn skill_specs(&self) -> Vec<(String, &DemonstrationSpec)> {
+        match &self.demonstration {
+            Some(d) => vec![(crate::plan::MAIN_SKILL.to_string(), d)],
+            None => self
+                .demonstrations
+                .0
+                .iter()
+                .map(|(n, d)| (n.clone(), d))
+                .collect(),
+        }
+    }
+
+    /// Every skill's demonstration, compiled.
+    pub fn demonstrations_compiled(
+        &self,
+        file: &str,
+        skeleton: &Skeleton,
+    ) -> Result<Vec<(String, crate::demonstration::Demonstration)>, SceneError> {
+        let single = self.demonstration.is_some();
+        self.skill_specs()
+            .into_iter()
+            .map(|(name, spec)| {
+                let place = if single {
+                    " (demonstration".to_string()
+                } else {
+                    format!(" (demonstrations.`{name}`")
+                };
+                compile(spec, file, &place, skeleton).map(|d| (name, d))
+            })
+            .collect()
     }
 
     /// The parameters: defaults overridden by the scene.
@@ -217,41 +365,69 @@ impl Scene {
         Ok(p)
     }
 
-    /// Compile the demonstration: a motor program, or a recording read, mapped and retargeted.
+    /// Compile the first skill's demonstration: a motor program, or a recording read, mapped and
+    /// retargeted.
     pub fn demonstration(
         &self,
         file: &str,
         skeleton: &Skeleton,
     ) -> Result<crate::demonstration::Demonstration, SceneError> {
-        match &self.demonstration {
-            DemonstrationSpec::Program(_) => {
-                let program = self.program(file, skeleton)?;
-                Ok(crate::demonstration::Demonstration::program(program))
-            }
-            DemonstrationSpec::Recording(spec) => {
-                let bad = |m: String| Self::err(file, " (demonstration)", m);
-                if let Some(problem) = recording_spec_problem(spec) {
-                    return Err(bad(problem));
-                }
-                let path = resolve_relative(&spec.path, file);
-                crate::demonstration::cache::compiled(&path, spec, skeleton, || {
-                    let recording = crate::demonstration::recording::load(&path, spec.fps)
-                        .map_err(|e| bad(e.to_string()))?;
-                    recorded_demonstration(&recording, spec, skeleton).map_err(bad)
-                })
-            }
+        let mut all = self.demonstrations_compiled(file, skeleton)?;
+        if all.is_empty() {
+            return Err(Self::err(file, "", "no demonstration"));
         }
+        Ok(all.swap_remove(0).1)
     }
 
-    /// Compile the demonstration's program against a skeleton.
+    /// Compile the first skill's program against a skeleton.
     pub fn program(&self, file: &str, skeleton: &Skeleton) -> Result<MotorProgram, SceneError> {
-        let DemonstrationSpec::Program(spec) = &self.demonstration else {
-            return Err(Self::err(file, " (demonstration)", "not a motor program"));
-        };
+        match self.skill_specs().first() {
+            Some((_, DemonstrationSpec::Program(spec))) => {
+                program(spec, file, " (demonstration", skeleton)
+            }
+            _ => Err(Self::err(file, " (demonstration)", "not a motor program")),
+        }
+    }
+}
+
+/// Compile one demonstration; `place` opens the location in errors (` (demonstration`).
+fn compile(
+    spec: &DemonstrationSpec,
+    file: &str,
+    place: &str,
+    skeleton: &Skeleton,
+) -> Result<crate::demonstration::Demonstration, SceneError> {
+    match spec {
+        DemonstrationSpec::Program(p) => Ok(crate::demonstration::Demonstration::program(program(
+            p, file, place, skeleton,
+        )?)),
+        DemonstrationSpec::Recording(spec) => {
+            let bad = |m: String| Scene::err(file, format!("{place})"), m);
+            if let Some(problem) = recording_spec_problem(spec) {
+                return Err(bad(problem));
+            }
+            let path = resolve_relative(&spec.path, file);
+            crate::demonstration::cache::compiled(&path, spec, skeleton, || {
+                let recording = crate::demonstration::recording::load(&path, spec.fps)
+                    .map_err(|e| bad(e.to_string()))?;
+                recorded_demonstration(&recording, spec, skeleton).map_err(bad)
+            })
+        }
+    }
+}
+
+/// Compile a motor program against a skeleton; `place` opens the location in errors.
+fn program(
+    spec: &ProgramSpec,
+    file: &str,
+    place: &str,
+    skeleton: &Skeleton,
+) -> Result<MotorProgram, SceneError> {
+    {
         if spec.steps.is_empty() {
-            return Err(Self::err(
+            return Err(Scene::err(
                 file,
-                " (demonstration)",
+                format!("{place})"),
                 "the program has no step",
             ));
         }
@@ -260,7 +436,7 @@ impl Scene {
         let mut last_at = f64::NEG_INFINITY;
         for (k, step) in spec.steps.iter().enumerate() {
             let place = format!(
-                " (demonstration step {k}{})",
+                "{place} step {k}{})",
                 if step.label.is_empty() {
                     String::new()
                 } else {
@@ -268,14 +444,14 @@ impl Scene {
                 }
             );
             if !step.at.is_finite() || step.at < 0.0 || step.at > 3600.0 {
-                return Err(Self::err(
+                return Err(Scene::err(
                     file,
                     place,
                     format!("at = {} must be in [0, 3600] s", step.at),
                 ));
             }
             if step.at <= last_at {
-                return Err(Self::err(
+                return Err(Scene::err(
                     file,
                     place,
                     format!(
@@ -289,7 +465,7 @@ impl Scene {
             let mut prims = Vec::new();
             for name in &step.primitives {
                 let index = primitive_index(name).ok_or_else(|| {
-                    Self::err(
+                    Scene::err(
                         file,
                         place.clone(),
                         format!(
@@ -306,7 +482,7 @@ impl Scene {
             }
             for (name, &deg) in &step.targets {
                 let d = skeleton.dof_index(name).ok_or_else(|| {
-                    Self::err(
+                    Scene::err(
                         file,
                         place.clone(),
                         format!("unknown DOF `{name}` (see `mimesis skeleton` for the names)"),
@@ -315,7 +491,7 @@ impl Scene {
                 let dof = &skeleton.dofs[d];
                 let r = deg.to_radians();
                 if !deg.is_finite() || r < dof.min - 1e-9 || r > dof.max + 1e-9 {
-                    return Err(Self::err(
+                    return Err(Scene::err(
                         file,
                         place.clone(),
                         format!(
@@ -343,9 +519,9 @@ impl Scene {
             || repetition_seconds <= last_at
             || repetition_seconds > 3600.0
         {
-            return Err(Self::err(
+            return Err(Scene::err(
                 file,
-                " (demonstration.repetition_seconds)",
+                format!("{place}.repetition_seconds)"),
                 format!(
                     "{repetition_seconds} s must be longer than the last step's time ({last_at} s)"
                 ),
@@ -358,7 +534,6 @@ impl Scene {
     }
 }
 
-/// A path from a scene: as given (from the working folder), else from the scene file's folder, else from
 /// What is wrong with how a scene plays a recording (its ranges), if anything.
 pub fn recording_spec_problem(spec: &crate::demonstration::RecordingSpec) -> Option<String> {
     if !(spec.speed.is_finite() && spec.speed > 0.01 && spec.speed <= 100.0) {
@@ -406,6 +581,7 @@ pub fn recorded_demonstration(
     crate::demonstration::Demonstration::recording(recording, spec, skeleton)
 }
 
+/// A path from a scene: as given (from the working folder), else from the scene file's folder, else from
 /// its parent (a scene in `scenes/` naming `assets/…`).
 pub fn resolve_relative(path: &str, scene_file: &str) -> PathBuf {
     let p = PathBuf::from(path);

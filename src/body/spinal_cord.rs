@@ -237,7 +237,9 @@ fn rest_for_new_trial(
     mut layers: Layers,
 ) {
     let roles: &[super::Role] = match (drive.new_trial, drive.phase) {
-        (true, Phase::Reproduce) => &[super::Role::Imitatee, super::Role::Imitator],
+        (true, Phase::Reproduce | Phase::Recognize) => {
+            &[super::Role::Imitatee, super::Role::Imitator]
+        }
         (true, Phase::Observe) => &[super::Role::Imitatee],
         _ => return,
     };

@@ -98,6 +98,23 @@ pub struct Cerebellum {
     pub refused: u32,
     /// While replaying: ticks until the first unit fires.
     pub replay_in: Option<u64>,
+    /// The skills learned, in the order learned: each unit belongs to one ([`Cerebellum::skill_of`]),
+    /// so a new skill recruits its own units and replays its own chain.
+    pub skills: Vec<Skill>,
+    /// Each unit's skill (an index into `skills`).
+    pub skill_of: Vec<usize>,
+    /// The skill the current trial observes or replays (None: one not learned).
+    pub active: Option<usize>,
+    /// While completing a recognised skill: the unit to fire and the ticks until it fires.
+    pub complete_from: Option<(usize, u64)>,
+}
+
+/// A skill the cerebellum has learned: its name and the scene it was learned from.
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Skill {
+    pub name: String,
+    #[serde(default)]
+    pub learned_from: String,
 }
 
 impl Cerebellum {
@@ -105,6 +122,7 @@ impl Cerebellum {
     /// after the last one pulsed, within [`SAME_MOMENT_TICKS`] of its learned moment (the nearest).
     pub fn unit_at(&self, t: f64) -> Option<usize> {
         (0..self.moment.len())
+            .filter(|&u| self.in_active(u))
             .filter(|&u| !self.pulsed.get(u).copied().unwrap_or(false))
             .filter(|&u| self.last_moment.is_none_or(|m| self.moment[u] > m))
             .map(|u| (u, (self.moment[u] - t).abs()))
@@ -122,6 +140,45 @@ impl Cerebellum {
         self.last_moment = Some(self.moment[unit]);
     }
 
+    /// Whether unit `u` belongs to the active skill.
+    pub fn in_active(&self, u: usize) -> bool {
+        self.active.is_some() && self.skill_of.get(u).copied() == self.active
+    }
+
+    /// The index of the skill named `name`, if learned.
+    pub fn skill_named(&self, name: &str) -> Option<usize> {
+        self.skills.iter().position(|s| s.name == name)
+    }
+
+    /// The skill a phase naming `name` means: the skill of that name; a single-demonstration scene's
+    /// `"main"` also means a network's only skill (a network saved before skills had names is one
+    /// skill named after its scene).
+    pub fn skill_for(&self, name: &str) -> Option<usize> {
+        self.skill_named(name)
+            .or_else(|| (name == crate::plan::MAIN_SKILL && self.skills.len() == 1).then_some(0))
+    }
+
+    /// The skill a phase naming `name` teaches ([`Cerebellum::skill_for`]), added (with no units yet)
+    /// if new.
+    pub fn skill_or_new(&mut self, name: &str, learned_from: &str) -> usize {
+        self.skill_for(name).unwrap_or_else(|| {
+            self.skills.push(Skill {
+                name: name.to_string(),
+                learned_from: learned_from.to_string(),
+            });
+            self.skills.len() - 1
+        })
+    }
+
+    /// A skill's units in the order of their moments: its cerebellar chain.
+    pub fn chain(&self, skill: usize, theta: f64) -> Vec<usize> {
+        let mut units: Vec<usize> = (0..self.moment.len())
+            .filter(|&u| self.skill_of.get(u) == Some(&skill) && self.consolidated(u, theta))
+            .collect();
+        units.sort_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]));
+        units
+    }
+
     /// A new trial: nothing pulsed yet.
     pub fn new_trial(&mut self) {
         self.pulsed.iter_mut().for_each(|p| *p = false);
@@ -132,27 +189,46 @@ impl Cerebellum {
     /// A unit is part of the learned sequence when its movement was seen in at least 1/θ of the
     /// repetitions its most-seen unit was (θ: the network's, as eq. 2's B asks of confidences): a
     /// movement seen in one repetition of three — noise, or a slip of attention — is not replayed.
+    /// (Within the unit's skill: each skill is consolidated over its own repetitions.)
     pub fn consolidated(&self, unit: usize, theta: f64) -> bool {
-        let most = self.seen.iter().copied().max().unwrap_or(0) as f64;
+        let skill = self.skill_of.get(unit).copied();
+        let most = self
+            .seen
+            .iter()
+            .enumerate()
+            .filter(|&(u, _)| self.skill_of.get(u).copied() == skill)
+            .map(|(_, &s)| s)
+            .max()
+            .unwrap_or(0) as f64;
         self.seen
             .get(unit)
             .is_some_and(|&s| s as f64 >= most / theta)
     }
 
-    /// The unit a replay starts from: the earliest consolidated one.
+    /// The unit a replay of the active skill starts from: its earliest consolidated one.
     pub fn first(&self, theta: f64) -> Option<usize> {
         (0..self.moment.len())
-            .filter(|&u| self.consolidated(u, theta))
+            .filter(|&u| self.in_active(u) && self.consolidated(u, theta))
             .min_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]))
     }
 
-    /// Units with no moment or sighting yet (a restored network of an older format): each its index.
+    /// Units with no moment or sighting yet (a restored network of an older format): each its index,
+    /// of the first skill.
     pub fn fill_moments(&mut self, units: usize) {
         while self.moment.len() < units {
             self.moment.push(self.moment.len() as f64);
             self.seen.push(1);
         }
         self.pulsed.resize(units, false);
+        if self.skill_of.len() < units {
+            if self.skills.is_empty() {
+                self.skills.push(Skill {
+                    name: crate::plan::MAIN_SKILL.into(),
+                    learned_from: String::new(),
+                });
+            }
+            self.skill_of.resize(units, 0);
+        }
     }
 }
 
@@ -268,10 +344,12 @@ fn learn_projection(
     cb.pm.learn(cb_y, pm_x, pm_y, network.params.increment);
 }
 
+#[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 fn cerebellum_inputs(
     mut commands: Commands,
     clock: Res<crate::schedule::SimClock>,
     drive: Res<super::drive::Drive>,
+    recognition: Res<super::mirror::Recognition>,
     attention: Query<&super::attention::Attention>,
     mut cb_q: Query<(Entity, &mut crate::drama::DramaNetwork, &mut Cerebellum)>,
     mut layers: crate::neural::Layers,
@@ -287,6 +365,27 @@ fn cerebellum_inputs(
     let mut x = vec![0.0; network.connections.units()];
     cb.onset_unit = None;
     network.learning_gate = false;
+    if drive.new_trial {
+        // the trial's skill: observing one teaches it (a new skill gets its own units); replaying or
+        // recognising reads only what was learned
+        let name = drive.skill_name().to_string();
+        cb.active = if drive.observing() {
+            Some(cb.skill_or_new(&name, &drive.scene))
+        } else {
+            cb.skill_for(&name)
+        };
+        cb.complete_from = None;
+    }
+    if drive.completion_pulse {
+        // complete the recognised skill from the step reached: its next unit fires at its moment
+        let now = drive.phase_ticks();
+        let next = recognition.next_unit(&cb.moment, now);
+        cb.complete_from = recognition.answer.zip(next).map(|((skill, _), u)| {
+            cb.active = Some(skill);
+            let due = cb.moment.get(u).copied().unwrap_or(0.0) - now as f64;
+            (u, due.max(0.0).round() as u64)
+        });
+    }
     if drive.observing() {
         network.learning_gate = attention.open;
         if attention.event == Some(super::attention::AttentionEvent::Onset) {
@@ -313,6 +412,8 @@ fn cerebellum_inputs(
                 cb.moment.push(moment);
                 cb.seen.push(0);
                 cb.pulsed.push(false);
+                let skill = cb.active.unwrap_or(0);
+                cb.skill_of.push(skill);
                 cb.saw(units, moment);
                 cb.onset_unit = Some(units);
             } else {
@@ -333,6 +434,16 @@ fn cerebellum_inputs(
             cb.onset_unit = Some(first);
         }
         cb.replay_in = cb.replay_in.and_then(|t| t.checked_sub(1));
+        // completing a recognised skill: its next unit fires at its moment
+        if let Some((unit, 0)) = cb.complete_from
+            && unit < x.len()
+        {
+            x[unit] = 1.0;
+            cb.onset_unit = Some(unit);
+        }
+        cb.complete_from = cb
+            .complete_from
+            .and_then(|(u, t)| t.checked_sub(1).map(|t| (u, t)));
     }
     if drive.new_trial {
         cb.new_trial();
@@ -351,10 +462,10 @@ fn cerebellum_competition(
     let mut y = layers.activity_vec(entity);
     let cb = &mut *cb;
     if drive.motor_output() {
-        // a unit not part of the learned sequence never fires
+        // a unit not part of the skill's learned sequence never fires
         cb.fill_moments(y.len());
         for (u, v) in y.iter_mut().enumerate() {
-            if !cb.consolidated(u, network.params.theta) {
+            if !cb.in_active(u) || !cb.consolidated(u, network.params.theta) {
                 *v = 0.0;
             }
         }

@@ -21,6 +21,7 @@ pub enum PhaseState {
     Observe,
     Rest,
     Reproduce,
+    Recognize,
 }
 
 /// Runs the drive's rules every tick.
@@ -51,6 +52,7 @@ fn mirror_phase(
         Phase::Observe => PhaseState::Observe,
         Phase::Rest => PhaseState::Rest,
         Phase::Reproduce => PhaseState::Reproduce,
+        Phase::Recognize => PhaseState::Recognize,
     };
     if *state.get() != want {
         next.set(want);

@@ -13,6 +13,7 @@ pub mod attention;
 pub mod cerebellum;
 pub mod constancy;
 pub mod drive;
+pub mod mirror;
 pub mod motor_cortex;
 pub mod premotor;
 pub mod temporal_cortex;
@@ -83,6 +84,7 @@ impl Plugin for BrainPlugin {
                 motor_cortex::MotorCortexPlugin,
                 premotor::PremotorPlugin,
                 cerebellum::CerebellumPlugin,
+                mirror::MirrorPlugin,
             ))
             .add_systems(
                 FixedUpdate,
@@ -240,6 +242,118 @@ pub fn learned(world: &mut World) -> Option<(Learned, [crate::drama::DramaParams
         },
         [pm_net.params, cb_net.params],
     ))
+}
+
+/// What was learned without skill `skill`: its cerebellar units and every link to, from or within them
+/// are removed and the other units renumbered in order; the PM postures it used stay (PM keeps its
+/// posture memory; another skill may share them). Other skills keep their units, links and names.
+pub fn without_skill(learned: &Learned, skill: usize) -> Learned {
+    let cb = &learned.cerebellum;
+    let units = learned.cerebellum_connections.units();
+    let keep: Vec<bool> = (0..units)
+        .map(|u| cb.skill_of.get(u).copied().unwrap_or(0) != skill)
+        .collect();
+    let mut index = vec![usize::MAX; units];
+    let mut n = 0;
+    for u in 0..units {
+        if keep[u] {
+            index[u] = n;
+            n += 1;
+        }
+    }
+    let mut connections = Connections::new(n);
+    for (from, to, l) in learned.cerebellum_connections.sorted() {
+        if keep[from] && keep[to] {
+            connections.set(index[from], index[to], l.tau, l.weight);
+            connections.set_spread(index[from], index[to], l.spread);
+        }
+    }
+    let nodes = cb.pm.up.units();
+    let mut pm = crate::drama::Projection::new(n, nodes);
+    for (from, to, l) in cb.pm.up.sorted() {
+        if keep.get(from).copied().unwrap_or(false) {
+            pm.up.set(index[from], to, l.tau, l.weight);
+            pm.up.set_spread(index[from], to, l.spread);
+        }
+    }
+    for (from, to, l) in cb.pm.down.sorted() {
+        if keep.get(to).copied().unwrap_or(false) {
+            pm.down.set(from, index[to], l.tau, l.weight);
+            pm.down.set_spread(from, index[to], l.spread);
+        }
+    }
+    let pick = |v: &[f64]| -> Vec<f64> {
+        (0..units)
+            .filter(|&u| keep[u])
+            .map(|u| v.get(u).copied().unwrap_or(0.0))
+            .collect()
+    };
+    let mut skills = cb.skills.clone();
+    if skill < skills.len() {
+        skills.remove(skill);
+    }
+    let cerebellum = cerebellum::Cerebellum {
+        pm,
+        moment: pick(&cb.moment),
+        seen: (0..units)
+            .filter(|&u| keep[u])
+            .map(|u| cb.seen.get(u).copied().unwrap_or(1))
+            .collect(),
+        pulsed: vec![false; n],
+        previous: vec![0.0; n],
+        skill_of: (0..units)
+            .filter(|&u| keep[u])
+            .map(|u| {
+                let k = cb.skill_of.get(u).copied().unwrap_or(0);
+                if k > skill { k - 1 } else { k }
+            })
+            .collect(),
+        skills,
+        refused: cb.refused,
+        ..Default::default()
+    };
+    Learned {
+        premotor: learned.premotor.clone(),
+        premotor_connections: learned.premotor_connections.clone(),
+        cerebellum,
+        cerebellum_connections: connections,
+    }
+}
+
+/// Forget one skill ([`without_skill`]); returns whether the network held it.
+pub fn forget_skill(world: &mut World, name: &str) -> bool {
+    let Some((learned, _)) = learned(world) else {
+        return false;
+    };
+    let Some(k) = learned.cerebellum.skill_named(name) else {
+        return false;
+    };
+    let next = without_skill(&learned, k);
+    install_learned(world, next);
+    true
+}
+
+/// Rename a skill; refused (with the reason) when the name is taken, empty or too long.
+pub fn rename_skill(world: &mut World, from: &str, to: &str) -> Result<(), String> {
+    let to = to.trim();
+    if to.is_empty() || to.chars().count() > crate::plan::MAX_SKILL_NAME {
+        return Err(format!(
+            "a skill's name has 1 to {} characters",
+            crate::plan::MAX_SKILL_NAME
+        ));
+    }
+    let mut q = world.query::<&mut cerebellum::Cerebellum>();
+    let Some(mut cb) = q.iter_mut(world).next() else {
+        return Err("no network".into());
+    };
+    if cb.skill_named(to).is_some() {
+        return Err(format!("a skill is already named `{to}`"));
+    }
+    let Some(k) = cb.skill_named(from) else {
+        return Err(format!("no skill is named `{from}`"));
+    };
+    cb.skills[k].name = to.to_string();
+    Ok(())
 }
 
 /// Replace the imitator's learned networks by `learned`: the unit entities are respawned to match, the

@@ -69,14 +69,43 @@ impl Demonstration {
     }
 }
 
-/// Plays the demonstration on the imitatee while the drive observes; returns it to rest when resting.
+/// Every skill's demonstration (the scene's `demonstrations`, or its one `demonstration` as `"main"`),
+/// in the drive's skill order; [`Demonstration`] is the one the drive's current skill plays.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct Demonstrations {
+    pub skills: Vec<(String, Demonstration)>,
+    /// The skill whose demonstration is [`Demonstration`] now.
+    pub shown: usize,
+}
+
+/// Plays the demonstration of the drive's skill on the imitatee while the drive observes (or shows a
+/// cue); returns it to rest when resting.
 pub struct DemonstrationPlugin;
 
 impl Plugin for DemonstrationPlugin {
     fn build(&self, app: &mut App) {
         app.add_systems(
             FixedUpdate,
-            (program::perform, playback::play_recording).in_set(TickSystems::Demonstrate),
+            (select_skill, (program::perform, playback::play_recording))
+                .chain()
+                .in_set(TickSystems::Demonstrate),
         );
+    }
+}
+
+/// The demonstration played is the current skill's: swapped in when a phase of another skill starts.
+fn select_skill(
+    drive: Res<crate::plan::Drive>,
+    demos: Option<ResMut<Demonstrations>>,
+    current: Option<ResMut<Demonstration>>,
+) {
+    let (Some(mut demos), Some(mut current)) = (demos, current) else {
+        return;
+    };
+    if demos.shown != drive.skill
+        && let Some((_, d)) = demos.skills.get(drive.skill)
+    {
+        *current = d.clone();
+        demos.shown = drive.skill;
     }
 }

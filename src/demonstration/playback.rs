@@ -161,15 +161,22 @@ pub(super) fn play_recording(
     }
     let sk = &model.skeleton;
     let n = playback.ticks.len();
-    let (now, next): (Vec<f64>, Vec<f64>) = if drive.phase == Phase::Observe {
-        let t = (drive.repetition_tick(&clock) as usize).min(n - 1);
-        (
-            playback.ticks[t].clone(),
-            playback.ticks[(t + 1).min(n - 1)].clone(),
-        )
-    } else {
-        (playback.ticks[0].clone(), playback.ticks[0].clone())
-    };
+    let (now, next): (Vec<f64>, Vec<f64>) =
+        if matches!(drive.phase, Phase::Observe | Phase::Recognize) {
+            // a cue holds where it was cut
+            let shown = if drive.showing() {
+                drive.repetition_tick(&clock)
+            } else {
+                drive.cue_ticks.saturating_sub(1)
+            };
+            let t = (shown as usize).min(n - 1);
+            (
+                playback.ticks[t].clone(),
+                playback.ticks[(t + 1).min(n - 1)].clone(),
+            )
+        } else {
+            (playback.ticks[0].clone(), playback.ticks[0].clone())
+        };
     for (s, seg) in sk.segments.iter().enumerate() {
         let Ok(mut j) = joints.get_mut(avatar.segments[s]) else {
             continue;

@@ -60,7 +60,7 @@ pub(super) fn perform(
         layers.set_activities(cord.posture, &cells);
     };
     match drive.phase {
-        Phase::Observe => {
+        Phase::Observe | Phase::Recognize if drive.showing() => {
             let Some(program) = &demo.program else { return };
             let t = drive.repetition_tick(&clock);
             for step in &program.steps {

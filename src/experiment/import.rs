@@ -260,7 +260,8 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
             seed: 1,
             // the defaults: the imitator follows a person's continuous motion as it follows a script
             parameters: BTreeMap::new(),
-            demonstration: DemonstrationSpec::Recording(RecordingSpec {
+            demonstrations: Default::default(),
+            demonstration: Some(DemonstrationSpec::Recording(RecordingSpec {
                 path: path_from_scene(path, scene_path),
                 start: 0.0,
                 end: None,
@@ -272,16 +273,18 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 retarget: BTreeMap::new(),
                 transition: 0.5,
                 avatar,
-            }),
+            })),
             phases: vec![
-                crate::plan::PhaseStep::Observe { repetitions: 3 },
+                crate::plan::PhaseStep::observe(3),
                 crate::plan::PhaseStep::Rest { seconds: 1.0 },
-                crate::plan::PhaseStep::Reproduce { cycles: 1 },
+                crate::plan::PhaseStep::reproduce(1),
             ],
         };
         let text = ron::ser::to_string_pretty(
             &scene,
-            ron::ser::PrettyConfig::default().struct_names(false),
+            ron::ser::PrettyConfig::default()
+                .struct_names(false)
+                .extensions(ron::extensions::Extensions::IMPLICIT_SOME),
         )
         .map_err(|e| e.to_string())?;
         let text = format!(

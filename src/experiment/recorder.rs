@@ -102,10 +102,41 @@ pub struct Recorder {
     /// first cycle alone when more follow.
     pub reproduction: Latest,
     pub history: History,
+    /// Per skill (the drive's skill index): its last observed repetition and its last reproduction.
+    pub skills: Vec<SkillTakes>,
+    /// Every cue shown, in order: what was recognised, and the imitator's take of the phase.
+    pub recognitions: Vec<CueTake>,
+    /// The imitator over the cue being shown (and its completion), and the skill shown.
+    pub cue: Latest,
+    pub cue_skill: usize,
+    /// The skill reproduced last (the drive's index).
+    pub last_reproduced: Option<usize>,
     /// Keep the lab's history (off in batch runs).
     pub keep_history: bool,
     /// First write error, if any.
     pub error: Option<String>,
+}
+
+/// One skill's measured windows.
+#[derive(Clone, Debug, Default)]
+pub struct SkillTakes {
+    pub demonstration: Take,
+    pub reproduction: Take,
+}
+
+/// A cue shown ([`crate::plan::Phase::Recognize`]) and what came of it.
+#[derive(Clone, Debug)]
+pub struct CueTake {
+    /// The skill shown (the drive's index).
+    pub shown: usize,
+    /// The recognised skill's name, its confidence, and the postures seen when the answer stood.
+    pub recognised: Option<(String, f64)>,
+    pub steps_seen: usize,
+    /// The cue's length (ticks into the repetition), and whether the imitator completed it.
+    pub cue_ticks: u64,
+    pub complete: bool,
+    /// The imitator over the whole phase (from the repetition's start).
+    pub imitator: Take,
 }
 
 /// Records every tick.
@@ -153,6 +184,8 @@ fn record(
     attention: Query<&Attention>,
     tc: Query<(Entity, &TemporalCortex)>,
     layers: Layers,
+    recognition: Res<crate::brain::mirror::Recognition>,
+    cb: Query<&crate::brain::cerebellum::Cerebellum>,
     mut recorder: ResMut<Recorder>,
     mut frame: Local<Frame>,
 ) {
@@ -173,6 +206,7 @@ fn record(
             .map(|(_, t)| t.perceived.as_slice())
             .unwrap_or(&[]),
     );
+    cues(r, &drive, &frame, &recognition, &cb);
     if let Some(s) = r.streams.as_mut()
         && let Err(e) = s.write(&frame, clock.seconds())
         && r.error.is_none()
@@ -194,6 +228,7 @@ fn record(
 /// one of the imitator over its first cycle plus 20 % (only the first cycle when more follow).
 fn windows(r: &mut Recorder, drive: &Drive, frame: &Frame, perceived: &[f64]) {
     let tick = frame.tick;
+    let (demo_was, repro_was) = (r.demonstration.filling(), r.reproduction.filling());
     if drive.new_trial && drive.phase == Phase::Observe {
         r.demonstration.start(tick, drive.repetition_ticks as usize);
     }
@@ -219,5 +254,51 @@ fn windows(r: &mut Recorder, drive: &Drive, frame: &Frame, perceived: &[f64]) {
     }
     if drive.phase == Phase::Reproduce {
         r.reproduction.push(&frame.motor[1], &frame.angles[1], &[]);
+    }
+    // a window just completed is its skill's
+    let skill = drive.skill;
+    if r.skills.len() <= skill {
+        r.skills.resize(skill + 1, SkillTakes::default());
+    }
+    if demo_was && !r.demonstration.filling() && !r.demonstration.done.is_empty() {
+        r.skills[skill].demonstration = r.demonstration.done.clone();
+    }
+    if repro_was && !r.reproduction.filling() && !r.reproduction.done.is_empty() {
+        r.skills[skill].reproduction = r.reproduction.done.clone();
+        r.last_reproduced = Some(skill);
+    }
+}
+
+/// Each cue fills a window of the imitator over its phase; when the phase ends the window and what was
+/// recognised are logged.
+fn cues(
+    r: &mut Recorder,
+    drive: &Drive,
+    frame: &Frame,
+    recognition: &crate::brain::mirror::Recognition,
+    cb: &Query<&crate::brain::cerebellum::Cerebellum>,
+) {
+    let was = r.cue.filling();
+    if drive.new_trial && drive.phase == Phase::Recognize {
+        r.cue.start(frame.tick, drive.reproduce_ticks(1) as usize);
+        r.cue_skill = drive.skill;
+    }
+    if drive.phase == Phase::Recognize {
+        r.cue.push(&frame.motor[1], &frame.angles[1], &[]);
+    } else {
+        r.cue.finish();
+    }
+    if was && !r.cue.filling() {
+        let names = cb.single().map(|c| c.skills.clone()).unwrap_or_default();
+        r.recognitions.push(CueTake {
+            shown: r.cue_skill,
+            recognised: recognition
+                .answer
+                .and_then(|(s, c)| names.get(s).map(|n| (n.name.clone(), c))),
+            steps_seen: recognition.decided_after.unwrap_or(recognition.seen),
+            cue_ticks: drive.cue_ticks,
+            complete: drive.complete,
+            imitator: std::mem::take(&mut r.cue.done),
+        });
     }
 }

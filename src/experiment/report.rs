@@ -2,6 +2,8 @@
 //! observed repetition ([`super::metrics`]), the criteria judged, what was learned, the scene, seed and
 //! parameters, and what made the report (schema, version, commit).
 
+use std::collections::BTreeMap;
+
 use bevy::prelude::*;
 use serde::Serialize;
 
@@ -68,24 +70,251 @@ pub struct Metrics {
     pub demonstrated_onsets_s: Vec<f64>,
     pub reproduced_onsets_s: Vec<f64>,
     pub parameters: Params,
+    /// A scene of named skills: each skill's measures (its last reproduction against its last
+    /// observed repetition). The top-level measures are then the last reproduced skill's.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub skills: BTreeMap<String, SkillReport>,
+    /// Every cue shown: what was recognised, and how the completion compares with the skill's rest.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub recognition: Vec<RecognitionReport>,
+}
+
+/// One skill's measures in `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SkillReport {
+    pub learned_from: String,
+    pub cerebellar_units: usize,
+    pub pm_nodes: usize,
+    pub steps_demonstrated: usize,
+    pub steps_reproduced: usize,
+    pub steps_extra: usize,
+    pub order_correct: f64,
+    pub onset_timing_error: Option<f64>,
+    pub posture_rmse_deg: Option<f64>,
+    pub motor_correlation: Option<f64>,
+    pub joint_correlation: Option<f64>,
+    pub spurious_motion_deg: f64,
+    pub trajectory_rmse_deg: Option<f64>,
+    pub all_criteria_met: bool,
+}
+
+/// One cue in `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct RecognitionReport {
+    pub shown: String,
+    /// The skill recognised, or `"unknown"`.
+    pub recognised: String,
+    pub confidence: f64,
+    /// Postures seen when the answer stood.
+    pub steps_seen: usize,
+    pub completion: Option<Completion>,
+}
+
+/// A completion against the rest of the skill's demonstration (after the cue).
+#[derive(Clone, Debug, Serialize)]
+pub struct Completion {
+    pub steps_demonstrated: usize,
+    pub steps_reproduced: usize,
+    pub steps_extra: usize,
+    pub order_correct: f64,
+    pub onset_timing_error: Option<f64>,
+    pub posture_rmse_deg: Option<f64>,
+}
+
+/// Ticks before a cue's end where the completion is judged from (so the demonstration's next step starts
+/// after a quiet stretch, as the measures' onsets need).
+pub const COMPLETION_LEAD_TICKS: usize = 20;
+
+/// A take's rows from `from` on, as series.
+fn tail(window: &Take, from: usize) -> Series {
+    let s = series(window);
+    let cut = |v: Vec<Vec<f64>>| v.into_iter().skip(from).collect::<Vec<_>>();
+    Series {
+        pattern: cut(s.pattern),
+        angles: cut(s.angles),
+        perceived: Vec::new(),
+    }
+}
+
+/// The kind and measured DOF of a demonstration.
+fn kind_and_mask(
+    d: Option<&crate::demonstration::Demonstration>,
+    dofs: usize,
+) -> (Kind, Vec<bool>) {
+    let kind = if d.is_some_and(|d| d.playback.is_some()) {
+        Kind::Recorded
+    } else {
+        Kind::Scripted
+    };
+    let mask = d
+        .map(|d| d.measured_dofs(dofs))
+        .unwrap_or_else(|| vec![true; dofs]);
+    (kind, mask)
+}
+
+/// Whether the world's scene names its skills (`demonstrations`), so `metrics.json` reports them.
+fn named_skills(world: &World) -> bool {
+    world.get_resource::<crate::plan::Drive>().is_some_and(|d| {
+        d.skills.len() > 1
+            || d.skills
+                .first()
+                .is_some_and(|s| s.name != crate::plan::MAIN_SKILL)
+    })
+}
+
+/// The demonstration of the drive's skill `k`.
+fn skill_demonstration(world: &World, k: usize) -> Option<&crate::demonstration::Demonstration> {
+    world
+        .get_resource::<crate::demonstration::Demonstrations>()
+        .and_then(|d| d.skills.get(k))
+        .map(|(_, d)| d)
+        .or_else(|| world.get_resource::<crate::demonstration::Demonstration>())
 }
 
 /// The measures of the windows the recorder holds, for the demonstration the world plays.
 pub fn measures(world: &World) -> Measures {
     let recorder = world.resource::<Recorder>();
+    let dofs = world.resource::<BodyModel>().skeleton.dof_count();
+    if named_skills(world)
+        && let Some(k) = recorder.last_reproduced
+    {
+        return skill_measures(world, k);
+    }
     let demo = series(&recorder.demonstration.done);
     let repro = series(&recorder.reproduction.done);
-    let model = world.resource::<BodyModel>();
-    let demonstration = world.get_resource::<crate::demonstration::Demonstration>();
-    let kind = if demonstration.is_some_and(|d| d.playback.is_some()) {
-        Kind::Recorded
-    } else {
-        Kind::Scripted
-    };
-    let mask = demonstration
-        .map(|d| d.measured_dofs(model.skeleton.dof_count()))
-        .unwrap_or_else(|| vec![true; model.skeleton.dof_count()]);
+    let (kind, mask) = kind_and_mask(
+        world.get_resource::<crate::demonstration::Demonstration>(),
+        dofs,
+    );
     metrics::measure(&demo, &repro, &mask, kind)
+}
+
+/// The measures of skill `k`'s last reproduction against its last observed repetition.
+pub fn skill_measures(world: &World, k: usize) -> Measures {
+    let recorder = world.resource::<Recorder>();
+    let dofs = world.resource::<BodyModel>().skeleton.dof_count();
+    let takes = recorder.skills.get(k).cloned().unwrap_or_default();
+    let (kind, mask) = kind_and_mask(skill_demonstration(world, k), dofs);
+    metrics::measure(
+        &series(&takes.demonstration),
+        &series(&takes.reproduction),
+        &mask,
+        kind,
+    )
+}
+
+/// Every skill's measures (those reproduced and observed), by name.
+fn skill_reports(world: &mut World) -> BTreeMap<String, SkillReport> {
+    if !named_skills(world) {
+        return BTreeMap::new();
+    }
+    let names: Vec<String> = world
+        .resource::<crate::plan::Drive>()
+        .skills
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    let cb = {
+        let mut q = world.query::<(&DramaNetwork, &Cerebellum)>();
+        q.iter(world)
+            .next()
+            .map(|(n, c)| (c.clone(), n.params.theta))
+    };
+    let mut out = BTreeMap::new();
+    for (k, name) in names.iter().enumerate() {
+        let recorder = world.resource::<Recorder>();
+        let Some(t) = recorder.skills.get(k) else {
+            continue;
+        };
+        if t.reproduction.is_empty() || t.demonstration.is_empty() {
+            continue;
+        }
+        let m = skill_measures(world, k);
+        let (learned_from, units, nodes) = cb
+            .as_ref()
+            .and_then(|(c, theta)| {
+                let s = c.skill_named(name)?;
+                let chain = c.chain(s, *theta);
+                let mut nodes: Vec<usize> = chain
+                    .iter()
+                    .flat_map(|&u| {
+                        (0..c.pm.up.units()).filter(move |&n| c.pm.up.get(u, n).is_some())
+                    })
+                    .collect();
+                nodes.sort_unstable();
+                nodes.dedup();
+                Some((c.skills[s].learned_from.clone(), chain.len(), nodes.len()))
+            })
+            .unwrap_or_default();
+        out.insert(
+            name.clone(),
+            SkillReport {
+                learned_from,
+                cerebellar_units: units,
+                pm_nodes: nodes,
+                steps_demonstrated: m.steps_demonstrated,
+                steps_reproduced: m.steps_reproduced,
+                steps_extra: m.steps_extra,
+                order_correct: m.order_correct,
+                onset_timing_error: m.onset_timing_error,
+                posture_rmse_deg: m.posture_rmse_deg,
+                motor_correlation: m.motor_correlation,
+                joint_correlation: m.joint_correlation,
+                spurious_motion_deg: m.spurious_motion_deg,
+                trajectory_rmse_deg: m.trajectory_rmse_deg,
+                all_criteria_met: criteria::all_met(&criteria::criteria(&m)),
+            },
+        );
+    }
+    out
+}
+
+/// Every cue's recognition and completion.
+pub fn recognition_reports(world: &World) -> Vec<RecognitionReport> {
+    let recorder = world.resource::<Recorder>();
+    let drive = world.resource::<crate::plan::Drive>();
+    let dofs = world.resource::<BodyModel>().skeleton.dof_count();
+    recorder
+        .recognitions
+        .iter()
+        .map(|cue| {
+            let shown = drive
+                .skills
+                .get(cue.shown)
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
+            let completion = cue.complete.then(|| {
+                let from = (cue.cue_ticks as usize).saturating_sub(COMPLETION_LEAD_TICKS);
+                let demo = recorder
+                    .skills
+                    .get(cue.shown)
+                    .map(|t| tail(&t.demonstration, from))
+                    .unwrap_or_default();
+                let repro = tail(&cue.imitator, from);
+                let (kind, mask) = kind_and_mask(skill_demonstration(world, cue.shown), dofs);
+                let m = metrics::measure(&demo, &repro, &mask, kind);
+                Completion {
+                    steps_demonstrated: m.steps_demonstrated,
+                    steps_reproduced: m.steps_reproduced,
+                    steps_extra: m.steps_extra,
+                    order_correct: m.order_correct,
+                    onset_timing_error: m.onset_timing_error,
+                    posture_rmse_deg: m.posture_rmse_deg,
+                }
+            });
+            RecognitionReport {
+                shown,
+                recognised: cue
+                    .recognised
+                    .as_ref()
+                    .map(|r| r.0.clone())
+                    .unwrap_or_else(|| "unknown".into()),
+                confidence: cue.recognised.as_ref().map(|r| r.1).unwrap_or(0.0),
+                steps_seen: cue.steps_seen,
+                completion,
+            }
+        })
+        .collect()
 }
 
 /// One involved DOF in `metrics.json`.
@@ -148,6 +377,8 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
         demonstrated_onsets_s: seconds(&m.demonstrated_onsets),
         reproduced_onsets_s: seconds(&m.reproduced_onsets),
         parameters: app.world().resource::<Params>().clone(),
+        skills: skill_reports(app.world_mut()),
+        recognition: recognition_reports(app.world()),
     };
     (metrics, m)
 }

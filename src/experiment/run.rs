@@ -95,6 +95,8 @@ pub struct RunOptions {
     pub save: Option<PathBuf>,
     /// Skip observing: reproduce from a saved network.
     pub load: Option<PathBuf>,
+    /// With `load`: keep the observe phases (the loaded network learns more).
+    pub learn: bool,
 }
 
 /// Save the learned networks to `path` each time observation ends.
@@ -131,18 +133,36 @@ pub fn demonstration_window(
     file: &str,
     overrides: &[String],
 ) -> Result<Take, SceneError> {
+    Ok(demonstration_windows(scene, file, overrides)?
+        .into_iter()
+        .next()
+        .unwrap_or_default())
+}
+
+/// Each skill's demonstration alone for one repetition, in the scene's skill order.
+pub fn demonstration_windows(
+    scene: &Scene,
+    file: &str,
+    overrides: &[String],
+) -> Result<Vec<Take>, SceneError> {
     let mut only = scene.clone();
-    only.phases = vec![PhaseStep::Observe { repetitions: 1 }];
+    only.phases = scene
+        .skill_names()
+        .into_iter()
+        .map(|name| PhaseStep::Observe {
+            repetitions: 1,
+            skill: Some(name),
+        })
+        .collect();
     let mut app = build_app(&only, file, overrides)?;
     let total = plan_ticks(&app);
     run_plan(&mut app, total + 10, |_| {});
-    Ok(std::mem::take(
-        &mut app
-            .world_mut()
-            .resource_mut::<Recorder>()
-            .demonstration
-            .done,
-    ))
+    Ok(
+        std::mem::take(&mut app.world_mut().resource_mut::<Recorder>().skills)
+            .into_iter()
+            .map(|t| t.demonstration)
+            .collect(),
+    )
 }
 
 /// The app for reproducing from a saved network: the saved parameters (then `--set`), the scene's plan
@@ -152,13 +172,16 @@ pub fn build_app_from_save(
     file: &str,
     save: &crate::persist::SaveFile,
     overrides: &[String],
+    learn: bool,
 ) -> Result<App, SceneError> {
     let mut scene = scene.clone();
-    scene
-        .phases
-        .retain(|p| !matches!(p, PhaseStep::Observe { .. }));
+    if !learn {
+        scene
+            .phases
+            .retain(|p| !matches!(p, PhaseStep::Observe { .. }));
+    }
     if scene.phases.is_empty() {
-        scene.phases.push(PhaseStep::Reproduce { cycles: 1 });
+        scene.phases.push(PhaseStep::reproduce(1));
     }
     scene.parameters.clear();
     let mut app = build_app(&scene, file, overrides)?;
@@ -187,9 +210,8 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         None => None,
     };
     let mut app = match &loaded {
-        Some(save) => {
-            build_app_from_save(&scene, &file, save, &options.set).map_err(|e| e.to_string())?
-        }
+        Some(save) => build_app_from_save(&scene, &file, save, &options.set, options.learn)
+            .map_err(|e| e.to_string())?,
         None => build_app(&scene, &file, &options.set).map_err(|e| e.to_string())?,
     };
     if let Some(path) = &options.save {
@@ -256,12 +278,23 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         }
     }
     if loaded.is_some() {
-        let window =
-            demonstration_window(&scene, &file, &options.set).map_err(|e| e.to_string())?;
-        app.world_mut()
-            .resource_mut::<Recorder>()
-            .demonstration
-            .done = window;
+        // the skills it did not observe here are measured against their demonstration alone
+        let windows =
+            demonstration_windows(&scene, &file, &options.set).map_err(|e| e.to_string())?;
+        let mut recorder = app.world_mut().resource_mut::<Recorder>();
+        if recorder.demonstration.done.is_empty()
+            && let Some(first) = windows.first()
+        {
+            recorder.demonstration.done = first.clone();
+        }
+        if recorder.skills.len() < windows.len() {
+            recorder.skills.resize(windows.len(), Default::default());
+        }
+        for (k, w) in windows.into_iter().enumerate() {
+            if recorder.skills[k].demonstration.is_empty() {
+                recorder.skills[k].demonstration = w;
+            }
+        }
     }
     let name = scene_path
         .file_stem()

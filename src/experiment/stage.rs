@@ -13,7 +13,7 @@ use super::recorder::Recorder;
 use crate::body::BodyModel;
 use crate::demonstration::Demonstration;
 use crate::params::Params;
-use crate::plan::{Drive, DriveRequest};
+use crate::plan::{Drive, DriveRequest, PhaseStep, SkillPlan};
 use crate::rng::SimRng;
 use crate::scene::{Scene, SceneError};
 use crate::schedule::SimClock;
@@ -52,7 +52,29 @@ pub struct Staging {
     pub scene: Scene,
     pub path: PathBuf,
     pub params: Params,
-    pub demonstration: Demonstration,
+    /// Every skill's demonstration, in the scene's order (the first is the one shown at the start).
+    pub demonstrations: Vec<(String, Demonstration)>,
+    /// The drive's view of the skills: repetition lengths and step onsets.
+    pub skills: Vec<SkillPlan>,
+}
+
+impl Staging {
+    /// The first skill's demonstration.
+    pub fn demonstration(&self) -> &Demonstration {
+        &self.demonstrations[0].1
+    }
+}
+
+/// The onsets of a demonstration's steps within its repetition (ticks): a program's step times, a
+/// recording's motion segmentation over its mapped DOF (what the measures find in it).
+pub fn step_onsets(d: &Demonstration) -> Vec<u64> {
+    match &d.playback {
+        Some(p) => super::metrics::segment_motion(&p.ticks, &p.mapped)
+            .into_iter()
+            .map(|t| t as u64)
+            .collect(),
+        None => d.onset_ticks(),
+    }
 }
 
 /// Compile a scene: its parameters with `overrides` (`name=value`, as `--set` gives them) and its
@@ -68,12 +90,36 @@ pub fn prepare(scene: Scene, path: &Path, overrides: &[String]) -> Result<Stagin
         })?;
     }
     let model = BodyModel::default();
-    let demonstration = scene.demonstration(&file, &model.skeleton)?;
+    let demonstrations = scene.demonstrations_compiled(&file, &model.skeleton)?;
+    let skills: Vec<SkillPlan> = demonstrations
+        .iter()
+        .map(|(name, d)| SkillPlan {
+            name: name.clone(),
+            repetition_ticks: crate::plan::repetition_ticks(d.repetition_seconds),
+            onsets: step_onsets(d),
+        })
+        .collect();
+    for (k, p) in scene.phases.iter().enumerate() {
+        if let PhaseStep::Recognize { skill, steps, .. } = p
+            && let Some(s) = skills.iter().find(|s| s.name == *skill)
+            && *steps as usize > s.onsets.len()
+        {
+            return Err(SceneError {
+                file: file.clone(),
+                location: format!(" (phases[{k}])"),
+                message: format!(
+                    "a cue of {steps} steps, but `{skill}` has {} steps",
+                    s.onsets.len()
+                ),
+            });
+        }
+    }
     Ok(Staging {
         scene,
         path: path.to_path_buf(),
         params,
-        demonstration,
+        demonstrations,
+        skills,
     })
 }
 
@@ -87,17 +133,27 @@ pub fn install(world: &mut World, staging: Staging) {
         scene,
         path,
         params,
-        demonstration,
+        demonstrations,
+        skills,
     } = staging;
     world.get_resource_or_init::<BodyModel>();
     let keep_history = world
         .get_resource::<Recorder>()
         .is_some_and(|r| r.keep_history);
-    let mut drive = Drive::new(demonstration.repetition_seconds, scene.phases.clone());
+    let mut drive = Drive::with_skills(skills, scene.phases.clone());
     drive.request = Some(DriveRequest::RunPlan);
+    drive.scene = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let demonstration = demonstrations[0].1.clone();
     world.insert_resource(params);
     world.insert_resource(SimRng::seeded(scene.seed));
     world.insert_resource(demonstration);
+    world.insert_resource(crate::demonstration::Demonstrations {
+        skills: demonstrations,
+        shown: 0,
+    });
     world.insert_resource(drive);
     world.insert_resource(SimClock::default());
     world.insert_resource(Recorder {

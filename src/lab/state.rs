@@ -55,6 +55,8 @@ pub struct UiState {
     /// How fast the simulation really runs, against the speed asked for.
     pub pace: super::panels::status::Pace,
     pub notice: Option<Notice>,
+    /// The skill being renamed and the name typed.
+    pub renaming: Option<(String, String)>,
 }
 
 impl Default for UiState {
@@ -100,6 +102,7 @@ impl Default for UiState {
             fps: 0.0,
             pace: Default::default(),
             notice: None,
+            renaming: None,
         }
     }
 }
@@ -159,6 +162,7 @@ pub struct NetworkView<'w, 's> {
     pub cerebellum:
         Query<'w, 's, (Entity, &'static Cerebellum, &'static DramaNetwork), Without<Premotor>>,
     pub layers: LayersRead<'w, 's>,
+    pub recognition: Res<'w, crate::brain::mirror::Recognition>,
 }
 
 /// An egui colour for a Bevy colour.

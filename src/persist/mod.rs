@@ -37,9 +37,11 @@ mod snapshot;
 pub use snapshot::{install, largest_network, restore, take};
 
 /// The save format this build writes. 2: the cerebellum's units carry their moments and sightings
-/// (`moments`, `seen`) and links their spread (`spread`, for adaptive windows); version-1 files are
-/// read and migrated ([`migrate_v1`]).
-pub const FORMAT_VERSION: u32 = 2;
+/// (`moments`, `seen`) and links their spread (`spread`, for adaptive windows). 3: the network is a
+/// repertoire of named skills (`cerebellum.skills`: each skill's name, the scene it was learned from,
+/// its cerebellar units and the PM nodes they lead to). Older files are read and migrated
+/// ([`migrate_v1`], [`migrate_v2`]).
+pub const FORMAT_VERSION: u32 = 3;
 /// The oldest save format this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 /// Largest save file read (bytes).
@@ -114,6 +116,24 @@ pub struct SavedCerebellum {
     /// In how many repetitions each unit's movement was seen (format 2).
     #[serde(default)]
     pub seen: Vec<u32>,
+    /// The skills learned, in the order learned (format 3): every unit belongs to exactly one.
+    #[serde(default)]
+    pub skills: Vec<SavedSkill>,
+}
+
+/// One learned skill (format 3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedSkill {
+    pub name: String,
+    /// The scene it was learned from (its file name without `.ron`).
+    #[serde(default)]
+    pub learned_from: String,
+    /// Its cerebellar units.
+    pub units: Vec<usize>,
+    /// The PM nodes its units lead to (for readers; rebuilt from the links when loaded).
+    #[serde(default)]
+    pub pm_nodes: Vec<usize>,
 }
 
 /// A save file.
@@ -215,6 +235,27 @@ fn write_ron(w: &mut impl Write, f: &SaveFile) -> std::io::Result<()> {
     let moments: Vec<String> = c.moments.iter().map(|&m| fmt_f64(m)).collect();
     writeln!(w, "        moments: [{}],", moments.join(", "))?;
     writeln!(w, "        seen: {},", value(&c.seen)?.replace('\n', " "))?;
+    let list = |v: &[usize]| {
+        format!(
+            "[{}]",
+            v.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    writeln!(w, "        skills: [")?;
+    for k in &c.skills {
+        writeln!(
+            w,
+            "            (name: {}, learned_from: {}, units: {}, pm_nodes: {}),",
+            value(&k.name)?,
+            value(&k.learned_from)?,
+            list(&k.units),
+            list(&k.pm_nodes)
+        )?;
+    }
+    writeln!(w, "        ],")?;
     writeln!(w, "    ),")?;
     writeln!(w, ")")
 }
@@ -296,14 +337,54 @@ pub fn parse(file: &str, text: &str) -> Result<SaveFile, SaveError> {
         )
     })?;
     check(&save).map_err(|(place, message)| err(locate(text, &place), message))?;
-    Ok(if save.format_version < FORMAT_VERSION {
-        migrate_v1(save)
-    } else {
-        save
+    Ok(match save.format_version {
+        1 => migrate_v2(migrate_v1(save)),
+        2 => migrate_v2(save),
+        _ => save,
     })
 }
 
-/// A version-1 file in today's format. Version 1 had one cerebellar unit per onset *index* and replayed
+/// A version-2 file (one sequence per network) in today's format: one skill holding every unit, named
+/// after the scene it was learned from (the scene file's name, else the scene's name, else `main`).
+pub fn migrate_v2(mut s: SaveFile) -> SaveFile {
+    let name = s
+        .scene
+        .as_ref()
+        .map(|o| {
+            std::path::Path::new(&o.path)
+                .file_stem()
+                .map(|f| f.to_string_lossy().into_owned())
+                .filter(|f| !f.is_empty())
+                .unwrap_or_else(|| o.name.clone())
+        })
+        .filter(|n| !n.trim().is_empty())
+        .unwrap_or_else(|| crate::plan::MAIN_SKILL.to_string());
+    let units: Vec<usize> = (0..s.cerebellum.units).collect();
+    let pm_nodes = skill_nodes(&s.cerebellum, &units);
+    s.cerebellum.skills = vec![SavedSkill {
+        learned_from: name.clone(),
+        name,
+        units,
+        pm_nodes,
+    }];
+    s.format_version = FORMAT_VERSION;
+    s
+}
+
+/// The PM nodes a skill's units lead to (their `unit → node` links), sorted.
+pub fn skill_nodes(c: &SavedCerebellum, units: &[usize]) -> Vec<usize> {
+    let mut nodes: Vec<usize> = c
+        .pm_up
+        .iter()
+        .filter(|l| units.contains(&l.from))
+        .map(|l| l.to)
+        .collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
+}
+
+/// A version-1 file in format 2. Version 1 had one cerebellar unit per onset *index* and replayed
 /// the chain from unit 0 when the drive started it; its units had no moments. Each unit's moment is
 /// recovered from the learned chain: unit 0 at the start of the repetition, each next unit after the
 /// delay its link `k → k+1` learned (`ln τ / ln d` ticks), so the migrated network replays the same
@@ -325,7 +406,7 @@ pub fn migrate_v1(mut s: SaveFile) -> SaveFile {
     }
     c.moments = moments;
     c.seen = vec![1; c.units];
-    s.format_version = FORMAT_VERSION;
+    s.format_version = 2;
     s
 }
 
@@ -456,6 +537,58 @@ fn check_links(
     Ok(())
 }
 
+/// A format-3 repertoire: named skills (unique, 1 to [`crate::plan::MAX_SKILL_NAME`] characters),
+/// every cerebellar unit in exactly one, node indices within PM.
+fn check_skills(c: &SavedCerebellum, pm_units: usize) -> Result<(), Problem> {
+    let mut owner = vec![None::<usize>; c.units];
+    for (k, skill) in c.skills.iter().enumerate() {
+        let at = |field: &str| format!("cerebellum.skills[{k}]{field}");
+        if skill.name.trim().is_empty() || skill.name.chars().count() > crate::plan::MAX_SKILL_NAME
+        {
+            return Err((
+                at(".name"),
+                format!(
+                    "a skill's name has 1 to {} characters",
+                    crate::plan::MAX_SKILL_NAME
+                ),
+            ));
+        }
+        if c.skills[..k].iter().any(|o| o.name == skill.name) {
+            return Err((
+                at(".name"),
+                format!("two skills are named `{}`", skill.name),
+            ));
+        }
+        for &u in &skill.units {
+            match owner.get_mut(u) {
+                None => {
+                    return Err((
+                        at(".units"),
+                        format!("unit {u} is not a unit (expected < {})", c.units),
+                    ));
+                }
+                Some(Some(other)) => {
+                    return Err((at(".units"), format!("unit {u} is already skill {other}'s")));
+                }
+                Some(slot) => *slot = Some(k),
+            }
+        }
+        if let Some(n) = skill.pm_nodes.iter().find(|&&n| n >= pm_units) {
+            return Err((
+                at(".pm_nodes"),
+                format!("node {n} is not a PM node (expected < {pm_units})"),
+            ));
+        }
+    }
+    if let Some(u) = owner.iter().position(|o| o.is_none()) {
+        return Err((
+            "cerebellum.skills".into(),
+            format!("unit {u} belongs to no skill"),
+        ));
+    }
+    Ok(())
+}
+
 /// Everything a loaded file must satisfy before it is built into networks.
 pub fn check(s: &SaveFile) -> Result<(), Problem> {
     if s.skeleton != SKELETON_ID {
@@ -577,6 +710,9 @@ pub fn check(s: &SaveFile) -> Result<(), Problem> {
             ));
         }
     }
+    if s.format_version >= 3 {
+        check_skills(c, p.units)?;
+    }
     for (place, list) in [
         ("premotor.links", &p.links),
         ("premotor.m1_up", &p.m1_up),
@@ -677,6 +813,20 @@ mod tests {
             weight: 3.0,
             spread: 0.0,
         }];
+        f.cerebellum.skills = vec![
+            SavedSkill {
+                name: "wave".into(),
+                learned_from: "s".into(),
+                units: vec![0],
+                pm_nodes: vec![12],
+            },
+            SavedSkill {
+                name: "reach".into(),
+                learned_from: "s".into(),
+                units: vec![1],
+                pm_nodes: vec![],
+            },
+        ];
         f.scene = Some(SceneOrigin {
             name: "s".into(),
             path: "scenes/s.ron".into(),
@@ -704,7 +854,7 @@ mod tests {
     fn a_version_1_file_is_migrated_with_its_chain_timing() {
         // version 1 had no moments, sightings or spreads
         let text = valid_text()
-            .replace("format_version: 2", "format_version: 1")
+            .replace("format_version: 3", "format_version: 1")
             .replace(", spread: 0.0", "");
         let i = text.find("        moments:").unwrap();
         let j = text[i..].find("    ),").unwrap();
@@ -716,6 +866,11 @@ mod tests {
         assert_eq!(f.cerebellum.moments[0], 0.0);
         assert!((f.cerebellum.moments[1] - 0.02f64.ln() / d.ln()).abs() < 1e-9);
         assert_eq!(f.cerebellum.seen, vec![1, 1]);
+        // and, as every file before format 3, it is one skill named after its scene
+        assert_eq!(f.cerebellum.skills.len(), 1);
+        assert_eq!(f.cerebellum.skills[0].name, "s");
+        assert_eq!(f.cerebellum.skills[0].units, vec![0, 1]);
+        assert_eq!(f.cerebellum.skills[0].pm_nodes, vec![12]);
         // a version-2 file must list its moments
         let e = parse(
             "f.ron",
@@ -753,6 +908,52 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.message.contains("epsilon"), "{e}");
+    }
+
+    #[test]
+    fn a_repertoire_is_checked_and_older_files_are_one_skill() {
+        let text = valid_text();
+        let f = parse("f.ron", &text).unwrap();
+        let r = restore(&f);
+        assert_eq!(r.cerebellum.skill_of, vec![0, 1]);
+        assert_eq!(r.cerebellum.skills[1].name, "reach");
+        for (from, to, why) in [
+            (
+                "name: \"reach\"",
+                "name: \"wave\"",
+                "two skills are named `wave`",
+            ),
+            ("units: [1]", "units: [0]", "unit 0 is already skill 0's"),
+            ("units: [1]", "units: []", "unit 1 belongs to no skill"),
+            ("units: [1]", "units: [5]", "unit 5 is not a unit"),
+            ("name: \"reach\"", "name: \"\"", "1 to 64 characters"),
+            (
+                "pm_nodes: [12]",
+                "pm_nodes: [99]",
+                "node 99 is not a PM node",
+            ),
+        ] {
+            let e = parse("f.ron", &text.replace(from, to)).unwrap_err();
+            assert!(
+                e.message.contains(why) && e.location.contains("cerebellum.skills"),
+                "{to}: {e}"
+            );
+        }
+        // a version-2 file holds one sequence: one skill named after its scene file
+        let i = text.find("        skills:").unwrap();
+        let j = text[i..].find("    ),").unwrap();
+        let v2 = format!("{}{}", &text[..i], &text[i + j..])
+            .replace("format_version: 3", "format_version: 2");
+        let f = parse("f.ron", &v2).unwrap();
+        assert_eq!(f.format_version, FORMAT_VERSION);
+        assert_eq!(f.cerebellum.skills.len(), 1);
+        assert_eq!(
+            (
+                f.cerebellum.skills[0].name.as_str(),
+                f.cerebellum.skills[0].units.as_slice()
+            ),
+            ("s", [0usize, 1].as_slice())
+        );
     }
 
     use proptest::prelude::*;

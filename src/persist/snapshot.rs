@@ -74,8 +74,52 @@ pub fn take(world: &mut World, scene: Option<SceneOrigin>) -> Option<SaveFile> {
                 n.resize(learned.cerebellum_connections.units(), 1);
                 n
             },
+            skills: saved_skills(cb, learned.cerebellum_connections.units()),
         },
     })
+}
+
+/// The cerebellum's skills as saved: each with its units and the PM nodes they lead to (a unit no
+/// skill claims, which only a network restored from an older format could have, is the first skill's).
+fn saved_skills(cb: &cerebellum::Cerebellum, units: usize) -> Vec<super::SavedSkill> {
+    let mut skills: Vec<super::SavedSkill> = cb
+        .skills
+        .iter()
+        .map(|k| super::SavedSkill {
+            name: k.name.clone(),
+            learned_from: k.learned_from.clone(),
+            units: Vec::new(),
+            pm_nodes: Vec::new(),
+        })
+        .collect();
+    if skills.is_empty() && units > 0 {
+        skills.push(super::SavedSkill {
+            name: crate::plan::MAIN_SKILL.into(),
+            learned_from: String::new(),
+            units: Vec::new(),
+            pm_nodes: Vec::new(),
+        });
+    }
+    for u in 0..units {
+        let k = cb
+            .skill_of
+            .get(u)
+            .copied()
+            .unwrap_or(0)
+            .min(skills.len() - 1);
+        skills[k].units.push(u);
+    }
+    for k in &mut skills {
+        let mut nodes: Vec<usize> = k
+            .units
+            .iter()
+            .flat_map(|&u| (0..cb.pm.up.units()).filter(move |&n| cb.pm.up.get(u, n).is_some()))
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        k.pm_nodes = nodes;
+    }
+    skills
 }
 
 /// Install a checked save file: its parameters become the live ones and its networks replace the
@@ -130,6 +174,25 @@ pub fn restore(s: &SaveFile) -> Learned {
         moment: c.moments.clone(),
         seen: c.seen.clone(),
         pulsed: vec![false; c.units],
+        skills: c
+            .skills
+            .iter()
+            .map(|k| cerebellum::Skill {
+                name: k.name.clone(),
+                learned_from: k.learned_from.clone(),
+            })
+            .collect(),
+        skill_of: {
+            let mut of = vec![0; c.units];
+            for (k, skill) in c.skills.iter().enumerate() {
+                for &u in &skill.units {
+                    if let Some(slot) = of.get_mut(u) {
+                        *slot = k;
+                    }
+                }
+            }
+            of
+        },
         ..Default::default()
     };
     Learned {
@@ -197,6 +260,15 @@ pub fn largest_network() -> SaveFile {
             pm_down: all(pm_units, cb_units, false),
             moments: (0..cb_units).map(|k| k as f64 * 10.0).collect(),
             seen: vec![3; cb_units],
+            // sixteen skills of sixteen units each
+            skills: (0..cb_units.div_ceil(16))
+                .map(|k| super::SavedSkill {
+                    name: format!("skill_{k}"),
+                    learned_from: "largest".into(),
+                    units: (16 * k..(16 * k + 16).min(cb_units)).collect(),
+                    pm_nodes: (0..pm_units).collect(),
+                })
+                .collect(),
         },
     }
 }

@@ -117,14 +117,15 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
         description: String::new(),
         seed,
         parameters: BTreeMap::new(),
-        demonstration: DemonstrationSpec::Program(ProgramSpec {
+        demonstration: Some(DemonstrationSpec::Program(ProgramSpec {
             repetition_seconds: Some(((last + 1.5) * 100.0f64).round() / 100.0),
             steps,
-        }),
+        })),
+        demonstrations: Default::default(),
         phases: vec![
-            PhaseStep::Observe { repetitions: 3 },
+            PhaseStep::observe(3),
             PhaseStep::Rest { seconds: 1.0 },
-            PhaseStep::Reproduce { cycles: 1 },
+            PhaseStep::reproduce(1),
         ],
     }
 }
@@ -213,7 +214,7 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
     let mut failures = Vec::new();
     for seed in first_seed..first_seed + count {
         let scene = generated_scene(&sk, seed, allow_short);
-        let DemonstrationSpec::Program(p) = &scene.demonstration else {
+        let Some(DemonstrationSpec::Program(p)) = &scene.demonstration else {
             unreachable!()
         };
         if let Ok(dir) = std::env::var("MIMESIS_GENERATED_DIR") {

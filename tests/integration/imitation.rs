@@ -135,14 +135,15 @@ fn random_scene(skeleton: &Skeleton, seed: u64) -> Scene {
         description: String::new(),
         seed,
         parameters: BTreeMap::new(),
-        demonstration: DemonstrationSpec::Program(ProgramSpec {
+        demonstration: Some(DemonstrationSpec::Program(ProgramSpec {
             repetition_seconds: Some(last + 1.5),
             steps,
-        }),
+        })),
+        demonstrations: Default::default(),
         phases: vec![
-            PhaseStep::Observe { repetitions: 3 },
+            PhaseStep::observe(3),
             PhaseStep::Rest { seconds: 1.0 },
-            PhaseStep::Reproduce { cycles: 1 },
+            PhaseStep::reproduce(1),
         ],
     }
 }

@@ -12,4 +12,5 @@ mod lab_flow;
 mod lab_window;
 mod mocap;
 mod persistence;
+mod repertoire;
 mod run_cli;

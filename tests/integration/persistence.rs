@@ -64,8 +64,10 @@ fn reproducing_from_a_saved_network_is_bit_identical() {
     // the save holds what it says
     let text = fs::read_to_string(dir.join("net.ron")).unwrap();
     for key in [
-        "format_version: 2",
+        "format_version: 3",
         "moments:",
+        "skills: [",
+        "(name: \"main\", learned_from: \"sequence1\"",
         "skeleton: \"mimesis-humanoid-65dof-v1\"",
         "premotor:",
         "cerebellum:",
@@ -227,12 +229,7 @@ fn a_million_ticks_of_observing_and_reproducing_stay_finite_and_bounded() {
     // 6 s observe + 7.2 s reproduce = 1320 ticks per round
     let rounds = 1_000_000 / 1320 + 1;
     scene.phases = (0..rounds)
-        .flat_map(|_| {
-            [
-                PhaseStep::Observe { repetitions: 1 },
-                PhaseStep::Reproduce { cycles: 1 },
-            ]
-        })
+        .flat_map(|_| [PhaseStep::observe(1), PhaseStep::reproduce(1)])
         .collect();
     let mut app = build_app(&scene, "soak", &[]).unwrap();
     app.world_mut().resource_mut::<Recorder>().keep_history = true;

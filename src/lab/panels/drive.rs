@@ -24,20 +24,33 @@ pub fn scenes_in_folder() -> Vec<PathBuf> {
     v
 }
 
+/// ` `name`` of the current skill in a scene of named skills (nothing for a single demonstration).
+fn skill_label(drive: &Drive) -> String {
+    if drive.skills.len() > 1 || drive.skill_name() != crate::plan::MAIN_SKILL {
+        format!(" `{}`", drive.skill_name())
+    } else {
+        String::new()
+    }
+}
+
 /// The drive's phase in words.
 pub fn phase_text(drive: &Drive) -> String {
     match drive.phase {
         Phase::Observe => format!(
-            "observing, repetition {} of {}",
+            "observing{}, repetition {} of {}",
+            skill_label(drive),
             drive.repetition + 1,
             drive.count
         ),
         Phase::Reproduce => format!(
-            "reproducing, cycle {} of {}",
+            "reproducing{}, cycle {} of {}",
+            skill_label(drive),
             drive.repetition + 1,
             drive.count
         ),
         Phase::Rest => "resting".to_string(),
+        Phase::Recognize if drive.completing() => format!("completing `{}`", drive.skill_name()),
+        Phase::Recognize => format!("recognising (cue of `{}`)", drive.skill_name()),
         Phase::Idle if drive.finished => "idle (plan done)".to_string(),
         Phase::Idle => "idle".to_string(),
     }

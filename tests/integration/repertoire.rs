@@ -1,0 +1,212 @@
+//! A repertoire: several named skills in one network, each recalled by name, recognised from its start
+//! and completed; saves that hold skills, and the older single-sequence saves loaded as one skill.
+
+use std::fs;
+
+use serde_json::Value;
+
+use crate::common::{mimesis, mimesis_ok, repo, scratch_dir};
+
+fn run_json(args: &[&str]) -> Value {
+    let out = mimesis_ok(args, &repo());
+    serde_json::from_slice(&out.stdout).expect("metrics JSON")
+}
+
+/// The bar of a reproduced skill: order 1, every step, timing ≤ 0.10, posture ≤ 10°.
+fn meets_bar(m: &Value) -> bool {
+    m["order_correct"].as_f64() == Some(1.0)
+        && m["steps_reproduced"] == m["steps_demonstrated"]
+        && m["steps_extra"] == 0
+        && m["onset_timing_error"].as_f64().is_some_and(|t| t <= 0.10)
+        && m["posture_rmse_deg"].as_f64().is_some_and(|p| p <= 10.0)
+}
+
+#[test]
+fn three_skills_are_learned_in_turn_kept_recalled_recognised_and_completed() {
+    let m = run_json(&["run", "repertoire"]);
+    let skills = m["skills"].as_object().expect("skills");
+    assert_eq!(skills.len(), 3, "{m}");
+    // each skill alone, right after learning it: the retention reference
+    for (skill, scene) in [
+        ("sequence1", "sequence1"),
+        ("sequence3", "sequence3"),
+        ("five_steps", "five_steps_other_joints"),
+    ] {
+        let s = &skills[skill];
+        assert!(meets_bar(s), "{skill}: {s}");
+        let alone = run_json(&["run", scene]);
+        assert_eq!(s["steps_reproduced"], alone["steps_reproduced"], "{skill}");
+        assert_eq!(s["order_correct"], alone["order_correct"], "{skill}");
+        let t = |v: &Value| v["onset_timing_error"].as_f64().unwrap();
+        let p = |v: &Value| v["posture_rmse_deg"].as_f64().unwrap();
+        assert!(
+            t(s) <= t(&alone) + 0.02,
+            "{skill}: timing {} vs {}",
+            t(s),
+            t(&alone)
+        );
+        assert!(
+            p(s) <= p(&alone) + 1.0,
+            "{skill}: posture {} vs {}",
+            p(s),
+            p(&alone)
+        );
+        assert_eq!(s["learned_from"], "repertoire");
+        assert!(s["cerebellar_units"].as_u64().unwrap() >= 5, "{s}");
+    }
+    let cues = m["recognition"].as_array().expect("recognition");
+    assert_eq!(cues.len(), 3);
+    for cue in cues {
+        assert_eq!(cue["recognised"], cue["shown"], "{cue}");
+        assert!(cue["confidence"].as_f64().unwrap() >= 0.5, "{cue}");
+        let c = &cue["completion"];
+        // the rest of the skill after its first two steps
+        assert_eq!(c["steps_demonstrated"], 3, "{cue}");
+        assert!(meets_bar(c), "{cue}");
+    }
+}
+
+/// A scene with two skills of which only the first is taught, then a cue of each.
+fn taught_one_shown_two(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = fs::read_to_string(repo().join("scenes/repertoire.ron")).unwrap();
+    let phases_at = text.find("    phases: [").unwrap();
+    let scene = format!(
+        "{}    phases: [\n        Observe(repetitions: 3, skill: \"sequence3\"),\n        Rest(seconds: 1.0),\n        Recognize(skill: \"sequence3\", steps: 2, complete: true),\n        Rest(seconds: 1.0),\n        Recognize(skill: \"sequence1\", steps: 2, complete: true),\n        Rest(seconds: 1.0),\n        Recognize(skill: \"five_steps\", steps: 2),\n    ],\n)\n",
+        &text[..phases_at]
+    );
+    let path = dir.join("one_taught.ron");
+    fs::write(&path, scene).unwrap();
+    path
+}
+
+#[test]
+fn a_movement_never_learned_is_unknown_and_not_completed() {
+    let dir = scratch_dir("repertoire-unknown");
+    let path = taught_one_shown_two(&dir);
+    let m = run_json(&["run", path.to_str().unwrap()]);
+    let cues = m["recognition"].as_array().unwrap();
+    assert_eq!(cues[0]["recognised"], "sequence3", "the taught one: {m}");
+    assert!(meets_bar(&cues[0]["completion"]), "{}", cues[0]);
+    for cue in &cues[1..] {
+        assert_eq!(cue["recognised"], "unknown", "never taught: {cue}");
+    }
+    // nothing is performed for an unknown cue: its completion fails the bar
+    assert!(!meets_bar(&cues[1]["completion"]), "{}", cues[1]);
+    assert_eq!(cues[1]["completion"]["steps_reproduced"], 0, "{}", cues[1]);
+    assert!(cues[2]["completion"].is_null(), "no completion asked");
+}
+
+#[test]
+fn bad_repertoires_are_located_errors() {
+    let dir = scratch_dir("repertoire-bad");
+    let text = fs::read_to_string(repo().join("scenes/repertoire.ron")).unwrap();
+    for (from, to, why) in [
+        (
+            "Reproduce(cycles: 1, skill: \"sequence3\")",
+            "Reproduce(cycles: 1, skill: \"sequence4\")",
+            "no skill is named `sequence4`",
+        ),
+        (
+            "\"five_steps\": Program",
+            "\"sequence3\": Program",
+            "two skills are named `sequence3`",
+        ),
+        (
+            "Recognize(skill: \"sequence1\", steps: 2",
+            "Recognize(skill: \"sequence1\", steps: 6",
+            "a cue of 6 steps, but `sequence1` has 5 steps",
+        ),
+        (
+            "    demonstrations: {",
+            "    demonstration: Program((steps: [(at: 0.5)])),\n    demonstrations: {",
+            "not both",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let path = dir.join("bad.ron");
+        fs::write(&path, text.replace(from, to)).unwrap();
+        for command in ["check", "run"] {
+            let out = mimesis(&[command, path.to_str().unwrap()], &repo());
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{command} {to}: {err}");
+            assert!(
+                err.contains(why) && err.contains("bad.ron"),
+                "{command} {to}: {err}"
+            );
+            if why.contains("cue") || why.contains("no skill") {
+                assert!(err.contains("(phases["), "{command}: located: {err}");
+            } else {
+                assert!(
+                    err.contains("bad.ron:") || err.contains("(demonstrations"),
+                    "{err}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn saves_hold_skills_round_trip_and_grow() {
+    let dir = scratch_dir("repertoire-saves");
+    let scene = repo().join("scenes/repertoire.ron");
+    let scene = scene.to_str().unwrap();
+    mimesis_ok(&["run", scene, "--save", "net.ron"], &dir);
+    let text = fs::read_to_string(dir.join("net.ron")).unwrap();
+    assert!(text.contains("format_version: 3"), "the new version");
+    for skill in ["sequence1", "sequence3", "five_steps"] {
+        assert!(text.contains(&format!("(name: \"{skill}\"")), "{skill}");
+    }
+    // reproducing from the save gives every skill back, and saving what was loaded changes nothing
+    let a = run_json(&["run", scene]);
+    let out = mimesis_ok(&["run", scene, "--load", "net.ron"], &dir);
+    let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(a["skills"], b["skills"]);
+    assert_eq!(a["recognition"], b["recognition"]);
+    // a version-1 save (the shipped one) loads as one skill named after its scene and, with --learn,
+    // grows a second skill from a scene naming it; the grown save is format 3 with both
+    let v1 = repo().join("saves/example_sequence1.ron");
+    assert!(
+        fs::read_to_string(&v1)
+            .unwrap()
+            .contains("format_version: 1")
+    );
+    let grow = dir.join("grow.ron");
+    let rep = fs::read_to_string(scene).unwrap();
+    let phases_at = rep.find("    phases: [").unwrap();
+    fs::write(
+        &grow,
+        format!(
+            "{}    phases: [Observe(repetitions: 3, skill: \"sequence3\"), Rest(seconds: 1.0), Reproduce(cycles: 1, skill: \"sequence1\"), Rest(seconds: 1.0), Reproduce(cycles: 1, skill: \"sequence3\")],\n)\n",
+            &rep[..phases_at]
+        ),
+    )
+    .unwrap();
+    let out = mimesis_ok(
+        &[
+            "run",
+            grow.to_str().unwrap(),
+            "--load",
+            v1.to_str().unwrap(),
+            "--learn",
+            "--save",
+            "grown.ron",
+        ],
+        &dir,
+    );
+    let m: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(meets_bar(&m["skills"]["sequence3"]), "newly learned: {m}");
+    let grown = fs::read_to_string(dir.join("grown.ron")).unwrap();
+    assert!(grown.contains("format_version: 3"));
+    assert!(
+        grown.contains("(name: \"sequence1\", learned_from: \"sequence1\"")
+            && grown.contains("(name: \"sequence3\", learned_from: \"grow\""),
+        "{}",
+        &grown[grown.find("skills:").unwrap()..]
+    );
+    // without --learn a save cannot be written from a loaded network
+    let out = mimesis(
+        &["run", scene, "--load", "net.ron", "--save", "x.ron"],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(1));
+}
