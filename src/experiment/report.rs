@@ -19,8 +19,9 @@ use crate::schedule::TICK_SECONDS;
 
 /// The version of `metrics.json`'s content: bumped whenever a measure is added or its meaning changes.
 /// 1 (implicit): the first wave's measures; 2: per-channel correlations, spurious motion, distinct and
-/// extra steps, trajectory RMSE and lag, time warp, the DMP references, the criteria.
-pub const METRICS_SCHEMA: u32 = 2;
+/// extra steps, trajectory RMSE and lag, time warp, the DMP references, the criteria; 3: a repertoire's
+/// `skills` and `recognition` (scenes of named skills), `cerebellum_refused` and `pm_refused` (when not 0).
+pub const METRICS_SCHEMA: u32 = 3;
 
 /// A window as series for the measures.
 pub fn series(window: &Take) -> Series {
@@ -77,6 +78,15 @@ pub struct Metrics {
     /// Every cue shown: what was recognised, and how the completion compares with the skill's rest.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub recognition: Vec<RecognitionReport>,
+    /// Onsets and postures refused because the cerebellum's or PM's pool was full (written when not 0).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub cerebellum_refused: u32,
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pm_refused: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 /// One skill's measures in `metrics.json`.
@@ -379,6 +389,14 @@ pub fn measure(app: &mut App, scene_name: &str, seed: u64) -> (Metrics, Measures
         parameters: app.world().resource::<Params>().clone(),
         skills: skill_reports(app.world_mut()),
         recognition: recognition_reports(app.world()),
+        cerebellum_refused: {
+            let mut q = app.world_mut().query::<&Cerebellum>();
+            q.iter(app.world()).next().map(|c| c.refused).unwrap_or(0)
+        },
+        pm_refused: {
+            let mut q = app.world_mut().query::<&Premotor>();
+            q.iter(app.world()).next().map(|p| p.refused).unwrap_or(0)
+        },
     };
     (metrics, m)
 }

@@ -210,3 +210,250 @@ fn saves_hold_skills_round_trip_and_grow() {
     );
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// The lab's Skills list, headless through the commands its buttons send: observe two skills, recall
+/// each by name, rename one, forget the other — the one left still replays exactly as before.
+#[test]
+fn the_skills_list_recalls_renames_and_forgets_through_commands() {
+    use bevy::prelude::*;
+    use bevy::time::TimeUpdateStrategy;
+    use mimesis::brain::cerebellum::Cerebellum;
+    use mimesis::control::{ControlPlugin, ControlStatus, SimCommand};
+    use mimesis::experiment::recorder::Recorder;
+    use mimesis::experiment::run::{build_app, ensure_ready, single_threaded};
+    use mimesis::plan::{Drive, Phase};
+
+    let path = repo().join("scenes/repertoire.ron");
+    let scene = mimesis::scene::Scene::load(&path).unwrap();
+    let mut app = build_app(&scene, path.to_str().unwrap(), &[]).unwrap();
+    app.add_plugins(ControlPlugin);
+    single_threaded(&mut app);
+    ensure_ready(&mut app);
+    app.world_mut().resource_mut::<Drive>().request = None; // the user drives
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    app.update();
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(25));
+    let send = |app: &mut App, c: SimCommand| {
+        app.world_mut().write_message(c);
+        app.update();
+        for _ in 0..4000 {
+            if app.world().resource::<Drive>().phase == Phase::Idle {
+                return;
+            }
+            app.update();
+        }
+        panic!("never idle");
+    };
+    let reproduction = |app: &App, k: usize| {
+        app.world().resource::<Recorder>().skills[k]
+            .reproduction
+            .clone()
+    };
+    let skills = |app: &mut App| -> Vec<String> {
+        let mut q = app.world_mut().query::<&Cerebellum>();
+        q.single(app.world())
+            .unwrap()
+            .skills
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    };
+    for skill in ["sequence1", "sequence3"] {
+        send(
+            &mut app,
+            SimCommand::ObserveSkill {
+                skill: skill.into(),
+                repetitions: 3,
+            },
+        );
+    }
+    assert_eq!(skills(&mut app), ["sequence1", "sequence3"]);
+    send(
+        &mut app,
+        SimCommand::RecallSkill {
+            skill: "sequence3".into(),
+            cycles: 1,
+        },
+    );
+    let before = reproduction(&app, 1);
+    assert!(before.len() > 500);
+    let m = mimesis::experiment::report::skill_measures(app.world(), 1);
+    assert_eq!(
+        (m.order_correct, m.steps_reproduced),
+        (1.0, 5),
+        "sequence 3 by name"
+    );
+    // a skill not learned, and one the scene lacks, are refused on the status line
+    send(
+        &mut app,
+        SimCommand::RecallSkill {
+            skill: "five_steps".into(),
+            cycles: 1,
+        },
+    );
+    send(
+        &mut app,
+        SimCommand::RecallSkill {
+            skill: "wave".into(),
+            cycles: 1,
+        },
+    );
+    let log: Vec<String> = app
+        .world()
+        .resource::<ControlStatus>()
+        .log
+        .iter()
+        .map(|l| l.text.clone())
+        .collect();
+    assert!(
+        log.iter()
+            .any(|l| l.contains("no skill `five_steps` learned yet")),
+        "{log:?}"
+    );
+    assert!(
+        log.iter()
+            .any(|l| l.contains("no skill `wave` learned yet")),
+        "{log:?}"
+    );
+    // rename (a taken name is refused), then forget sequence 1: sequence 3 replays bit for bit
+    send(
+        &mut app,
+        SimCommand::RenameSkill {
+            from: "sequence1".into(),
+            to: "sequence3".into(),
+        },
+    );
+    assert_eq!(
+        skills(&mut app),
+        ["sequence1", "sequence3"],
+        "a taken name is refused"
+    );
+    send(&mut app, SimCommand::ForgetSkill("sequence1".into()));
+    assert_eq!(skills(&mut app), ["sequence3"]);
+    send(
+        &mut app,
+        SimCommand::RecallSkill {
+            skill: "sequence3".into(),
+            cycles: 1,
+        },
+    );
+    let after = reproduction(&app, 1);
+    assert_eq!(
+        before.angles.rows(),
+        after.angles.rows(),
+        "the skill left is untouched"
+    );
+    send(
+        &mut app,
+        SimCommand::RecallSkill {
+            skill: "sequence1".into(),
+            cycles: 1,
+        },
+    );
+    let log = &app.world().resource::<ControlStatus>().log;
+    assert!(
+        log.back()
+            .unwrap()
+            .text
+            .contains("no skill `sequence1` learned yet")
+    );
+    send(
+        &mut app,
+        SimCommand::RenameSkill {
+            from: "sequence3".into(),
+            to: "reach and grasp".into(),
+        },
+    );
+    assert_eq!(skills(&mut app), ["reach and grasp"]);
+}
+
+/// Capacity: how many random five-step skills (the generated scenes' first five steps) one network holds
+/// — each observed three times in turn, then each reproduced by name and recognised from its first two
+/// steps and completed — before retention or recognition falls below the bar. Prints the curve README
+/// reports (`cargo test --release -- --ignored capacity --nocapture`); the bar: every skill of eight.
+#[test]
+#[ignore = "a measurement (about a minute): run by .ci/run"]
+fn capacity_of_one_network_for_random_five_step_skills() {
+    use mimesis::body::skeleton::Skeleton;
+    use mimesis::experiment::run::{build_app, measure, plan_ticks, run_plan};
+    use mimesis::plan::PhaseStep;
+    use mimesis::scene::{DemonstrationSpec, Skills};
+
+    let sk = Skeleton::humanoid();
+    let five = |seed: u64| {
+        let s = crate::generated::generated_scene(&sk, seed, false);
+        let Some(DemonstrationSpec::Program(mut p)) = s.demonstration else {
+            unreachable!()
+        };
+        (p.steps.len() >= 5).then(|| {
+            p.steps.truncate(5);
+            p.repetition_seconds = Some(((p.steps[4].at + 1.5) * 100.0f64).round() / 100.0);
+            DemonstrationSpec::Program(p)
+        })
+    };
+    let pool: Vec<DemonstrationSpec> = (1..400u64).filter_map(five).take(32).collect();
+    let mut rows = Vec::new();
+    for n in [1usize, 2, 4, 8, 16, 32] {
+        let names: Vec<String> = (0..n).map(|k| format!("skill_{k}")).collect();
+        let mut phases = Vec::new();
+        for name in &names {
+            phases.push(PhaseStep::Observe {
+                repetitions: 3,
+                skill: Some(name.clone()),
+            });
+            phases.push(PhaseStep::Rest { seconds: 1.0 });
+        }
+        for name in &names {
+            phases.push(PhaseStep::Reproduce {
+                cycles: 1,
+                skill: Some(name.clone()),
+            });
+            phases.push(PhaseStep::Rest { seconds: 1.0 });
+            phases.push(PhaseStep::Recognize {
+                skill: name.clone(),
+                steps: 2,
+                complete: true,
+            });
+            phases.push(PhaseStep::Rest { seconds: 1.0 });
+        }
+        let scene = mimesis::scene::Scene {
+            format_version: 1,
+            name: format!("{n} random skills"),
+            description: String::new(),
+            seed: 1,
+            parameters: Default::default(),
+            demonstration: None,
+            demonstrations: Skills(names.iter().cloned().zip(pool.iter().cloned()).collect()),
+            phases,
+        };
+        let mut app = build_app(&scene, "capacity.ron", &[]).unwrap();
+        let total = plan_ticks(&app);
+        run_plan(&mut app, total + 10, |_| {});
+        let (m, _) = measure(&mut app, "capacity", 1);
+        let m = serde_json::to_value(&m).unwrap();
+        let kept = names
+            .iter()
+            .filter(|k| meets_bar(&m["skills"][k.as_str()]))
+            .count();
+        let cues = m["recognition"].as_array().unwrap();
+        let recognised = cues
+            .iter()
+            .filter(|c| c["recognised"] == c["shown"])
+            .count();
+        let completed = cues
+            .iter()
+            .filter(|c| c["recognised"] == c["shown"] && meets_bar(&c["completion"]))
+            .count();
+        let units = m["cerebellum_units"].as_u64().unwrap();
+        let nodes = m["pm_nodes"].as_u64().unwrap();
+        println!(
+            "{n:>3} skills: {kept:>3} kept, {recognised:>3} recognised, {completed:>3} completed; {units} cerebellar units, {nodes} PM nodes"
+        );
+        rows.push((n, kept, recognised, completed));
+    }
+    for &(n, kept, recognised, _) in &rows {
+        if n <= 8 {
+            assert_eq!((kept, recognised), (n, n), "{rows:?}");
+        }
+    }
+}
