@@ -665,6 +665,40 @@ mod tests {
     }
 
     #[test]
+    fn skills_are_named_once_and_phases_name_real_ones() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenes/repertoire.ron"
+        ))
+        .unwrap();
+        let s = Scene::parse("r.ron", &text).unwrap();
+        assert_eq!(s.skill_names(), ["sequence1", "sequence3", "five_steps"]);
+        let e = Scene::parse(
+            "r.ron",
+            &text.replace("\"five_steps\": Program", "\"sequence1\": Program"),
+        )
+        .unwrap_err();
+        assert!(
+            e.message.contains("two skills are named `sequence1`") && e.location.starts_with(':'),
+            "{e}"
+        );
+        let e = Scene::parse(
+            "r.ron",
+            &text.replace("skill: \"sequence3\")", "skill: \"nope\")"),
+        )
+        .unwrap_err();
+        assert!(
+            e.message.contains("no skill is named `nope`") && e.location.contains("phases["),
+            "{e}"
+        );
+        // a single demonstration is the skill `main`
+        assert_eq!(
+            Scene::parse("s.ron", &valid()).unwrap().skill_names(),
+            ["main"]
+        );
+    }
+
+    #[test]
     fn the_whole_path_fuzz_starts_from_recordings_that_play() {
         use crate::demonstration::recording::{self, fuzz};
         for (name, text) in fuzz::sources() {
@@ -753,6 +787,18 @@ mod tests {
                     }
                 }
                 Err(e) => prop_assert!(e.to_string().starts_with(name), "{}", e),
+            }
+        }
+
+        /// A repertoire's skills and named phases: any byte changed, never a panic, always located.
+        #[test]
+        fn repertoire_mutations_never_panic(pos in 0usize..20000, byte in any::<u8>(), delete in any::<bool>()) {
+            let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/repertoire.ron")).unwrap();
+            let mut bytes = text.into_bytes();
+            let pos = pos % bytes.len();
+            if delete { bytes.remove(pos); } else { bytes[pos] = byte; }
+            if let Err(e) = Scene::parse("r.ron", &String::from_utf8_lossy(&bytes)) {
+                prop_assert!(e.to_string().starts_with("r.ron"), "{}", e);
             }
         }
 

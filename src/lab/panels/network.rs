@@ -129,7 +129,10 @@ fn skills(
                     state.renaming = None;
                 }
             } else {
-                ui.label(&skill.name);
+                ui.label(
+                    egui::RichText::new(&skill.name)
+                        .color(crate::lab::panels::connectivity::skill_color(k)),
+                );
             }
             ui.label(chain.len().to_string());
             ui.label(nodes.len().to_string());

@@ -221,7 +221,7 @@ fn gate_plot(ui: &mut egui::Ui, h: &History, range: Range, height: f32) {
         &[
             ("attention gate".into(), color32(IMITATEE_COLOR)),
             (
-                "phase: idle 0, rest ¼, observe ½, reproduce ¾".into(),
+                "phase: idle 0, rest ¼, observe ½, reproduce ¾, recognise 1".into(),
                 color32(IMITATOR_COLOR),
             ),
         ],
@@ -238,6 +238,7 @@ fn gate_plot(ui: &mut egui::Ui, h: &History, range: Range, height: f32) {
             let phase = series(&range, h, |k| match h.phase.get(k) {
                 Some(Phase::Observe) => 0.5,
                 Some(Phase::Reproduce) => 0.75,
+                Some(Phase::Recognize) => 1.0,
                 Some(Phase::Rest) => 0.25,
                 _ => 0.0,
             });

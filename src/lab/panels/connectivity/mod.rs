@@ -58,6 +58,7 @@ fn fig8(
     painter.rect_filled(rect, 4.0, egui::Color32::from_gray(24));
     let g = layout::fig8(2 * model.skeleton.dof_count(), pm.kinds.len(), &frame(rect));
     let pm_y = nets.layers.activities(pm_e);
+    let recognised = recognised_nodes(nets);
     let max_w = (0..pm.m1.up.units())
         .flat_map(|n| pm.m1.up.incoming(n).iter().map(|l| l.weight))
         .fold(1.0, f64::max);
@@ -86,6 +87,9 @@ fn fig8(
             4.5,
             if active { egui::Color32::WHITE } else { base },
         );
+        if recognised.contains(&n) {
+            painter.circle_stroke(pos(p), 7.0, egui::Stroke::new(1.5, RECOGNISED));
+        }
     }
     let small = egui::FontId::proportional(10.0);
     let gray = egui::Color32::GRAY;
@@ -197,16 +201,19 @@ fn sequence(
             }
         }
     }
-    let chain = egui::Stroke::new(1.5, egui::Color32::from_rgb(230, 200, 90));
+    // each skill's chain in its own colour
+    let skill_of = |u: usize| cb.skill_of.get(u).copied().unwrap_or(0);
     for to in 0..units {
         for l in cb_net.connections.incoming(to) {
             let (a, b) = (g.lower[l.from], g.lower[to]);
             let mid = layout::below(a, b, 18.0);
+            let chain = egui::Stroke::new(1.5, skill_color(skill_of(l.from)));
             painter.line_segment([pos(a), pos(mid)], chain);
             painter.line_segment([pos(mid), pos(b)], chain);
         }
     }
     let pm_y = nets.layers.activities(pm_e);
+    let recognised = recognised_nodes(nets);
     for (n, &p) in g.upper.iter().enumerate() {
         let active = pm_y.get(n).copied().unwrap_or(0.0) > 0.0;
         painter.circle_filled(
@@ -218,12 +225,22 @@ fn sequence(
                 egui::Color32::from_gray(150)
             },
         );
+        if recognised.contains(&n) {
+            painter.circle_stroke(pos(p), 6.0, egui::Stroke::new(1.5, RECOGNISED));
+        }
     }
     let cb_y = nets.layers.activities(cb_e);
     for (u, &p) in g.lower.iter().enumerate() {
         let y = cb_y.get(u).copied().unwrap_or(0.0) as f32;
         let color = egui::Color32::from_rgb(60 + (195.0 * y) as u8, 60 + (140.0 * y) as u8, 200);
         painter.circle_filled(pos(p), 6.0, color);
+        if cb.skills.len() > 1 {
+            painter.circle_stroke(
+                pos(p),
+                6.5,
+                egui::Stroke::new(1.5, skill_color(skill_of(u))),
+            );
+        }
     }
     if let Some(u) = response
         .hover_pos()
@@ -231,6 +248,47 @@ fn sequence(
     {
         response.on_hover_text_at_pointer(unit_text(pm, cb, cb_net, &cb_y, u));
     }
+}
+
+/// The ring around the PM nodes of the skill being recognised.
+const RECOGNISED: egui::Color32 = egui::Color32::from_rgb(250, 210, 60);
+
+/// A skill's colour (a fixed palette, repeating after eight).
+pub fn skill_color(k: usize) -> egui::Color32 {
+    const PALETTE: [(u8, u8, u8); 8] = [
+        (230, 200, 90),
+        (90, 200, 230),
+        (230, 120, 170),
+        (140, 220, 120),
+        (200, 150, 250),
+        (250, 160, 90),
+        (120, 230, 200),
+        (220, 220, 220),
+    ];
+    let (r, g, b) = PALETTE[k % PALETTE.len()];
+    egui::Color32::from_rgb(r, g, b)
+}
+
+/// While a cue is shown: the PM nodes of the recognised skill's chain that the cue has activated (the
+/// nodes the imitator fires again when it performs the skill).
+fn recognised_nodes(nets: &NetworkView) -> Vec<usize> {
+    let r = &nets.recognition;
+    if !r.watching {
+        return Vec::new();
+    }
+    let Some((skill, _)) = r.answer else {
+        return r.active_nodes.clone();
+    };
+    let chain = r.chains.get(skill).cloned().unwrap_or_default();
+    r.active_nodes
+        .iter()
+        .copied()
+        .filter(|&n| {
+            r.leads
+                .get(n)
+                .is_some_and(|units| units.iter().any(|u| chain.contains(u)))
+        })
+        .collect()
 }
 
 fn unit_text(pm: &Premotor, cb: &Cerebellum, net: &DramaNetwork, cb_y: &[f64], u: usize) -> String {
