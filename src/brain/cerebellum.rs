@@ -172,8 +172,12 @@ impl Cerebellum {
 
     /// A skill's units in the order of their moments: its cerebellar chain.
     pub fn chain(&self, skill: usize, theta: f64) -> Vec<usize> {
+        let most = self.most_seen(Some(skill)) as f64;
         let mut units: Vec<usize> = (0..self.moment.len())
-            .filter(|&u| self.skill_of.get(u) == Some(&skill) && self.consolidated(u, theta))
+            .filter(|&u| {
+                self.skill_of.get(u) == Some(&skill)
+                    && self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta)
+            })
             .collect();
         units.sort_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]));
         units
@@ -191,18 +195,41 @@ impl Cerebellum {
     /// movement seen in one repetition of three — noise, or a slip of attention — is not replayed.
     /// (Within the unit's skill: each skill is consolidated over its own repetitions.)
     pub fn consolidated(&self, unit: usize, theta: f64) -> bool {
-        let skill = self.skill_of.get(unit).copied();
-        let most = self
-            .seen
+        let most = self.most_seen(self.skill_of.get(unit).copied());
+        self.seen
+            .get(unit)
+            .is_some_and(|&s| s as f64 >= most as f64 / theta)
+    }
+
+    /// The sightings of a skill's most-seen unit (`skill` None: the units no skill claims).
+    fn most_seen(&self, skill: Option<usize>) -> u32 {
+        self.seen
             .iter()
             .enumerate()
             .filter(|&(u, _)| self.skill_of.get(u).copied() == skill)
             .map(|(_, &s)| s)
             .max()
-            .unwrap_or(0) as f64;
-        self.seen
-            .get(unit)
-            .is_some_and(|&s| s as f64 >= most / theta)
+            .unwrap_or(0)
+    }
+
+    /// The units of the active skill that are consolidated (see [`Cerebellum::consolidated`]), as a
+    /// mask over all units: one pass, for the per-tick competition.
+    pub fn active_consolidated(&self, theta: f64) -> Vec<bool> {
+        let most = self.most_seen(self.active) as f64;
+        (0..self.seen.len())
+            .map(|u| self.in_active(u) && self.seen[u] as f64 >= most / theta)
+            .collect()
+    }
+
+    /// The PM nodes the given units lead to (their `unit → node` links), sorted, each once.
+    pub fn nodes_of(&self, units: &[usize]) -> Vec<usize> {
+        let mut nodes: Vec<usize> = units
+            .iter()
+            .flat_map(|&u| (0..self.pm.up.units()).filter(move |&n| self.pm.up.get(u, n).is_some()))
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        nodes
     }
 
     /// The unit a replay of the active skill starts from: its earliest consolidated one.
@@ -464,8 +491,9 @@ fn cerebellum_competition(
     if drive.motor_output() {
         // a unit not part of the skill's learned sequence never fires
         cb.fill_moments(y.len());
+        let replayable = cb.active_consolidated(network.params.theta);
         for (u, v) in y.iter_mut().enumerate() {
-            if !cb.in_active(u) || !cb.consolidated(u, network.params.theta) {
+            if !replayable.get(u).copied().unwrap_or(false) {
                 *v = 0.0;
             }
         }

@@ -245,15 +245,8 @@ fn skill_reports(world: &mut World) -> BTreeMap<String, SkillReport> {
             .and_then(|(c, theta)| {
                 let s = c.skill_named(name)?;
                 let chain = c.chain(s, *theta);
-                let mut nodes: Vec<usize> = chain
-                    .iter()
-                    .flat_map(|&u| {
-                        (0..c.pm.up.units()).filter(move |&n| c.pm.up.get(u, n).is_some())
-                    })
-                    .collect();
-                nodes.sort_unstable();
-                nodes.dedup();
-                Some((c.skills[s].learned_from.clone(), chain.len(), nodes.len()))
+                let nodes = c.nodes_of(&chain).len();
+                Some((c.skills[s].learned_from.clone(), chain.len(), nodes))
             })
             .unwrap_or_default();
         out.insert(

@@ -110,14 +110,7 @@ fn saved_skills(cb: &cerebellum::Cerebellum, units: usize) -> Vec<super::SavedSk
         skills[k].units.push(u);
     }
     for k in &mut skills {
-        let mut nodes: Vec<usize> = k
-            .units
-            .iter()
-            .flat_map(|&u| (0..cb.pm.up.units()).filter(move |&n| cb.pm.up.get(u, n).is_some()))
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        k.pm_nodes = nodes;
+        k.pm_nodes = cb.nodes_of(&k.units);
     }
     skills
 }

@@ -108,12 +108,7 @@ fn skills(
         ui.end_row();
         for (k, skill) in c.skills.iter().enumerate() {
             let chain = c.chain(k, n.params.theta);
-            let mut nodes: Vec<usize> = chain
-                .iter()
-                .flat_map(|&u| (0..c.pm.up.units()).filter(move |&m| c.pm.up.get(u, m).is_some()))
-                .collect();
-            nodes.sort_unstable();
-            nodes.dedup();
+            let nodes = c.nodes_of(&chain);
             let renaming = state
                 .renaming
                 .as_ref()
