@@ -80,6 +80,8 @@ pub enum SimCommand {
         path: PathBuf,
         series: HistorySeries,
     },
+    /// A teacher's command: pose, keyframes, record, show, teach, save the lesson.
+    Teach(crate::experiment::teaching::TeachCommand),
 }
 
 /// A line of the status log.
@@ -132,6 +134,7 @@ impl Plugin for ControlPlugin {
                 speed: 1.0,
                 ..Default::default()
             })
+            .add_plugins(crate::experiment::teaching::TeachingPlugin)
             .add_systems(PreUpdate, apply_commands);
     }
 }
@@ -191,7 +194,7 @@ fn ticks_to_phase_ends(world: &World, n: u32) -> u64 {
             skill: skill.clone(),
         }),
         Phase::Recognize => drive.reproduce_ticks(1),
-        Phase::Idle => 1,
+        Phase::Idle | Phase::Pose => 1,
     };
     let mut ahead = length(drive.phase)
         .saturating_sub(drive.elapsed(clock))
@@ -371,6 +374,15 @@ fn apply(world: &mut World, command: SimCommand) {
         }
         SimCommand::SaveNetwork(path) => save_network(world, &path),
         SimCommand::ExportHistory { path, series } => export_history(world, &path, &series),
+        SimCommand::Teach(command) => {
+            let outcome = crate::experiment::teaching::apply(world, command);
+            let mut status = world.resource_mut::<ControlStatus>();
+            match outcome {
+                Ok(text) if !text.is_empty() => status.info(text),
+                Ok(_) => {}
+                Err(e) => status.error(e),
+            }
+        }
         SimCommand::LoadNetwork(path) => load_network(world, &path),
         SimCommand::OpenScene(path) => {
             match Scene::load(&path).and_then(|scene| stage::prepare(scene, &path, &[])) {

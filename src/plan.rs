@@ -36,6 +36,8 @@ pub enum Phase {
     Reproduce,
     /// The imitatee shows the start of a skill; the imitator recognises it (and may complete it).
     Recognize,
+    /// A teacher poses the imitatee by hand (its spinal cord holds the pose); the imitator idles.
+    Pose,
 }
 
 impl Phase {
@@ -46,6 +48,7 @@ impl Phase {
             Phase::Rest => "rest",
             Phase::Reproduce => "reproduce",
             Phase::Recognize => "recognize",
+            Phase::Pose => "pose",
         }
     }
 }
@@ -137,10 +140,14 @@ pub enum DriveRequest {
         seconds: f64,
     },
     Stop,
+    /// Hand the imitatee to a teacher who poses it (the plan stops).
+    Pose,
     /// Run the scene's plan from its first step.
     RunPlan,
     /// Run one step (any skill) outside the plan.
     Step(PhaseStep),
+    /// Run these steps in turn outside the plan, then idle (a lesson: observe, then rest).
+    Steps(Vec<PhaseStep>),
 }
 
 /// The drive's state.
@@ -183,6 +190,8 @@ pub struct Drive {
     pub now: u64,
     /// The scene the plan comes from (what a skill is learned from).
     pub scene: String,
+    /// Steps requested outside the plan still to run ([`DriveRequest::Steps`]).
+    pub queued: std::collections::VecDeque<PhaseStep>,
 }
 
 impl Drive {
@@ -326,6 +335,11 @@ impl Drive {
             let step = self.plan[self.next_step].clone();
             self.next_step += 1;
             self.start_step(&step, tick);
+        } else if let Some(step) = (!self.following_plan)
+            .then(|| self.queued.pop_front())
+            .flatten()
+        {
+            self.start_step(&step, tick);
         } else {
             if self.following_plan {
                 self.finished = true;
@@ -343,6 +357,7 @@ impl Drive {
         self.completion_pulse = false;
         if let Some(request) = self.request.take() {
             self.finished = false;
+            self.queued.clear();
             match request {
                 DriveRequest::Observe { repetitions } => {
                     self.following_plan = false;
@@ -362,9 +377,18 @@ impl Drive {
                     self.following_plan = false;
                     self.start_step(&step, tick);
                 }
+                DriveRequest::Steps(steps) => {
+                    self.following_plan = false;
+                    self.queued = steps.into();
+                    self.advance_plan(tick);
+                }
                 DriveRequest::Stop => {
                     self.following_plan = false;
                     self.enter(Phase::Idle, 0, tick);
+                }
+                DriveRequest::Pose => {
+                    self.following_plan = false;
+                    self.enter(Phase::Pose, 0, tick);
                 }
                 DriveRequest::RunPlan => {
                     self.following_plan = true;
@@ -376,7 +400,7 @@ impl Drive {
         }
         let elapsed = tick.saturating_sub(self.phase_start);
         match self.phase {
-            Phase::Idle => {}
+            Phase::Idle | Phase::Pose => {}
             Phase::Observe => {
                 if elapsed > 0 && elapsed.is_multiple_of(self.repetition_ticks) {
                     self.repetition += 1;

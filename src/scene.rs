@@ -581,6 +581,17 @@ pub fn recorded_demonstration(
     crate::demonstration::Demonstration::recording(recording, spec, skeleton)
 }
 
+/// A scene as RON text, as scene files are written (`import --scene-out`, a lesson saved from the lab).
+pub fn to_text(scene: &Scene) -> Result<String, String> {
+    ron::ser::to_string_pretty(
+        scene,
+        ron::ser::PrettyConfig::default()
+            .struct_names(false)
+            .extensions(ron::extensions::Extensions::IMPLICIT_SOME),
+    )
+    .map_err(|e| e.to_string())
+}
+
 /// A path from a scene: as given (from the working folder), else from the scene file's folder, else from
 /// its parent (a scene in `scenes/` naming `assets/…`).
 pub fn resolve_relative(path: &str, scene_file: &str) -> PathBuf {

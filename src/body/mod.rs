@@ -8,6 +8,7 @@
 //! thin adapters over the pure kernels in [`skeleton`], [`kinematics`] and [`muscles`]:
 //! muscles (once per tick) → dynamics ([`SUBSTEPS`] semi-implicit substeps of 1 ms) → kinematics.
 
+pub mod ik;
 pub mod kinematics;
 pub mod muscles;
 pub mod pose;

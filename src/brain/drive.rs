@@ -53,6 +53,7 @@ fn mirror_phase(
         Phase::Rest => PhaseState::Rest,
         Phase::Reproduce => PhaseState::Reproduce,
         Phase::Recognize => PhaseState::Recognize,
+        Phase::Pose => PhaseState::Idle,
     };
     if *state.get() != want {
         next.set(want);

@@ -135,7 +135,8 @@ impl Demonstration {
 }
 
 /// A recording drives the imitatee's joints directly while observing, and holds its first posture
-/// otherwise (so that observing starts without a jump).
+/// otherwise (so that observing starts without a jump). A motor program, or a teacher posing the
+/// imitatee, hands its joints back to the body's dynamics.
 #[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 pub(super) fn play_recording(
     mut commands: Commands,
@@ -150,10 +151,17 @@ pub(super) fn play_recording(
     let (Some(demo), Some(avatars)) = (demonstration, avatars) else {
         return;
     };
-    let Some(playback) = &demo.playback else {
+    let Ok((avatar, kinematic)) = avatar_q.get(avatars.imitatee) else {
         return;
     };
-    let Ok((avatar, kinematic)) = avatar_q.get(avatars.imitatee) else {
+    let Some(playback) = demo
+        .playback
+        .as_ref()
+        .filter(|_| drive.phase != Phase::Pose)
+    else {
+        if kinematic {
+            commands.entity(avatars.imitatee).remove::<Kinematic>();
+        }
         return;
     };
     if !kinematic {

@@ -280,13 +280,7 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 crate::plan::PhaseStep::reproduce(1),
             ],
         };
-        let text = ron::ser::to_string_pretty(
-            &scene,
-            ron::ser::PrettyConfig::default()
-                .struct_names(false)
-                .extensions(ron::extensions::Extensions::IMPLICIT_SOME),
-        )
-        .map_err(|e| e.to_string())?;
+        let text = crate::scene::to_text(&scene)?;
         let text = format!(
             "// Written by `mimesis import {}`: the recording played once, observed three times, with\n\
              // the default parameters. Paths are relative to this file.\n{text}\n",

@@ -13,4 +13,5 @@ pub mod report;
 pub mod run;
 pub mod stage;
 pub mod sweep;
+pub mod teaching;
 pub mod window;

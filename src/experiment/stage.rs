@@ -166,3 +166,57 @@ pub fn install(world: &mut World, staging: Staging) {
     crate::brain::spawn_brain(world);
     crate::body::spinal_cord::rest_avatars(world);
 }
+
+/// Add a skill to the installed scene, or replace the one of that name, without touching anything
+/// learned: the scene (its `demonstrations`; a single `demonstration` becomes the skill `"main"`
+/// beside it), the demonstrations the drive plays and the drive's skills. How a lesson taught in the
+/// lab becomes a skill of the scene. Returns the skill's index.
+pub fn add_skill(
+    world: &mut World,
+    name: &str,
+    spec: crate::scene::DemonstrationSpec,
+    demonstration: Demonstration,
+) -> usize {
+    if let Some(mut current) = world.get_resource_mut::<CurrentScene>() {
+        let scene = &mut current.scene;
+        if let Some(single) = scene.demonstration.take() {
+            scene
+                .demonstrations
+                .0
+                .push((crate::plan::MAIN_SKILL.to_string(), single));
+        }
+        match scene.demonstrations.0.iter_mut().find(|(n, _)| n == name) {
+            Some(slot) => slot.1 = spec,
+            None => scene.demonstrations.0.push((name.to_string(), spec)),
+        }
+    }
+    let plan = SkillPlan {
+        name: name.to_string(),
+        repetition_ticks: crate::plan::repetition_ticks(demonstration.repetition_seconds),
+        onsets: step_onsets(&demonstration),
+    };
+    let index = {
+        let mut demos = world.get_resource_or_init::<crate::demonstration::Demonstrations>();
+        let index = match demos.skills.iter().position(|(n, _)| n == name) {
+            Some(i) => {
+                demos.skills[i].1 = demonstration;
+                i
+            }
+            None => {
+                demos.skills.push((name.to_string(), demonstration));
+                demos.skills.len() - 1
+            }
+        };
+        if demos.shown == index {
+            // the drive's current skill changed under it: shown again at its next phase
+            demos.shown = usize::MAX;
+        }
+        index
+    };
+    let mut drive = world.resource_mut::<Drive>();
+    match drive.skills.get_mut(index) {
+        Some(s) => *s = plan,
+        None => drive.skills.push(plan),
+    }
+    index
+}

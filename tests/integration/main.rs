@@ -14,3 +14,4 @@ mod mocap;
 mod persistence;
 mod repertoire;
 mod run_cli;
+mod teaching;
