@@ -27,13 +27,21 @@ pub enum Command {
         /// Frames to render before the screenshot.
         #[arg(long, default_value_t = 60)]
         frames: u32,
+        /// Replay a saved session in the window (its scene and commands, on their ticks).
+        #[arg(long, value_name = "FILE", conflicts_with = "scene")]
+        session: Option<PathBuf>,
     },
     /// Run the DRAMA network alone on a time series (CSV in, CSV out).
     Drama(DramaArgs),
     /// Run a scene headless: observe, reproduce, measure; write metrics, traces and figures.
     Run {
         /// Scene file (or a name in scenes/).
-        scene: String,
+        #[arg(required_unless_present = "session")]
+        scene: Option<String>,
+        /// Replay a session saved in the lab instead (its scene is embedded): the metrics are the
+        /// lesson's grade.
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["scene", "set", "save", "load"])]
+        session: Option<PathBuf>,
         /// Output folder.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -184,6 +192,7 @@ pub fn main() -> ExitCode {
         }
         Some(Command::Run {
             scene,
+            session,
             out,
             set,
             timing,
@@ -197,7 +206,14 @@ pub fn main() -> ExitCode {
                 );
                 return ExitCode::FAILURE;
             }
-            let path = crate::scene::resolve(&scene);
+            if let Some(file) = session {
+                return report(crate::control::session::run_session(
+                    &file,
+                    out.as_deref(),
+                    timing,
+                ));
+            }
+            let path = crate::scene::resolve(&scene.unwrap_or_default());
             let options = crate::experiment::run::RunOptions {
                 out,
                 set,
@@ -321,10 +337,12 @@ pub fn main() -> ExitCode {
             scene,
             screenshot,
             frames,
+            session,
         }) => crate::lab::run(crate::lab::LabOptions {
             scene: scene.map(|s| crate::scene::resolve(&s)),
             screenshot,
             frames,
+            session,
         }),
         None => crate::lab::run(crate::lab::LabOptions::default()),
     }

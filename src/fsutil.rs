@@ -83,6 +83,15 @@ pub fn fmt_f64(v: f64) -> String {
     format!("{v:?}")
 }
 
+/// Read a text file of at most `max` bytes (a larger one is refused before it is read).
+pub fn read_text_bounded(path: &Path, max: u64) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if meta.len() > max {
+        return Err(format!("larger than {} MiB", max / (1024 * 1024)));
+    }
+    std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

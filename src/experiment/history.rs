@@ -53,7 +53,7 @@ impl History {
 }
 
 /// What a history export holds (the channels a plot shows).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum HistorySeries {
     /// Motor neurons by muscle index, each of both avatars.
     Motor(Vec<usize>),

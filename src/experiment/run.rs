@@ -233,17 +233,13 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         single_threaded(&mut app);
     }
     if let Some(dir) = &options.out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
         let about = format!(
             "mimesis {} run of {file} (\"{}\"), seed {}",
             env!("CARGO_PKG_VERSION"),
             scene.name,
             scene.seed
         );
-        let streams = Streams::create(dir, app.world().resource::<BodyModel>(), &about)
-            .map_err(|e| format!("{}: {e}", dir.display()))?;
-        app.world_mut().resource_mut::<Recorder>().streams = Some(streams);
+        attach_streams(&mut app, dir, &about)?;
     }
     let total = plan_ticks(&app);
     let bar = options.progress.then(|| {
@@ -300,22 +296,7 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let (metrics, measures) = measure(&mut app, &name, scene.seed);
-    let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
-    if let Some(dir) = &options.out {
-        let title = format!("{} (seed {})", scene.name, scene.seed);
-        write_figures(&mut app, &measures, &title, dir)?;
-        let mut recorder = app.world_mut().resource_mut::<Recorder>();
-        if let Some(s) = recorder.streams.as_mut() {
-            s.finish().map_err(|e| format!("{}: {e}", dir.display()))?;
-        }
-        if let Some(e) = recorder.error.take() {
-            return Err(format!("{}: writing outputs failed: {e}", dir.display()));
-        }
-        crate::fsutil::write_atomic(dir.join("metrics.json"), json.as_bytes())
-            .map_err(|e| format!("{}: {e}", dir.display()))?;
-    }
-    let mut out = json;
+    let mut out = write_outputs(&mut app, &name, &scene, options.out.as_deref())?;
     if options.timing {
         let simulated = app.world().resource::<SimClock>().seconds();
         out.push_str(&format!(
@@ -327,6 +308,41 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         }
     }
     Ok(out)
+}
+
+/// Stream a run's traces (`motor_neurons.csv`, `joints.csv`) into `dir`.
+pub fn attach_streams(app: &mut App, dir: &Path, about: &str) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let streams = Streams::create(dir, app.world().resource::<BodyModel>(), about)
+        .map_err(|e| format!("{}: {e}", dir.display()))?;
+    app.world_mut().resource_mut::<Recorder>().streams = Some(streams);
+    Ok(())
+}
+
+/// After a run: its measures as `metrics.json` text, and with `out` the figures, the traces
+/// finished and `metrics.json` written there.
+pub fn write_outputs(
+    app: &mut App,
+    name: &str,
+    scene: &Scene,
+    out: Option<&Path>,
+) -> Result<String, String> {
+    let (metrics, measures) = measure(app, name, scene.seed);
+    let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
+    if let Some(dir) = out {
+        let title = format!("{} (seed {})", scene.name, scene.seed);
+        write_figures(app, &measures, &title, dir)?;
+        let mut recorder = app.world_mut().resource_mut::<Recorder>();
+        if let Some(s) = recorder.streams.as_mut() {
+            s.finish().map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        if let Some(e) = recorder.error.take() {
+            return Err(format!("{}: writing outputs failed: {e}", dir.display()));
+        }
+        crate::fsutil::write_atomic(dir.join("metrics.json"), json.as_bytes())
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    Ok(json)
 }
 
 /// The process's peak resident memory (KiB), where the system says (Linux: `VmHWM`).

@@ -22,6 +22,10 @@ pub enum FilePurpose {
     SaveNetwork,
     /// A CSV export of the plotted history.
     Export(HistorySeries),
+    /// The lesson being taught, as a scene file.
+    SaveLesson,
+    /// The session so far (every command on its tick).
+    SaveSession,
 }
 
 impl FilePurpose {
@@ -31,6 +35,8 @@ impl FilePurpose {
             FilePurpose::LoadNetwork => "Load a network",
             FilePurpose::SaveNetwork => "Save the network as",
             FilePurpose::Export(_) => "Export the plot as CSV",
+            FilePurpose::SaveLesson => "Save the lesson as a scene",
+            FilePurpose::SaveSession => "Save the session",
         }
     }
 
@@ -38,12 +44,21 @@ impl FilePurpose {
         match self {
             FilePurpose::OpenScene => "Open",
             FilePurpose::LoadNetwork => "Load",
-            FilePurpose::SaveNetwork | FilePurpose::Export(_) => "Save",
+            FilePurpose::SaveNetwork
+            | FilePurpose::Export(_)
+            | FilePurpose::SaveLesson
+            | FilePurpose::SaveSession => "Save",
         }
     }
 
     fn saves(&self) -> bool {
-        matches!(self, FilePurpose::SaveNetwork | FilePurpose::Export(_))
+        matches!(
+            self,
+            FilePurpose::SaveNetwork
+                | FilePurpose::Export(_)
+                | FilePurpose::SaveLesson
+                | FilePurpose::SaveSession
+        )
     }
 
     /// The command that does it.
@@ -56,6 +71,10 @@ impl FilePurpose {
                 path,
                 series: series.clone(),
             },
+            FilePurpose::SaveLesson => {
+                SimCommand::Teach(crate::experiment::teaching::TeachCommand::SaveScene(path))
+            }
+            FilePurpose::SaveSession => SimCommand::SaveSession(path),
         }
     }
 }
@@ -97,6 +116,8 @@ pub fn ask(
             FilePurpose::LoadNetwork => ui.network_path.clone(),
             FilePurpose::SaveNetwork => "saves/".to_string(),
             FilePurpose::Export(_) => "saves/plot.csv".to_string(),
+            FilePurpose::SaveLesson => format!("scenes/{}.ron", ui.teach.skill.trim()),
+            FilePurpose::SaveSession => "saves/session.ron".to_string(),
         };
         question.open = Some((purpose.clone(), default));
         question.native = None;
@@ -110,7 +131,7 @@ pub fn ask(
 }
 
 fn start_native(purpose: &FilePurpose) -> Task<Option<rfd::FileHandle>> {
-    let folder = if *purpose == FilePurpose::OpenScene {
+    let folder = if matches!(purpose, FilePurpose::OpenScene | FilePurpose::SaveLesson) {
         "scenes"
     } else {
         "saves"

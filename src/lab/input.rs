@@ -17,6 +17,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("R", "reproduce what was learned"),
     ("Ctrl+S", "save the network (the path in the Network panel)"),
     ("Ctrl+O", "load a network"),
+    (
+        "Ctrl+Z / Ctrl+Shift+Z",
+        "undo / redo a teaching edit (pose, keyframes)",
+    ),
     ("F or Home", "frame both avatars in the 3D view"),
     ("H, F1 or ?", "this help"),
     ("left drag (3D view)", "orbit the camera"),
@@ -65,6 +69,14 @@ fn shortcuts(
     }
     if pressed(KeyCode::KeyR) && !ctrl {
         commands.write(SimCommand::Reproduce { cycles: ui.cycles });
+    }
+    if pressed(KeyCode::KeyZ) && ctrl {
+        use crate::experiment::teaching::TeachCommand;
+        commands.write(SimCommand::Teach(if shift {
+            TeachCommand::Redo
+        } else {
+            TeachCommand::Undo
+        }));
     }
     if pressed(KeyCode::KeyF) && !ctrl || pressed(KeyCode::Home) {
         intents.write(LabIntent::FrameAvatars);

@@ -10,7 +10,7 @@ use bevy::window::PrimaryWindow;
 use bevy_egui::{EguiContexts, egui};
 
 use super::dialogs::{self, FileQuestion};
-use super::panels::{connectivity, drive, help, network, parameters, plots, status};
+use super::panels::{connectivity, drive, help, network, parameters, plots, status, teach};
 use super::state::{LabIntent, NetworkView, SimView, UiState};
 use super::view::camera::{OrbitCamera, ViewportArea};
 use crate::control::SimCommand;
@@ -27,6 +27,8 @@ pub fn layout(
     mut contexts: EguiContexts,
     mut state: ResMut<UiState>,
     mut question: ResMut<FileQuestion>,
+    mut confirm: ResMut<super::confirm::Confirm>,
+    mut exit: MessageWriter<AppExit>,
     mut sim: MessageWriter<SimCommand>,
     mut lab: MessageWriter<LabIntent>,
     view: SimView,
@@ -67,6 +69,14 @@ pub fn layout(
                 &mut intents,
             )
         });
+    if view.drive.phase == crate::plan::Phase::Pose || !view.teaching.lesson.keyframes.is_empty() {
+        egui::Panel::bottom("timeline")
+            .resizable(false)
+            .show(&mut root, |ui| {
+                let playing = lesson_playing(&view, &state);
+                teach::timeline(ui, &view.teaching, &view.params, playing, &mut commands)
+            });
+    }
     egui::Panel::left("left")
         .resizable(true)
         .default_size(330.0)
@@ -81,6 +91,11 @@ pub fn layout(
         .show(&mut root, |ui| connectivity::show(ui, &view.model, &nets));
     help::show(&ctx, &mut state.show_help);
     dialogs::show(&ctx, &mut question, &mut sim);
+    let mut quit = false;
+    super::confirm::show(&ctx, &mut confirm, &mut commands, &mut quit);
+    if quit {
+        exit.write(AppExit::Success);
+    }
     give_the_rest_to_the_view(&ctx, root.available_rect_before_wrap(), target);
     sim.write_batch(commands);
     lab.write_batch(intents);
@@ -98,6 +113,18 @@ fn left_column(
     egui::CollapsingHeader::new("Scene and drive")
         .default_open(true)
         .show(ui, |ui| drive::show(ui, state, view, commands, intents));
+    egui::CollapsingHeader::new("Teach")
+        .default_open(true)
+        .show(ui, |ui| {
+            let tv = teach::TeachView {
+                teaching: &view.teaching,
+                judgement: &view.judgement,
+                model: &view.model,
+                drive: &view.drive,
+                params: &view.params,
+            };
+            teach::show(ui, state, &tv, commands, intents)
+        });
     egui::CollapsingHeader::new("Parameters")
         .default_open(true)
         .show(ui, |ui| parameters::show(ui, &view.params, commands));
@@ -109,6 +136,13 @@ fn left_column(
     egui::CollapsingHeader::new("Log")
         .default_open(true)
         .show(ui, |ui| status::log(ui, &view.status));
+}
+
+/// Where the imitatee is in the lesson's repetition while it shows the lesson's skill.
+fn lesson_playing(view: &SimView, state: &UiState) -> Option<f64> {
+    let d = &view.drive;
+    (d.showing() && d.skill_name() == state.teach.skill.trim())
+        .then(|| d.repetition_tick(&view.clock) as f64 * crate::schedule::TICK_SECONDS)
 }
 
 /// The 3D view fills what the panels leave: the camera's viewport, and the rectangle where the pointer

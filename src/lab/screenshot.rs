@@ -33,11 +33,48 @@ pub fn plan(app: &mut App, path: PathBuf, frames: u32) {
 /// The frame after which the lab says it is `ready` (for a test driving it from outside).
 pub const READY_FRAME: u32 = 10;
 
+/// Where the imitatee's limbs are on the screen (window pixels), for a test that drags them: the
+/// forearm's middle (which drags the hand) of each arm.
+fn print_limbs(
+    model: &crate::body::BodyModel,
+    avatars: Option<&crate::body::Avatars>,
+    poses: &Query<&crate::body::SegmentPose>,
+    avatar_q: &Query<&crate::body::Avatar>,
+    camera: &Query<(&Camera, &GlobalTransform), With<crate::lab::view::camera::OrbitCamera>>,
+) {
+    let (Some(avatars), Ok((cam, at))) = (avatars, camera.single()) else {
+        return;
+    };
+    let Ok(avatar) = avatar_q.get(avatars.imitatee) else {
+        return;
+    };
+    for name in ["right_elbow", "left_elbow"] {
+        let Some(s) = model.skeleton.segment_index(name) else {
+            continue;
+        };
+        let Ok(p) = poses.get(avatar.segments[s]) else {
+            continue;
+        };
+        let mid = p.origin + p.rotation * (model.skeleton.segments[s].end * 0.5);
+        let world = Vec3::new(mid.x as f32, mid.y as f32, mid.z as f32);
+        if let Ok(px) = cam.world_to_viewport(at, world) {
+            println!("limb {name}: {:.0} {:.0}", px.x, px.y);
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 fn take_screenshot(
     mut commands: Commands,
     mut plan: ResMut<ScreenshotPlan>,
     mut exit: MessageWriter<AppExit>,
     camera: Query<&crate::lab::view::camera::OrbitCamera>,
+    cameras: Query<(&Camera, &GlobalTransform), With<crate::lab::view::camera::OrbitCamera>>,
+    model: Res<crate::body::BodyModel>,
+    avatars: Option<Res<crate::body::Avatars>>,
+    poses: Query<&crate::body::SegmentPose>,
+    avatar_q: Query<&crate::body::Avatar>,
+    teaching: Res<crate::experiment::teaching::Teaching>,
 ) {
     use std::io::Write as _;
     plan.frame += 1;
@@ -45,10 +82,20 @@ fn take_screenshot(
         plan.started = Some(Instant::now());
     }
     if plan.frame == READY_FRAME.min(plan.frames) {
+        print_limbs(&model, avatars.as_deref(), &poses, &avatar_q, &cameras);
         println!("ready");
         let _ = std::io::stdout().flush();
     }
     if plan.frame == plan.frames && plan.requested_at.is_none() {
+        let moved: Vec<String> = model
+            .skeleton
+            .dofs
+            .iter()
+            .zip(&teaching.pose)
+            .filter(|(_, q)| q.abs() > 1e-6)
+            .map(|(d, q)| format!("{}={:.1}", d.name, q.to_degrees()))
+            .collect();
+        println!("pose: {}", moved.join(" "));
         if let Ok(c) = camera.single() {
             println!(
                 "camera: target {:.3} {:.3} {:.3}, yaw {:.4}, pitch {:.4}, distance {:.4}",

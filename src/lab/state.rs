@@ -57,6 +57,7 @@ pub struct UiState {
     pub notice: Option<Notice>,
     /// The skill being renamed and the name typed.
     pub renaming: Option<(String, String)>,
+    pub teach: super::panels::teach::TeachUi,
 }
 
 impl Default for UiState {
@@ -103,6 +104,7 @@ impl Default for UiState {
             pace: Default::default(),
             notice: None,
             renaming: None,
+            teach: Default::default(),
         }
     }
 }
@@ -153,6 +155,8 @@ pub struct SimView<'w> {
     pub recorder: Res<'w, Recorder>,
     pub model: Res<'w, BodyModel>,
     pub scene: Option<Res<'w, CurrentScene>>,
+    pub teaching: Res<'w, crate::experiment::teaching::Teaching>,
+    pub judgement: Res<'w, crate::experiment::teaching::judge::Judgement>,
 }
 
 /// The imitator's learned networks as the panels show them.

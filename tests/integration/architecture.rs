@@ -35,6 +35,10 @@ const KERNELS: &[&str] = &[
     "experiment/metrics/trajectory.rs",
     "experiment/metrics/dmp.rs",
     "experiment/metrics/criteria.rs",
+    "body/ik.rs",
+    "experiment/teaching/lesson.rs",
+    "experiment/teaching/limbs.rs",
+    "experiment/teaching/live.rs",
 ];
 
 fn layer_of(module: &str) -> Option<usize> {

@@ -194,3 +194,121 @@ fn wheel_and_drags_over_panels_never_reach_the_camera() {
     assert!(distance > 5.5, "the wheel over the view zooms: {distance}");
     assert!(yaw.abs() > 0.1, "a drag in the view orbits: {yaw}");
 }
+
+/// The lab at rest for 20 s (its one step comes late): what a teacher drags.
+const STILL_SCENE: &str = r#"(
+    format_version: 1,
+    name: "still",
+    demonstration: Program((repetition_seconds: 30.0, steps: [(at: 25.0, targets: {"left_elbow.flexion": 30.0})])),
+    phases: [Observe(repetitions: 1)],
+)"#;
+
+/// Run the lab on the still scene with `input`; its stdout and the screenshot.
+fn lab_with(
+    display: &Display,
+    tag: &str,
+    input: impl FnOnce(&Display, (i32, i32)),
+) -> (Vec<String>, image::RgbImage) {
+    use std::io::BufRead;
+    let dir = scratch_dir(tag);
+    let scene = dir.join("still.ron");
+    std::fs::write(&scene, STILL_SCENE).unwrap();
+    let shot = dir.join("shot.png");
+    let mut lab = Command::new(env!("CARGO_BIN_EXE_mimesis"))
+        .args(["lab"])
+        .arg(&scene)
+        .arg("--screenshot")
+        .arg(&shot)
+        .args(["--frames", "110"])
+        .env("DISPLAY", &display.name)
+        .current_dir(repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("mimesis lab");
+    let mut lines = std::io::BufReader::new(lab.stdout.take().unwrap()).lines();
+    let mut forearm = None;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if let Some(xy) = line.strip_prefix("limb right_elbow: ") {
+            let v: Vec<i32> = xy.split(' ').map(|v| v.parse().unwrap()).collect();
+            forearm = Some((v[0], v[1]));
+        }
+        if line == "ready" {
+            break;
+        }
+    }
+    let forearm = forearm.expect("the lab says where the forearm is");
+    input(display, forearm);
+    let mut rest: Vec<String> = lines.map_while(Result::ok).collect();
+    assert!(lab.wait().unwrap().success(), "{rest:?}");
+    rest.push(format!("forearm {} {}", forearm.0, forearm.1));
+    (rest, image::open(&shot).expect("screenshot").to_rgb8())
+}
+
+#[test]
+#[ignore = "needs Xvfb and xdotool: run with -- --include-ignored"]
+fn a_hand_dragged_in_the_view_moves_the_imitatees_arm() {
+    let display = Display::start();
+    let target = |(x, y): (i32, i32)| (x - 50, y - 100);
+    let drag = |d: &Display, from: (i32, i32)| {
+        let (tx, ty) = target(from);
+        d.xdotool(&[
+            "mousemove",
+            &from.0.to_string(),
+            &from.1.to_string(),
+            "mousedown",
+            "1",
+        ]);
+        for k in 1..=5 {
+            let x = from.0 + (tx - from.0) * k / 5;
+            let y = from.1 + (ty - from.1) * k / 5;
+            d.xdotool(&["mousemove", &x.to_string(), &y.to_string()]);
+            std::thread::sleep(std::time::Duration::from_millis(250));
+        }
+        d.xdotool(&["mouseup", "1"]);
+    };
+    let (out, shot) = lab_with(&display, "lab-drag", drag);
+    let (control_out, control) = lab_with(&display, "lab-drag-control", |_, _| {});
+    let pose = out
+        .iter()
+        .find(|l| l.starts_with("pose:"))
+        .expect("pose line");
+    assert!(
+        pose.contains("right_shoulder.") && pose.contains("right_elbow."),
+        "{pose}"
+    );
+    assert!(control_out.iter().any(|l| l == "pose: "), "{control_out:?}");
+    let camera = |o: &[String]| o.iter().find(|l| l.starts_with("camera:")).cloned();
+    assert_eq!(
+        camera(&out),
+        camera(&control_out),
+        "the drag was the limb's, not the camera's"
+    );
+    // the screenshot: the imitatee's blue is now where the hand was dragged, and was not before
+    let forearm: Vec<i32> = out
+        .last()
+        .unwrap()
+        .split(' ')
+        .skip(1)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let (tx, ty) = target((forearm[0], forearm[1]));
+    let blue_near = |img: &image::RgbImage| {
+        let mut n = 0;
+        for y in (ty - 25).max(0)..(ty + 25) {
+            for x in (tx - 25).max(0)..(tx + 25) {
+                let p = img.get_pixel(x as u32, y as u32).0;
+                if p[2] as i32 > p[0] as i32 + 60 && p[2] > 120 {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    let (after, before) = (blue_near(&shot), blue_near(&control));
+    assert!(
+        after > 80 && before < 20,
+        "blue pixels at the target: {after} dragged, {before} not"
+    );
+}

@@ -442,3 +442,96 @@ fn bad_teaching_commands_are_refused_and_keep_the_work() {
             .all(|q| q.is_finite())
     );
 }
+
+/// The lab's log of a teaching session replays headless to the same metrics and traces.
+#[test]
+fn a_session_replays_to_the_same_metrics_and_traces() {
+    use mimesis::control::session::SessionLog;
+    use mimesis::experiment::run::{attach_streams, write_outputs};
+    let dir = scratch_dir("teaching-session");
+    let scene_path = repo().join("scenes/sequence1.ron");
+    let scene = Scene::load(&scene_path).unwrap();
+    let mut app = build_app(&scene, scene_path.to_str().unwrap(), &[]).unwrap();
+    app.add_plugins(ControlPlugin);
+    app.insert_resource(SessionLog::starting(
+        &scene_path,
+        std::fs::read_to_string(&scene_path).unwrap(),
+    ));
+    single_threaded(&mut app);
+    ensure_ready(&mut app);
+    attach_streams(&mut app, &dir.join("lab"), "lab").unwrap();
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(10));
+    // the plan starts; the teacher stops it a little later and teaches
+    wait(&mut app, 200);
+    app.world_mut().write_message(SimCommand::Stop);
+    app.update();
+    build_four_keyframes(&mut app);
+    teach(
+        &mut app,
+        TeachCommand::Teach {
+            skill: "wave".into(),
+            repetitions: 3,
+        },
+    );
+    run_until_idle(&mut app);
+    app.world_mut().write_message(SimCommand::RecallSkill {
+        skill: "wave".into(),
+        cycles: 1,
+    });
+    app.update();
+    run_until_idle(&mut app);
+    let session = dir.join("session.ron");
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    app.world_mut()
+        .write_message(SimCommand::SaveSession(session.clone()));
+    app.update();
+    assert!(!last_status(&app).0, "{:?}", last_status(&app));
+    let lab = write_outputs(&mut app, "sequence1", &scene, Some(&dir.join("lab"))).unwrap();
+    mimesis_ok(
+        &[
+            "run",
+            "--session",
+            session.to_str().unwrap(),
+            "--out",
+            dir.join("replay").to_str().unwrap(),
+        ],
+        &repo(),
+    );
+    let strip = |text: &str| -> Vec<String> {
+        text.lines()
+            .filter(|l| {
+                !l.starts_with('#') && !l.contains("\"version\"") && !l.contains("git_commit")
+            })
+            .map(str::to_string)
+            .collect()
+    };
+    let replay = std::fs::read_to_string(dir.join("replay/metrics.json")).unwrap();
+    assert_eq!(strip(&lab), strip(&replay), "metrics");
+    let m: serde_json::Value = serde_json::from_str(&replay).unwrap();
+    assert_eq!(m["skills"]["wave"]["steps_reproduced"], 4, "{m}");
+    for trace in ["joints.csv", "motor_neurons.csv"] {
+        let a = std::fs::read_to_string(dir.join("lab").join(trace)).unwrap();
+        let b = std::fs::read_to_string(dir.join("replay").join(trace)).unwrap();
+        let (a, b) = (strip(&a), strip(&b));
+        assert!(a.len() > 1000, "{trace}: {} rows", a.len());
+        assert_eq!(a.len(), b.len(), "{trace}: rows");
+        assert!(a == b, "{trace} differs");
+    }
+    // an edited session is refused with its place
+    let text = std::fs::read_to_string(&session).unwrap();
+    let edited = dir.join("edited.ron");
+    let at = text.rfind("left_elbow.flexion").unwrap();
+    let bad = format!(
+        "{}left_elbow.flexiom{}",
+        &text[..at],
+        &text[at + "left_elbow.flexion".len()..]
+    );
+    std::fs::write(&edited, bad).unwrap();
+    let out = crate::common::mimesis(&["run", "--session", edited.to_str().unwrap()], &repo());
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("edited.ron:") && err.contains("(commands[") && err.contains("unknown DOF"),
+        "{err}"
+    );
+}

@@ -53,7 +53,7 @@ pub fn phase_text(drive: &Drive) -> String {
         Phase::Recognize => format!("recognising (cue of `{}`)", drive.skill_name()),
         Phase::Idle if drive.finished => "idle (plan done)".to_string(),
         Phase::Idle => "idle".to_string(),
-        Phase::Pose => "posing (the teacher holds the imitatee)".to_string(),
+        Phase::Pose => "posing".to_string(),
     }
 }
 

@@ -9,3 +9,4 @@ pub mod network;
 pub mod parameters;
 pub mod plots;
 pub mod status;
+pub mod teach;

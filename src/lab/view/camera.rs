@@ -81,6 +81,7 @@ pub struct Grab {
     cursor: Option<Vec2>,
 }
 
+#[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 pub fn orbit(
     buttons: Res<ButtonInput<MouseButton>>,
     keys: Res<ButtonInput<KeyCode>>,
@@ -88,6 +89,7 @@ pub fn orbit(
     area: Res<ViewportArea>,
     window: Query<&Window, With<PrimaryWindow>>,
     mut cameras: Query<(&mut OrbitCamera, &mut Transform)>,
+    limbs: Res<super::drag::LimbDrag>,
     mut grab: Local<Grab>,
 ) {
     let Ok((mut orbit, mut transform)) = cameras.single_mut() else {
@@ -101,8 +103,15 @@ pub fn orbit(
     grab.cursor = cursor;
     let grab = &mut grab.button;
     let in_view = area.pointer_free && cursor.zip(area.rect).is_some_and(|(p, r)| r.contains(p));
+    // a press on a limb is the teacher's, not the camera's; so is the wheel over a twistable segment
+    let on_limb = limbs.dragging();
+    let twisting = limbs.twistable;
     for b in [MouseButton::Left, MouseButton::Right, MouseButton::Middle] {
-        if buttons.just_pressed(b) && grab.is_none() && in_view {
+        if buttons.just_pressed(b)
+            && grab.is_none()
+            && in_view
+            && !(on_limb && b == MouseButton::Left)
+        {
             *grab = Some(b);
         }
     }
@@ -124,7 +133,7 @@ pub fn orbit(
         }
         None => {}
     }
-    if in_view && scroll.delta.y != 0.0 {
+    if in_view && scroll.delta.y != 0.0 && !twisting {
         orbit.distance = (orbit.distance * (1.0 - scroll.delta.y * 0.1))
             .clamp(DISTANCE_RANGE.0, DISTANCE_RANGE.1);
     }

@@ -1,8 +1,11 @@
-//! The 3D view: the avatars ([`avatars`]), the orbiting camera ([`camera`]) and the name labels
-//! ([`labels`]); a second camera draws the panels over the whole window.
+//! The 3D view: the avatars ([`avatars`]), the orbiting camera ([`camera`]), posing by dragging the
+//! imitatee's limbs ([`drag`]), the ghost of the demonstration over a reproduction ([`ghost`]) and the
+//! name labels ([`labels`]); a second camera draws the panels over the whole window.
 
 pub mod avatars;
 pub mod camera;
+pub mod drag;
+pub mod ghost;
 pub mod labels;
 
 use bevy::prelude::*;
@@ -16,6 +19,8 @@ pub struct ViewPlugin;
 impl Plugin for ViewPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<ViewportArea>()
+            .init_resource::<drag::LimbDrag>()
+            .add_plugins(MeshPickingPlugin)
             .insert_resource(ClearColor(Color::srgb(0.12, 0.13, 0.16)))
             .insert_resource(GlobalAmbientLight {
                 color: Color::WHITE,
@@ -27,8 +32,9 @@ impl Plugin for ViewPlugin {
                 Update,
                 (
                     avatars::dress_avatars,
-                    (camera::frame_avatars, camera::orbit).chain(),
+                    (camera::frame_avatars, drag::drag_limbs, camera::orbit).chain(),
                     avatars::draw_ground,
+                    ghost::draw_ghost,
                 ),
             )
             .add_systems(EguiPrimaryContextPass, labels::overlay_labels)
@@ -47,6 +53,14 @@ fn setup(mut commands: Commands, mut egui_settings: ResMut<bevy_egui::EguiGlobal
     egui_settings.auto_create_primary_context = false;
     commands.spawn((
         bevy_egui::PrimaryEguiContext,
+        // egui's picking backend reports the pointer over egui, but egui counts the whole window (the
+        // panels are laid out in a root `Ui` of the lab's, so egui never learns which part the panels
+        // leave free): its hit must not hide the avatars. Whether a panel is under the pointer is the
+        // layout's `ViewportArea::pointer_free`, which the limb drag obeys.
+        Pickable {
+            should_block_lower: false,
+            is_hoverable: true,
+        },
         Camera2d,
         bevy::camera::visibility::RenderLayers::none(),
         Msaa::Off,

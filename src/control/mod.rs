@@ -18,8 +18,10 @@ use crate::plan::{Drive, DriveRequest, Phase, PhaseStep};
 use crate::scene::Scene;
 use crate::schedule::{SimClock, SimControl};
 
-/// What a front end can ask of the simulation.
-#[derive(Message, Clone, Debug, PartialEq)]
+pub mod session;
+
+/// What a front end can ask of the simulation (and what a session file logs).
+#[derive(Message, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum SimCommand {
     /// Follow the scene's plan from its start.
     RunPlan,
@@ -82,6 +84,8 @@ pub enum SimCommand {
     },
     /// A teacher's command: pose, keyframes, record, show, teach, save the lesson.
     Teach(crate::experiment::teaching::TeachCommand),
+    /// Write the session logged so far ([`session`]).
+    SaveSession(PathBuf),
 }
 
 /// A line of the status log.
@@ -135,7 +139,14 @@ impl Plugin for ControlPlugin {
                 ..Default::default()
             })
             .add_plugins(crate::experiment::teaching::TeachingPlugin)
-            .add_systems(PreUpdate, apply_commands);
+            .add_systems(PreUpdate, apply_commands)
+            .add_systems(
+                FixedUpdate,
+                (
+                    session::replay_due.before(crate::schedule::TickSystems::Clock),
+                    session::count_tick.in_set(crate::schedule::TickSystems::End),
+                ),
+            );
     }
 }
 
@@ -219,6 +230,7 @@ pub fn apply_commands(world: &mut World) {
         .drain()
         .collect();
     for command in commands {
+        session::log(world, &command);
         apply(world, command);
     }
 }
@@ -233,7 +245,8 @@ fn step(world: &mut World, ticks: u64) {
     control.pending_ticks += ticks;
 }
 
-fn apply(world: &mut World, command: SimCommand) {
+/// Apply one command now.
+pub fn apply(world: &mut World, command: SimCommand) {
     match command {
         SimCommand::RunPlan => request(world, DriveRequest::RunPlan),
         SimCommand::Observe { repetitions } => {
@@ -374,6 +387,14 @@ fn apply(world: &mut World, command: SimCommand) {
         }
         SimCommand::SaveNetwork(path) => save_network(world, &path),
         SimCommand::ExportHistory { path, series } => export_history(world, &path, &series),
+        SimCommand::SaveSession(path) => {
+            let outcome = session::save(world, &path);
+            let mut status = world.resource_mut::<ControlStatus>();
+            match outcome {
+                Ok(text) => status.info(text),
+                Err(e) => status.error(e),
+            }
+        }
         SimCommand::Teach(command) => {
             let outcome = crate::experiment::teaching::apply(world, command);
             let mut status = world.resource_mut::<ControlStatus>();
