@@ -399,19 +399,28 @@ pub struct Replay {
 }
 
 impl Replay {
-    /// Prepare a replay: embedded files go to `dir` (so a command reads the text logged, not what
-    /// the path holds today).
+    /// Prepare a replay: a command reads the text logged, not what its path holds today — the file
+    /// itself while it still holds that text (so a scene's relative recordings are found as in the
+    /// session), else the embedded text written under `dir` with the file's own name.
     pub fn new(session: &SessionFile, dir: &Path) -> Result<Self, String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let mut files = Vec::new();
         for (k, f) in session.files.iter().enumerate() {
-            let name = Path::new(&f.path)
+            let logged = PathBuf::from(&f.path);
+            let unchanged =
+                std::fs::read_to_string(&logged).is_ok_and(|text| content_hash(&text) == f.hash);
+            if unchanged {
+                files.push((logged.clone(), logged));
+                continue;
+            }
+            let name = logged
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "file".into());
-            let out = dir.join(format!("{k}-{name}"));
+            let folder = dir.join(k.to_string());
+            std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
+            let out = folder.join(name);
             std::fs::write(&out, &f.text).map_err(|e| format!("{}: {e}", out.display()))?;
-            files.push((PathBuf::from(&f.path), out));
+            files.push((logged, out));
         }
         Ok(Self {
             commands: session.commands.iter().cloned().collect(),

@@ -535,3 +535,62 @@ fn a_session_replays_to_the_same_metrics_and_traces() {
         "{err}"
     );
 }
+
+/// A session that opens another scene mid-way (its clock restarts, the session's ticks do not)
+/// replays to the same metrics, the opened scene's name included.
+#[test]
+fn a_session_that_opens_a_scene_replays_to_the_same_metrics() {
+    use mimesis::control::session::SessionLog;
+    use mimesis::experiment::run::write_outputs;
+    let dir = scratch_dir("teaching-session-open");
+    let first = repo().join("scenes/sequence1.ron");
+    let second = repo().join("scenes/sequence3.ron");
+    let scene = Scene::load(&first).unwrap();
+    let mut app = build_app(&scene, first.to_str().unwrap(), &[]).unwrap();
+    app.add_plugins(ControlPlugin);
+    app.insert_resource(SessionLog::starting(
+        &first,
+        std::fs::read_to_string(&first).unwrap(),
+    ));
+    single_threaded(&mut app);
+    ensure_ready(&mut app);
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(10));
+    wait(&mut app, 300);
+    app.world_mut()
+        .write_message(SimCommand::OpenScene(second.clone()));
+    app.update();
+    for _ in 0..5000 {
+        app.update();
+        if app.world().resource::<Drive>().finished {
+            break;
+        }
+    }
+    assert!(
+        app.world().resource::<Drive>().finished,
+        "sequence 3's plan ran"
+    );
+    let session = dir.join("session.ron");
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    app.world_mut()
+        .write_message(SimCommand::SaveSession(session.clone()));
+    app.update();
+    assert!(!last_status(&app).0, "{:?}", last_status(&app));
+    let current = app
+        .world()
+        .resource::<mimesis::experiment::stage::CurrentScene>()
+        .scene
+        .clone();
+    let lab = write_outputs(&mut app, "sequence3", &current, None).unwrap();
+    let out = mimesis_ok(&["run", "--session", session.to_str().unwrap()], &repo());
+    let replay = String::from_utf8_lossy(&out.stdout).to_string();
+    let strip = |t: &str| -> Vec<String> {
+        t.lines()
+            .filter(|l| !l.contains("\"version\"") && !l.contains("git_commit"))
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(strip(&lab), strip(&replay));
+    let m: serde_json::Value = serde_json::from_str(&replay).unwrap();
+    assert_eq!(m["scene"], "sequence3");
+    assert_eq!(m["all_criteria_met"], true, "{m}");
+}
