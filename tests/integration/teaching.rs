@@ -192,6 +192,24 @@ fn build_four_keyframes(app: &mut App) {
     assert_eq!(app.world().resource::<Teaching>().lesson.keyframes.len(), 4);
 }
 
+/// Teach the lesson as `skill` (three repetitions), then reproduce it once.
+fn teach_and_reproduce(app: &mut App, skill: &str) {
+    teach(
+        app,
+        TeachCommand::Teach {
+            skill: skill.into(),
+            repetitions: 3,
+        },
+    );
+    run_until_idle(app);
+    app.world_mut().write_message(SimCommand::RecallSkill {
+        skill: skill.into(),
+        cycles: 1,
+    });
+    app.update();
+    run_until_idle(app);
+}
+
 #[test]
 fn a_four_keyframe_lesson_is_posed_taught_reproduced_compared_and_saved_as_a_scene() {
     let dir = scratch_dir("teaching");
@@ -233,20 +251,7 @@ fn a_four_keyframe_lesson_is_posed_taught_reproduced_compared_and_saved_as_a_sce
         "targets accumulate: only what changed"
     );
 
-    teach(
-        &mut app,
-        TeachCommand::Teach {
-            skill: "wave".into(),
-            repetitions: 3,
-        },
-    );
-    run_until_idle(&mut app);
-    app.world_mut().write_message(SimCommand::RecallSkill {
-        skill: "wave".into(),
-        cycles: 1,
-    });
-    app.update();
-    run_until_idle(&mut app);
+    teach_and_reproduce(&mut app, "wave");
     let (skill, m, _) = app
         .world()
         .resource::<Judgement>()
@@ -466,20 +471,7 @@ fn a_session_replays_to_the_same_metrics_and_traces() {
     app.world_mut().write_message(SimCommand::Stop);
     app.update();
     build_four_keyframes(&mut app);
-    teach(
-        &mut app,
-        TeachCommand::Teach {
-            skill: "wave".into(),
-            repetitions: 3,
-        },
-    );
-    run_until_idle(&mut app);
-    app.world_mut().write_message(SimCommand::RecallSkill {
-        skill: "wave".into(),
-        cycles: 1,
-    });
-    app.update();
-    run_until_idle(&mut app);
+    teach_and_reproduce(&mut app, "wave");
     let session = dir.join("session.ron");
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
     app.world_mut()
