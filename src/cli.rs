@@ -61,6 +61,10 @@ pub enum Command {
         /// --save writes it grown).
         #[arg(long, requires = "load")]
         learn: bool,
+        /// Frames per second of demonstration.bvh and reproduction.bvh in --out (default 100, the
+        /// simulation's tick; 1 to 1000).
+        #[arg(long, value_name = "FPS", requires = "out")]
+        bvh_fps: Option<f64>,
     },
     /// Run scenes over a grid of ε, observation noise and any parameter, several seeds each, on every
     /// core; print a Markdown table of means ± standard deviations.
@@ -199,7 +203,12 @@ pub fn main() -> ExitCode {
             save,
             load,
             learn,
+            bvh_fps,
         }) => {
+            if let Some(Err(e)) = bvh_fps.map(crate::experiment::motion_out::check_bvh_fps) {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
             if save.is_some() && load.is_some() && !learn {
                 eprintln!(
                     "error: --save with --load needs --learn (a loaded network learns only with --learn)"
@@ -211,6 +220,7 @@ pub fn main() -> ExitCode {
                     &file,
                     out.as_deref(),
                     timing,
+                    bvh_fps,
                 ));
             }
             let path = crate::scene::resolve(&scene.unwrap_or_default());
@@ -222,6 +232,7 @@ pub fn main() -> ExitCode {
                 save,
                 load,
                 learn,
+                bvh_fps,
             };
             report(crate::experiment::run::run_command(&path, &options))
         }

@@ -82,6 +82,9 @@ pub enum SimCommand {
         path: PathBuf,
         series: HistorySeries,
     },
+    /// Write the last measured demonstration and reproduction into a folder: `demonstration.bvh`,
+    /// `reproduction.bvh` and `imitation.gif`, as `mimesis run --out` does.
+    ExportMotion(PathBuf),
     /// A teacher's command: pose, keyframes, record, show, teach, save the lesson.
     Teach(crate::experiment::teaching::TeachCommand),
     /// Write the session logged so far ([`session`]).
@@ -387,6 +390,7 @@ pub fn apply(world: &mut World, command: SimCommand) {
         }
         SimCommand::SaveNetwork(path) => save_network(world, &path),
         SimCommand::ExportHistory { path, series } => export_history(world, &path, &series),
+        SimCommand::ExportMotion(dir) => export_motion(world, &dir),
         SimCommand::SaveSession(path) => {
             let outcome = session::save(world, &path);
             let mut status = world.resource_mut::<ControlStatus>();
@@ -484,6 +488,26 @@ fn export_history(world: &mut World, path: &Path, series: &HistorySeries) {
     match result {
         Ok(()) => status.info(format!("exported {rows} rows to {}", path.display())),
         Err(e) => status.error(format!("{}: {e}", path.display())),
+    }
+}
+
+fn export_motion(world: &mut World, dir: &Path) {
+    let title = world
+        .get_resource::<CurrentScene>()
+        .map(|c| format!("{} (seed {})", c.scene.name, c.scene.seed))
+        .unwrap_or_else(|| "mimesis lab".into());
+    let measures = crate::experiment::report::measures(world);
+    let result = crate::experiment::motion_out::write_motion(
+        world,
+        &measures,
+        &title,
+        dir,
+        crate::demonstration::avatar_bvh::DEFAULT_FPS,
+    );
+    let mut status = world.resource_mut::<ControlStatus>();
+    match result {
+        Ok(lines) => status.info(format!("exported the motion: {}", lines.join("; "))),
+        Err(e) => status.error(e),
     }
 }
 

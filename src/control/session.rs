@@ -338,6 +338,7 @@ pub fn replayed(c: &SimCommand) -> bool {
         c,
         SimCommand::SaveNetwork(_)
             | SimCommand::ExportHistory { .. }
+            | SimCommand::ExportMotion(_)
             | SimCommand::SaveSession(_)
             | SimCommand::Teach(crate::experiment::teaching::TeachCommand::SaveScene(_))
     )
@@ -486,7 +487,12 @@ pub fn replay_dir() -> PathBuf {
 }
 
 /// `mimesis run --session FILE`: replay a session headless to its end and write the usual outputs.
-pub fn run_session(path: &Path, out: Option<&Path>, timing: bool) -> Result<String, String> {
+pub fn run_session(
+    path: &Path,
+    out: Option<&Path>,
+    timing: bool,
+    bvh_fps: Option<f64>,
+) -> Result<String, String> {
     use crate::experiment::run;
     use bevy::time::TimeUpdateStrategy;
     let session = SessionFile::load(path).map_err(|e| e.to_string())?;
@@ -525,7 +531,7 @@ pub fn run_session(path: &Path, out: Option<&Path>, timing: bool) -> Result<Stri
             .resource::<crate::experiment::stage::CurrentScene>();
         (c.stem(), c.scene.clone())
     };
-    let mut text = run::write_outputs(&mut app, &name, &current, out)?;
+    let mut text = run::write_outputs(&mut app, &name, &current, out, bvh_fps)?;
     if timing {
         let simulated = session.end_tick as f64 * crate::schedule::TICK_SECONDS;
         text.push_str(&format!(

@@ -29,6 +29,8 @@ struct Joint {
     channels: Vec<Channel>,
     /// Index of the joint's first channel in a frame line.
     first_channel: usize,
+    /// An `End Site` (a leaf's far end, no channels).
+    end_site: bool,
 }
 
 struct Lexer<'a> {
@@ -220,6 +222,11 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     if values.is_empty() {
         return Err(RecordingError::whole(file, "no frames"));
     }
+    // Mimesis's own avatar is read channel by channel as well (its DOF angles, fingers and twists
+    // included), beside the joint positions every BVH gives.
+    let skeleton = crate::body::skeleton::Skeleton::humanoid();
+    let own = own_avatar(&joints, &skeleton);
+    let mut own_angles: Vec<Vec<f64>> = Vec::new();
     // Forward kinematics per frame (and of the zero pose, for the rest frame).
     let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
     let mut frames = Vec::with_capacity(values.len());
@@ -229,7 +236,8 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     for (k, v) in std::iter::once(&zero).chain(values.iter()).enumerate() {
         let mut rot: Vec<Matrix3<f64>> = Vec::with_capacity(joints.len());
         let mut pos: Vec<Vector3<f64>> = Vec::with_capacity(joints.len());
-        for j in &joints {
+        let mut q = own.as_ref().map(|_| vec![0.0; skeleton.dof_count()]);
+        for (index, j) in joints.iter().enumerate() {
             let mut translation = j.offset;
             let mut r = Matrix3::identity();
             for (k, c) in j.channels.iter().enumerate() {
@@ -249,10 +257,14 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
             };
             pos.push(pp + pr * translation);
             rot.push(pr * r);
+            if let (Some(q), Some(Some(s))) = (q.as_mut(), own.as_ref().map(|o| o[index])) {
+                super::avatar_bvh::joint_angles(&skeleton, s, &r, q);
+            }
         }
         if k == 0 {
             rest = pos;
         } else {
+            own_angles.extend(q);
             roots.push(rot[0]);
             frames.push(pos.into_iter().map(Some).collect());
         }
@@ -269,8 +281,31 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
         root_rotation: Some(roots),
         rest: Some(rest),
         warnings,
-        angles: None,
+        angles: own.map(|_| super::angles::AngleTrack {
+            columns: skeleton.dofs.iter().map(|d| d.name.clone()).collect(),
+            values: own_angles,
+        }),
     })
+}
+
+/// For a hierarchy that is Mimesis's own avatar, the skeleton segment of each joint (`None` for the
+/// `End Site`s).
+fn own_avatar(
+    joints: &[Joint],
+    skeleton: &crate::body::skeleton::Skeleton,
+) -> Option<Vec<Option<usize>>> {
+    let real: Vec<usize> = (0..joints.len()).filter(|&j| !joints[j].end_site).collect();
+    let mut renumbered = vec![None; joints.len()];
+    for (k, &j) in real.iter().enumerate() {
+        renumbered[j] = Some(k);
+    }
+    let names: Vec<&str> = real.iter().map(|&j| joints[j].name.as_str()).collect();
+    let parents: Vec<Option<usize>> = real
+        .iter()
+        .map(|&j| joints[j].parent.and_then(|p| renumbered[p]))
+        .collect();
+    let segments = super::avatar_bvh::match_hierarchy(skeleton, &names, &parents)?;
+    Some(renumbered.iter().map(|k| k.map(|k| segments[k])).collect())
 }
 
 fn rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
@@ -368,6 +403,7 @@ fn parse_joint(
         offset,
         channels,
         first_channel: *channels_total,
+        end_site: false,
     });
     *channels_total += n as usize;
     loop {
@@ -394,6 +430,7 @@ fn parse_joint(
                     offset,
                     channels: vec![],
                     first_channel: *channels_total,
+                    end_site: true,
                 });
             }
             other => {
@@ -449,6 +486,56 @@ mod tests {
             vec!["Bip01 Pelvis", "Bip01 Spine", "Bip01 Spine_end"]
         );
         assert_eq!(r.frames.len(), 2);
+    }
+
+    #[test]
+    fn the_avatar_s_own_hierarchy_comes_back_channel_by_channel() {
+        use crate::body::skeleton::Skeleton;
+        let sk = Skeleton::humanoid();
+        // poses all over every DOF's range (a fixed sequence: the proptest of the kernel is in
+        // avatar_bvh; this is the text's round trip)
+        let poses: Vec<Vec<f64>> = (0..40)
+            .map(|k| {
+                sk.dofs
+                    .iter()
+                    .enumerate()
+                    .map(|(d, dof)| {
+                        let u = ((k * 37 + d * 11) % 41) as f64 / 40.0;
+                        dof.min + u * (dof.max - dof.min)
+                    })
+                    .collect()
+            })
+            .collect();
+        let text = super::super::avatar_bvh::write(&sk, Vector3::new(0.0, 0.93, 0.0), &poses, 0.01);
+        let r = parse("own.bvh", &text).unwrap();
+        let track = r.angles.as_ref().expect("read channel by channel");
+        assert_eq!(track.values.len(), poses.len());
+        for (q, back) in poses.iter().zip(&track.values) {
+            for (dof, a) in sk.dofs.iter().zip(q) {
+                let c = track.columns.iter().position(|c| *c == dof.name).unwrap();
+                assert!(
+                    (a - back[c]).abs().to_degrees() < 1e-3,
+                    "{}: {} → {}",
+                    dof.name,
+                    a.to_degrees(),
+                    back[c].to_degrees()
+                );
+            }
+        }
+        // its positions are the avatar's: the left hand where forward kinematics puts it
+        let fk = crate::body::kinematics::forward(
+            &sk,
+            &crate::body::kinematics::Placement::at_x(0.0),
+            &poses[5],
+        );
+        let wrist = sk.segment_index("left_wrist").unwrap();
+        let j = r.joint("left_wrist").unwrap();
+        assert!((r.frames[5][j].unwrap() - fk.origin[wrist]).norm() < 1e-5);
+        // another hierarchy with the same joint names is not the avatar's: positions only
+        let moved = text.replacen("JOINT left_thumb_1", "JOINT left_thumb_x", 1);
+        assert!(parse("other.bvh", &moved).unwrap().angles.is_none());
+        // a foreign BVH stays positional
+        assert!(parse("s.bvh", SMALL).unwrap().angles.is_none());
     }
 
     #[test]

@@ -14,6 +14,7 @@
 //! This is the imitatee's side: it uses the body and the plan, never the imitator's brain.
 
 pub mod angles;
+pub mod avatar_bvh;
 pub mod bvh;
 pub mod cache;
 pub mod deepmimic;

@@ -13,10 +13,10 @@ use crate::body::kinematics::{Placement, forward};
 use crate::body::skeleton::Skeleton;
 use crate::brain::premotor::{NodeKind, Premotor, node_label};
 
-const FONT: &str = "sans-serif";
+pub(super) const FONT: &str = "sans-serif";
 static FONTS: Once = Once::new();
 
-fn init_fonts() {
+pub(super) fn init_fonts() {
     FONTS.call_once(|| {
         // egui's bundled Ubuntu Light (already a dependency): no system font lookup.
         let _ = plotters::style::register_font(
@@ -27,7 +27,7 @@ fn init_fonts() {
     });
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 /// Draw into a `w`×`h` RGB canvas and write it as PNG at `path` (atomically).
 pub fn save_png(
@@ -65,12 +65,12 @@ fn heading(area: &Area, title: &str, origin: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
+pub(super) fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
 /// Draw a stick figure of `angles` in `area`, front view (x, y) if `front`, else side view (z, y).
-fn stick_figure(
+pub(super) fn stick_figure(
     area: &Area,
     skeleton: &Skeleton,
     angles: &[f64],

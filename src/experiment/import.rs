@@ -184,8 +184,13 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
                 avatar = Avatar::Imitator;
                 angles::to_skeleton(&file, track, avatar, &skeleton)
             })?;
+        let read = if r.format == recording::Format::Bvh {
+            "the avatar's own hierarchy, read channel by channel".to_string()
+        } else {
+            format!("plays the {avatar:?}'s columns")
+        };
         let out = format!(
-            "{file}: {}, {} frames at {:.2} frames per second ({:.4} s per frame): {:.2} s\nplays the {avatar:?}'s columns: {} of the avatar's {} DOF\n",
+            "{file}: {}, {} frames at {:.2} frames per second ({:.4} s per frame): {:.2} s\n{read}: {} of the avatar's {} DOF\n",
             r.format.name(),
             r.frames.len(),
             1.0 / r.frame_time,
@@ -233,7 +238,11 @@ pub fn import_command(path: &Path, options: &ImportOptions) -> Result<String, St
         if r.planar {
             return Err(format!("{}: already a 2D track", path.display()));
         }
-        let Some(mapping) = &mapping else {
+        // (a BVH of the avatar's own hierarchy has its joint positions too)
+        let positional = mapping
+            .clone()
+            .or_else(|| retarget::map(&r, &BTreeMap::new()).ok());
+        let Some(mapping) = &positional else {
             return Err(format!(
                 "{}: a joint-angle table has no joint positions to project",
                 path.display()

@@ -8,8 +8,6 @@ use std::path::Path;
 use bevy::prelude::*;
 
 use super::metrics::{self, Measures};
-use super::recorder::Recorder;
-use super::report::series;
 use crate::body::BodyModel;
 use crate::brain::premotor::Premotor;
 use crate::schedule::TICK_SECONDS;
@@ -80,9 +78,7 @@ pub fn most_active(pattern: &[Vec<f64>], count: usize) -> Vec<usize> {
 pub fn write_figures(app: &mut App, m: &Measures, title: &str, dir: &Path) -> Result<(), String> {
     let model = app.world().resource::<BodyModel>().clone();
     let sk = &model.skeleton;
-    let recorder = app.world().resource::<Recorder>();
-    let demo = series(&recorder.demonstration.done);
-    let repro = series(&recorder.reproduction.done);
+    let (demo, repro) = super::report::measured_series(app.world());
     let demo_postures = if m.demonstrated_onsets.is_empty() {
         Vec::new()
     } else {

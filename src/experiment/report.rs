@@ -181,6 +181,22 @@ fn skill_demonstration(world: &World, k: usize) -> Option<&crate::demonstration:
         .or_else(|| world.get_resource::<crate::demonstration::Demonstration>())
 }
 
+/// The demonstration and reproduction the measures compare: the last reproduced skill's takes when
+/// the scene names its skills, else the recorder's latest windows.
+pub fn measured_series(world: &World) -> (Series, Series) {
+    let recorder = world.resource::<Recorder>();
+    if named_skills(world)
+        && let Some(k) = recorder.last_reproduced
+    {
+        let takes = recorder.skills.get(k).cloned().unwrap_or_default();
+        return (series(&takes.demonstration), series(&takes.reproduction));
+    }
+    (
+        series(&recorder.demonstration.done),
+        series(&recorder.reproduction.done),
+    )
+}
+
 /// The measures of the windows the recorder holds, for the demonstration the world plays.
 pub fn measures(world: &World) -> Measures {
     let recorder = world.resource::<Recorder>();

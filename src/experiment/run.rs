@@ -97,6 +97,8 @@ pub struct RunOptions {
     pub load: Option<PathBuf>,
     /// With `load`: keep the observe phases (the loaded network learns more).
     pub learn: bool,
+    /// Frames per second of the BVH files in `out` (default: the tick's 100).
+    pub bvh_fps: Option<f64>,
 }
 
 /// Save the learned networks to `path` each time observation ends.
@@ -296,7 +298,13 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut out = write_outputs(&mut app, &name, &scene, options.out.as_deref())?;
+    let mut out = write_outputs(
+        &mut app,
+        &name,
+        &scene,
+        options.out.as_deref(),
+        options.bvh_fps,
+    )?;
     if options.timing {
         let simulated = app.world().resource::<SimClock>().seconds();
         out.push_str(&format!(
@@ -319,19 +327,27 @@ pub fn attach_streams(app: &mut App, dir: &Path, about: &str) -> Result<(), Stri
     Ok(())
 }
 
-/// After a run: its measures as `metrics.json` text, and with `out` the figures, the traces
-/// finished and `metrics.json` written there.
+/// After a run: its measures as `metrics.json` text, and with `out` the figures, the motion (BVH at
+/// `bvh_fps`, default 100, and the GIF), the traces finished and `metrics.json` written there.
 pub fn write_outputs(
     app: &mut App,
     name: &str,
     scene: &Scene,
     out: Option<&Path>,
+    bvh_fps: Option<f64>,
 ) -> Result<String, String> {
     let (metrics, measures) = measure(app, name, scene.seed);
     let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise");
     if let Some(dir) = out {
         let title = format!("{} (seed {})", scene.name, scene.seed);
         write_figures(app, &measures, &title, dir)?;
+        super::motion_out::write_motion(
+            app.world(),
+            &measures,
+            &title,
+            dir,
+            bvh_fps.unwrap_or(crate::demonstration::avatar_bvh::DEFAULT_FPS),
+        )?;
         let mut recorder = app.world_mut().resource_mut::<Recorder>();
         if let Some(s) = recorder.streams.as_mut() {
             s.finish().map_err(|e| format!("{}: {e}", dir.display()))?;

@@ -26,6 +26,8 @@ pub enum FilePurpose {
     SaveLesson,
     /// The session so far (every command on its tick).
     SaveSession,
+    /// A folder for the last demonstration and reproduction as BVH and GIF.
+    ExportMotion,
 }
 
 impl FilePurpose {
@@ -37,6 +39,7 @@ impl FilePurpose {
             FilePurpose::Export(_) => "Export the plot as CSV",
             FilePurpose::SaveLesson => "Save the lesson as a scene",
             FilePurpose::SaveSession => "Save the session",
+            FilePurpose::ExportMotion => "Export the motion (BVH, GIF) into the folder",
         }
     }
 
@@ -47,7 +50,8 @@ impl FilePurpose {
             FilePurpose::SaveNetwork
             | FilePurpose::Export(_)
             | FilePurpose::SaveLesson
-            | FilePurpose::SaveSession => "Save",
+            | FilePurpose::SaveSession
+            | FilePurpose::ExportMotion => "Save",
         }
     }
 
@@ -58,6 +62,7 @@ impl FilePurpose {
                 | FilePurpose::Export(_)
                 | FilePurpose::SaveLesson
                 | FilePurpose::SaveSession
+                | FilePurpose::ExportMotion
         )
     }
 
@@ -75,6 +80,7 @@ impl FilePurpose {
                 SimCommand::Teach(crate::experiment::teaching::TeachCommand::SaveScene(path))
             }
             FilePurpose::SaveSession => SimCommand::SaveSession(path),
+            FilePurpose::ExportMotion => SimCommand::ExportMotion(path),
         }
     }
 }
@@ -118,6 +124,7 @@ pub fn ask(
             FilePurpose::Export(_) => "saves/plot.csv".to_string(),
             FilePurpose::SaveLesson => format!("scenes/{}.ron", ui.teach.skill.trim()),
             FilePurpose::SaveSession => "saves/session.ron".to_string(),
+            FilePurpose::ExportMotion => "saves/motion/".to_string(),
         };
         question.open = Some((purpose.clone(), default));
         question.native = None;
@@ -143,12 +150,18 @@ fn start_native(purpose: &FilePurpose) -> Task<Option<rfd::FileHandle>> {
         FilePurpose::Export(_) => ("CSV", &["csv"]),
         _ => ("RON", &["ron"]),
     };
-    let dialog = rfd::AsyncFileDialog::new()
-        .set_directory(dir)
-        .add_filter(filter, ext);
+    let dialog = rfd::AsyncFileDialog::new().set_directory(dir);
+    let folder = *purpose == FilePurpose::ExportMotion;
+    let dialog = if folder {
+        dialog
+    } else {
+        dialog.add_filter(filter, ext)
+    };
     let saves = purpose.saves();
     AsyncComputeTaskPool::get().spawn(async move {
-        if saves {
+        if folder {
+            dialog.pick_folder().await
+        } else if saves {
             dialog.save_file().await
         } else {
             dialog.pick_file().await

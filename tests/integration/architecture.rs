@@ -39,6 +39,8 @@ const KERNELS: &[&str] = &[
     "experiment/teaching/lesson.rs",
     "experiment/teaching/limbs.rs",
     "experiment/teaching/live.rs",
+    "demonstration/avatar_bvh.rs",
+    "experiment/animation.rs",
 ];
 
 fn layer_of(module: &str) -> Option<usize> {

@@ -11,6 +11,7 @@ mod imitation;
 mod lab_flow;
 mod lab_window;
 mod mocap;
+mod motion_out;
 mod persistence;
 mod repertoire;
 mod run_cli;

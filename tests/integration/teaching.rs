@@ -265,12 +265,37 @@ fn a_four_keyframe_lesson_is_posed_taught_reproduced_compared_and_saved_as_a_sce
     assert!(m.onset_timing_error.unwrap() <= 0.10, "{m:?}");
     assert!(m.posture_rmse_deg.unwrap() <= 10.0, "{m:?}");
 
+    // the lab exports the motion it measured
+    let exported = dir.join("exported");
+    app.world_mut()
+        .write_message(SimCommand::ExportMotion(exported.clone()));
+    app.update();
+    let (error, text) = last_status(&app);
+    assert!(!error && text.contains("reproduction.bvh"), "{text}");
+
     // the lesson as a scene: `mimesis run` gives what the lab showed
     let scene = dir.join("wave.ron");
     teach(&mut app, TeachCommand::SaveScene(scene.clone()));
     assert!(!last_status(&app).0, "{:?}", last_status(&app));
     assert!(!app.world().resource::<Teaching>().unsaved);
-    let out = mimesis_ok(&["run", scene.to_str().unwrap()], &repo());
+    let run_dir = dir.join("run");
+    let out = mimesis_ok(
+        &[
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            run_dir.to_str().unwrap(),
+        ],
+        &repo(),
+    );
+    for file in ["demonstration.bvh", "reproduction.bvh"] {
+        assert!(
+            std::fs::read(exported.join(file)).unwrap()
+                == std::fs::read(run_dir.join(file)).unwrap(),
+            "{file}: the lab's export and the run's differ"
+        );
+    }
+    assert!(exported.join("imitation.gif").is_file());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["steps_reproduced"], m.steps_reproduced);
     assert_eq!(v["order_correct"].as_f64(), Some(m.order_correct));
@@ -478,7 +503,7 @@ fn a_session_replays_to_the_same_metrics_and_traces() {
         .write_message(SimCommand::SaveSession(session.clone()));
     app.update();
     assert!(!last_status(&app).0, "{:?}", last_status(&app));
-    let lab = write_outputs(&mut app, "sequence1", &scene, Some(&dir.join("lab"))).unwrap();
+    let lab = write_outputs(&mut app, "sequence1", &scene, Some(&dir.join("lab")), None).unwrap();
     mimesis_ok(
         &[
             "run",
@@ -572,7 +597,7 @@ fn a_session_that_opens_a_scene_replays_to_the_same_metrics() {
         .resource::<mimesis::experiment::stage::CurrentScene>()
         .scene
         .clone();
-    let lab = write_outputs(&mut app, "sequence3", &current, None).unwrap();
+    let lab = write_outputs(&mut app, "sequence3", &current, None, None).unwrap();
     let out = mimesis_ok(&["run", "--session", session.to_str().unwrap()], &repo());
     let replay = String::from_utf8_lossy(&out.stdout).to_string();
     let strip = |t: &str| -> Vec<String> {
