@@ -89,7 +89,7 @@ pub fn show(
     commands: &mut Vec<SimCommand>,
     quit: &mut bool,
 ) {
-    let Some((text, pending)) = confirm.open.clone() else {
+    let Some((text, _)) = confirm.open.clone() else {
         return;
     };
     let mut answer = None;
@@ -108,18 +108,131 @@ pub fn show(
                 }
             });
         });
-    match answer {
-        Some(true) => {
-            confirm.open = None;
-            match pending {
-                Pending::Commands(c) => {
-                    confirm.agreed.extend(c.iter().cloned());
-                    commands.extend(c);
-                }
-                Pending::Quit => *quit = true,
+    if let Some(yes) = answer {
+        reply(confirm, yes, commands, quit);
+    }
+}
+
+/// The teacher's answer: a yes lets the held commands through (once) or quits; a no drops them.
+pub fn reply(confirm: &mut Confirm, yes: bool, commands: &mut Vec<SimCommand>, quit: &mut bool) {
+    let Some((_, pending)) = confirm.open.take() else {
+        return;
+    };
+    if yes {
+        match pending {
+            Pending::Commands(c) => {
+                confirm.agreed.extend(c.iter().cloned());
+                commands.extend(c);
             }
+            Pending::Quit => *quit = true,
         }
-        Some(false) => confirm.open = None,
-        None => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn app(unsaved: bool) -> App {
+        let mut app = App::new();
+        app.add_message::<SimCommand>()
+            .add_message::<WindowCloseRequested>()
+            .add_message::<AppExit>()
+            .init_resource::<Teaching>()
+            .init_resource::<Confirm>()
+            .add_systems(Update, (hold_back, on_close));
+        app.world_mut().resource_mut::<Teaching>().unsaved = unsaved;
+        app
+    }
+
+    /// The commands that got through this update.
+    fn through(app: &mut App) -> Vec<SimCommand> {
+        app.world_mut()
+            .resource_mut::<Messages<SimCommand>>()
+            .drain()
+            .collect()
+    }
+
+    fn send(app: &mut App, commands: Vec<SimCommand>) -> Vec<SimCommand> {
+        for c in commands {
+            app.world_mut().write_message(c);
+        }
+        app.update();
+        through(app)
+    }
+
+    #[test]
+    fn unsaved_work_holds_back_what_would_replace_it_until_the_teacher_agrees() {
+        let open = SimCommand::OpenScene("scenes/sequence3.ron".into());
+        let load = SimCommand::LoadNetwork("saves/a.ron".into());
+        let mut app = app(true);
+        // held: the scene and the network; the rest goes on
+        let got = send(&mut app, vec![open.clone(), SimCommand::Stop, load.clone()]);
+        assert_eq!(got, vec![SimCommand::Stop]);
+        let pending = app.world().resource::<Confirm>().open.clone();
+        assert_eq!(
+            pending.map(|p| p.1),
+            Some(Pending::Commands(vec![open.clone(), load.clone()]))
+        );
+        // "Cancel": nothing happens, the work stays
+        let (mut commands, mut quit) = (Vec::new(), false);
+        reply(
+            &mut app.world_mut().resource_mut::<Confirm>(),
+            false,
+            &mut commands,
+            &mut quit,
+        );
+        assert!(commands.is_empty() && !quit);
+        assert!(app.world().resource::<Confirm>().open.is_none());
+        // asked again, "Go on": the held commands are sent and pass, once
+        send(&mut app, vec![open.clone()]);
+        reply(
+            &mut app.world_mut().resource_mut::<Confirm>(),
+            true,
+            &mut commands,
+            &mut quit,
+        );
+        assert_eq!(commands, vec![open.clone()]);
+        assert_eq!(send(&mut app, commands.clone()), vec![open.clone()]);
+        assert!(app.world().resource::<Confirm>().open.is_none());
+        assert!(
+            send(&mut app, vec![open.clone()]).is_empty(),
+            "agreeing once is not agreeing forever"
+        );
+        // saved work: nothing is asked
+        let mut saved = self::app(false);
+        assert_eq!(send(&mut saved, vec![open.clone()]), vec![open]);
+        assert!(saved.world().resource::<Confirm>().open.is_none());
+    }
+
+    #[test]
+    fn closing_the_window_with_unsaved_work_asks_first() {
+        let close = WindowCloseRequested {
+            window: Entity::PLACEHOLDER,
+        };
+        let exits = |app: &mut App| {
+            app.world_mut()
+                .resource_mut::<Messages<AppExit>>()
+                .drain()
+                .count()
+        };
+        let mut app = app(true);
+        app.world_mut().write_message(close.clone());
+        app.update();
+        assert_eq!(exits(&mut app), 0, "not quit behind the teacher's back");
+        let open = app.world().resource::<Confirm>().open.clone();
+        assert_eq!(open.map(|p| p.1), Some(Pending::Quit));
+        let (mut commands, mut quit) = (Vec::new(), false);
+        reply(
+            &mut app.world_mut().resource_mut::<Confirm>(),
+            true,
+            &mut commands,
+            &mut quit,
+        );
+        assert!(quit);
+        let mut saved = self::app(false);
+        saved.world_mut().write_message(close);
+        saved.update();
+        assert_eq!(exits(&mut saved), 1);
     }
 }
