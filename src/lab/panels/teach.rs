@@ -390,20 +390,22 @@ fn lesson_rows(
             intents.push(LabIntent::AskForFile(FilePurpose::SaveLesson));
         }
     });
-    if ui
-        .button("Save session…")
-        .on_hover_text("every command since the lab started, on its tick: `mimesis run --session` replays and grades it")
-        .clicked()
-    {
-        intents.push(LabIntent::AskForFile(FilePurpose::SaveSession));
-    }
-    if ui
-        .button("Export motion…")
-        .on_hover_text("the last measured demonstration and reproduction into a folder: demonstration.bvh, reproduction.bvh (Blender reads them) and imitation.gif")
-        .clicked()
-    {
-        intents.push(LabIntent::AskForFile(FilePurpose::ExportMotion));
-    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("Save session…")
+            .on_hover_text("every command since the lab started, on its tick: `mimesis run --session` replays and grades it")
+            .clicked()
+        {
+            intents.push(LabIntent::AskForFile(FilePurpose::SaveSession));
+        }
+        if ui
+            .button("Export motion…")
+            .on_hover_text("the last measured demonstration and reproduction into a folder: demonstration.bvh, reproduction.bvh (Blender reads them) and imitation.gif")
+            .clicked()
+        {
+            intents.push(LabIntent::AskForFile(FilePurpose::ExportMotion));
+        }
+    });
     if t.unsaved {
         ui.label(
             egui::RichText::new("the lesson is not saved")
