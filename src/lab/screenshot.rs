@@ -63,6 +63,11 @@ fn print_limbs(
     }
 }
 
+/// The frame the frame rate is timed from.
+fn timed_from(frames: u32) -> u32 {
+    (frames / 2).clamp(2, 30)
+}
+
 #[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
 fn take_screenshot(
     mut commands: Commands,
@@ -78,7 +83,9 @@ fn take_screenshot(
 ) {
     use std::io::Write as _;
     plan.frame += 1;
-    if plan.frame == 2 {
+    // the frame rate is timed from the frame after the first half (at most 30 frames in), when the
+    // shaders are compiled (a software rasteriser spends seconds on them)
+    if plan.frame == timed_from(plan.frames) {
         plan.started = Some(Instant::now());
     }
     if plan.frame == READY_FRAME.min(plan.frames) {
@@ -104,10 +111,10 @@ fn take_screenshot(
         }
         if let Some(start) = plan.started {
             let seconds = start.elapsed().as_secs_f64();
+            let timed = plan.frames - timed_from(plan.frames);
             println!(
-                "rendered {} frames in {seconds:.1} s: {:.1} frames per second",
-                plan.frames - 2,
-                (plan.frames - 2) as f64 / seconds.max(1e-9)
+                "rendered {timed} frames in {seconds:.1} s: {:.1} frames per second",
+                timed as f64 / seconds.max(1e-9)
             );
         }
         commands

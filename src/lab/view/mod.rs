@@ -21,6 +21,12 @@ impl Plugin for ViewPlugin {
         app.init_resource::<ViewportArea>()
             .init_resource::<drag::LimbDrag>()
             .add_plugins(MeshPickingPlugin)
+            // the limb drag casts its own ray (drag.rs): the picking backend need not hover-test every
+            // mesh every frame
+            .insert_resource(MeshPickingSettings {
+                require_markers: true,
+                ..default()
+            })
             .insert_resource(ClearColor(Color::srgb(0.12, 0.13, 0.16)))
             .insert_resource(GlobalAmbientLight {
                 color: Color::WHITE,
