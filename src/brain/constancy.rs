@@ -179,6 +179,16 @@ pub fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Per-DOF constancy state.
+/// How much a noise estimate from `n` third differences is raised: the median's standard error is
+/// about `1.25 σ/√n`, so an estimate from the dozen samples the first judgement waits for is often 30 %
+/// low — and a bound 30 % low, tested at every split of every DOF, sees movements in noise (the false
+/// starts of a first repetition). The factor `1 + 1.5/√n − 1.5/√NOISE_TICKS` is about the estimate's
+/// upper 90 % bound while it is young and exactly 1 once the whole window ([`NOISE_TICKS`]) is seen.
+pub fn young_estimate(n: usize) -> f64 {
+    let n = n.clamp(1, NOISE_TICKS) as f64;
+    1.0 + 1.5 / n.sqrt() - 1.5 / (NOISE_TICKS as f64).sqrt()
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Constancy {
     /// What is seen of each DOF (rad).
@@ -266,8 +276,10 @@ impl Constancy {
             for d in 0..n {
                 self.scratch.clear();
                 self.scratch.extend(self.thirds[d].iter().copied());
-                // the median of |x| of a Gaussian is 0.6745 σ
-                self.jitter[d] = median(&mut self.scratch) / 0.6745;
+                // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
+                // raised to a conservative one (see `young_estimate`)
+                self.jitter[d] =
+                    median(&mut self.scratch) / 0.6745 * young_estimate(self.thirds[d].len());
                 let mut m = 1;
                 while m < MAX_SPAN && filtered.mean[m] * self.jitter[d] > TARGET_NOISE {
                     m += 1;
@@ -620,6 +632,19 @@ impl Constancy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_young_noise_estimate_is_raised_until_the_window_is_full() {
+        assert!(young_estimate(NOISE_SAMPLES) > 1.25);
+        assert_eq!(young_estimate(NOISE_TICKS), 1.0);
+        assert_eq!(young_estimate(10 * NOISE_TICKS), 1.0);
+        let mut last = f64::INFINITY;
+        for n in 1..=NOISE_TICKS {
+            let f = young_estimate(n);
+            assert!(f <= last && f >= 1.0, "{n}: {f}");
+            last = f;
+        }
+    }
 
     /// A Gaussian sample (Box–Muller on a xorshift).
     struct Noise(u64);

@@ -249,15 +249,17 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails. The misses are false
-// movement starts at a repetition's first ticks and, at 10 mm, small ankle and waist moves.
+// hold the measured rate as a floor, so a change that loses ground fails (measured: 11 of 24 at
+// 3 mm, 6 of 24 at 10 mm, since the noise estimate is conservative while young — 8 and 3 before).
+// The misses are false movement starts at a repetition's first ticks and where a small move is
+// seen again late, lost steps and, at 10 mm, small ankle and waist moves.
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 24, 7);
+    sweep(0.003, true, 6000, 24, 10);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 24, 3);
+    sweep(0.01, false, 7000, 24, 5);
 }
