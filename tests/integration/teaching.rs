@@ -473,22 +473,28 @@ fn bad_teaching_commands_are_refused_and_keep_the_work() {
     );
 }
 
-/// The lab's log of a teaching session replays headless to the same metrics and traces.
-#[test]
-fn a_session_replays_to_the_same_metrics_and_traces() {
+/// The lab's app on the scene at `path`, logging its session as the lab does.
+fn logged_lab(path: &std::path::Path) -> (Scene, App) {
     use mimesis::control::session::SessionLog;
-    use mimesis::experiment::run::{attach_streams, write_outputs};
-    let dir = scratch_dir("teaching-session");
-    let scene_path = repo().join("scenes/sequence1.ron");
-    let scene = Scene::load(&scene_path).unwrap();
-    let mut app = build_app(&scene, scene_path.to_str().unwrap(), &[]).unwrap();
+    let scene = Scene::load(path).unwrap();
+    let mut app = build_app(&scene, path.to_str().unwrap(), &[]).unwrap();
     app.add_plugins(ControlPlugin);
     app.insert_resource(SessionLog::starting(
-        &scene_path,
-        std::fs::read_to_string(&scene_path).unwrap(),
+        path,
+        std::fs::read_to_string(path).unwrap(),
     ));
     single_threaded(&mut app);
     ensure_ready(&mut app);
+    (scene, app)
+}
+
+/// The lab's log of a teaching session replays headless to the same metrics and traces.
+#[test]
+fn a_session_replays_to_the_same_metrics_and_traces() {
+    use mimesis::experiment::run::{attach_streams, write_outputs};
+    let dir = scratch_dir("teaching-session");
+    let scene_path = repo().join("scenes/sequence1.ron");
+    let (scene, mut app) = logged_lab(&scene_path);
     attach_streams(&mut app, &dir.join("lab"), "lab").unwrap();
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(10));
     // the plan starts; the teacher stops it a little later and teaches
@@ -557,20 +563,11 @@ fn a_session_replays_to_the_same_metrics_and_traces() {
 /// replays to the same metrics, the opened scene's name included.
 #[test]
 fn a_session_that_opens_a_scene_replays_to_the_same_metrics() {
-    use mimesis::control::session::SessionLog;
     use mimesis::experiment::run::write_outputs;
     let dir = scratch_dir("teaching-session-open");
     let first = repo().join("scenes/sequence1.ron");
     let second = repo().join("scenes/sequence3.ron");
-    let scene = Scene::load(&first).unwrap();
-    let mut app = build_app(&scene, first.to_str().unwrap(), &[]).unwrap();
-    app.add_plugins(ControlPlugin);
-    app.insert_resource(SessionLog::starting(
-        &first,
-        std::fs::read_to_string(&first).unwrap(),
-    ));
-    single_threaded(&mut app);
-    ensure_ready(&mut app);
+    let (_, mut app) = logged_lab(&first);
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(10));
     wait(&mut app, 300);
     app.world_mut()
