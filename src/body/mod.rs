@@ -195,6 +195,7 @@ pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Enti
             .id();
         segments.push(e);
     }
+    world.entity_mut(root).insert(PoseMemo::default());
     world.entity_mut(root).insert(Avatar {
         role,
         placement,
@@ -249,7 +250,7 @@ struct DynamicsScratch {
 fn integrate_dynamics(
     model: Res<BodyModel>,
     params: Res<Params>,
-    avatars: Query<&Avatar, Without<Kinematic>>,
+    avatars: Query<(&Avatar, Option<&PoseMemo>), Without<Kinematic>>,
     mut segments: Query<(&mut JointState, &MuscleDrives)>,
     mut scratch: Local<DynamicsScratch>,
 ) {
@@ -257,7 +258,7 @@ fn integrate_dynamics(
     let p = params.muscles();
     let h = TICK_SECONDS / SUBSTEPS as f64;
     let s = &mut *scratch;
-    for avatar in &avatars {
+    for (avatar, memo) in &avatars {
         let n = sk.dof_count();
         s.angles.resize(n, 0.0);
         s.velocities.resize(n, 0.0);
@@ -271,7 +272,9 @@ fn integrate_dynamics(
                 }
             }
         }
-        muscles::step_body(
+        // the pose the last kinematics step computed, while nothing has turned a joint since
+        let known = memo.and_then(|m| m.pose_for(&s.angles, &avatar.placement));
+        muscles::step_body_from(
             sk,
             &model.scales,
             &p,
@@ -282,6 +285,7 @@ fn integrate_dynamics(
             h,
             SUBSTEPS,
             &mut s.body,
+            known,
         );
         for (i, seg) in sk.segments.iter().enumerate() {
             if let Ok((mut j, _)) = segments.get_mut(avatar.segments[i]) {
@@ -294,20 +298,47 @@ fn integrate_dynamics(
     }
 }
 
+/// An avatar's world pose as the last kinematics step computed it, with the angles it was computed from:
+/// the next tick's dynamics start from that pose (gravity) when no joint was turned in between, instead
+/// of computing it again. Written only by [`update_kinematics`].
+#[derive(Component, Debug, Default, Clone)]
+pub struct PoseMemo {
+    angles: Vec<f64>,
+    placement: Option<Placement>,
+    pose: Option<Pose>,
+}
+
+impl PoseMemo {
+    /// The pose, if it was computed from exactly `angles` (bit for bit) at `placement`.
+    pub fn pose_for(&self, angles: &[f64], placement: &Placement) -> Option<&Pose> {
+        let same = self.placement.as_ref() == Some(placement)
+            && self.angles.len() == angles.len()
+            && self
+                .angles
+                .iter()
+                .zip(angles)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        self.pose.as_ref().filter(|_| same)
+    }
+}
+
 /// Kinematics: world pose of every segment from the joint angles.
 pub fn update_kinematics(
     model: Res<BodyModel>,
-    avatars: Query<&Avatar>,
+    mut avatars: Query<(&Avatar, &mut PoseMemo)>,
     joints: Query<&JointState>,
     mut poses: Query<&mut SegmentPose>,
-    mut scratch: Local<(Vec<f64>, Option<Pose>)>,
 ) {
     let sk = &model.skeleton;
-    let (angles, pose) = &mut *scratch;
-    for avatar in &avatars {
-        gather_angles(sk, avatar, &joints, angles);
-        let pose = pose.get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
+    for (avatar, mut memo) in &mut avatars {
+        let memo = &mut *memo;
+        gather_angles(sk, avatar, &joints, &mut memo.angles);
+        let angles = &memo.angles;
+        let pose = memo
+            .pose
+            .get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
         kinematics::forward_into(sk, &avatar.placement, angles, pose);
+        memo.placement = Some(avatar.placement);
         for (i, &e) in avatar.segments.iter().enumerate() {
             if let Ok(mut p) = poses.get_mut(e) {
                 let new = SegmentPose {

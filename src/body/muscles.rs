@@ -278,10 +278,37 @@ pub fn step_body(
     substeps: u32,
     scratch: &mut BodyScratch,
 ) {
-    let pose = scratch
-        .pose
-        .get_or_insert_with(|| super::kinematics::forward(skeleton, placement, angles));
-    super::kinematics::forward_into(skeleton, placement, angles, pose);
+    step_body_from(
+        skeleton, scales, p, placement, drives, angles, velocities, h, substeps, scratch, None,
+    )
+}
+
+/// [`step_body`] given the pose at `angles` when it is already known (it must be
+/// `forward(skeleton, placement, angles)`; `None`: computed here).
+#[allow(clippy::too_many_arguments)]
+pub fn step_body_from(
+    skeleton: &Skeleton,
+    scales: &[DofScale],
+    p: &MuscleParams,
+    placement: &super::kinematics::Placement,
+    drives: &[Drive],
+    angles: &mut [f64],
+    velocities: &mut [f64],
+    h: f64,
+    substeps: u32,
+    scratch: &mut BodyScratch,
+    known: Option<&Pose>,
+) {
+    let pose = match known {
+        Some(pose) => pose,
+        None => {
+            let pose = scratch
+                .pose
+                .get_or_insert_with(|| super::kinematics::forward(skeleton, placement, angles));
+            super::kinematics::forward_into(skeleton, placement, angles, pose);
+            pose
+        }
+    };
     gravity_torques(
         skeleton,
         pose,
