@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the pure kernels: one DRAMA retrieval step (N units, ~10 learned connections
 //! per unit), one 10 ms body tick (65 DOF, gravity and ten 1 ms substeps), and loading each shipped
-//! clip as its scene plays it (read, map, retarget, resample to 10 ms ticks, moves from and to rest).
+//! clip as its scene plays it (read, map, retarget, resample to 10 ms ticks, moves from and to rest);
+//! and whole ticks of two shipped scenes (`tick/whole_plan`, per tick).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -155,5 +156,42 @@ fn load_clips(cr: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, drama_retrieval, body_substep, load_clips);
+/// Whole ticks: a shipped scene's plan run headless as `mimesis run` runs it (both avatars, both
+/// brains, the recorder; outputs not written, the app built outside the timing), reported per tick.
+fn whole_ticks(cr: &mut Criterion) {
+    use criterion::BatchSize;
+    use mimesis::experiment::run::{build_app, ensure_ready, plan_ticks, run_plan};
+    use mimesis::scene::Scene;
+    let mut group = cr.benchmark_group("tick");
+    group.sample_size(10);
+    for name in ["sequence1", "jumps"] {
+        let file = format!("scenes/{name}.ron");
+        let scene = Scene::load(std::path::Path::new(&file)).expect("a shipped scene loads");
+        let build = || {
+            let mut app = build_app(&scene, &file, &[]).expect("a shipped scene builds");
+            ensure_ready(&mut app);
+            app
+        };
+        group.throughput(Throughput::Elements(plan_ticks(&build())));
+        group.bench_function(BenchmarkId::new("whole_plan", name), |b| {
+            b.iter_batched(
+                build,
+                |mut app| {
+                    run_plan(&mut app, u64::MAX, |_| {});
+                    app
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    drama_retrieval,
+    body_substep,
+    load_clips,
+    whole_ticks
+);
 criterion_main!(benches);
