@@ -112,6 +112,7 @@ fn body_substep(cr: &mut Criterion) {
                 0.001,
                 10,
                 &mut scratch,
+                None,
             );
             black_box(&q);
         })

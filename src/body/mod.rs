@@ -274,7 +274,7 @@ fn integrate_dynamics(
         }
         // the pose the last kinematics step computed, while nothing has turned a joint since
         let known = memo.and_then(|m| m.pose_for(&s.angles, &avatar.placement));
-        muscles::step_body_from(
+        muscles::step_body(
             sk,
             &model.scales,
             &p,

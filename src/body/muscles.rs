@@ -265,28 +265,10 @@ pub struct BodyScratch {
 /// `substeps` substeps of `h` of the whole body: gravity at the current pose (held for the substeps:
 /// it changes little in one 10 ms tick, and the stiff parts — springs and dampers — stay implicit in
 /// every substep), then every DOF integrated.
+/// `known`: the pose at `angles` when the caller already has it (it must be
+/// `forward(skeleton, placement, angles)`); `None`: computed here.
 #[allow(clippy::too_many_arguments)]
 pub fn step_body(
-    skeleton: &Skeleton,
-    scales: &[DofScale],
-    p: &MuscleParams,
-    placement: &super::kinematics::Placement,
-    drives: &[Drive],
-    angles: &mut [f64],
-    velocities: &mut [f64],
-    h: f64,
-    substeps: u32,
-    scratch: &mut BodyScratch,
-) {
-    step_body_from(
-        skeleton, scales, p, placement, drives, angles, velocities, h, substeps, scratch, None,
-    )
-}
-
-/// [`step_body`] given the pose at `angles` when it is already known (it must be
-/// `forward(skeleton, placement, angles)`; `None`: computed here).
-#[allow(clippy::too_many_arguments)]
-pub fn step_body_from(
     skeleton: &Skeleton,
     scales: &[DofScale],
     p: &MuscleParams,
@@ -456,6 +438,61 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_known_pose_steps_the_body_exactly_as_computing_it() {
+        let (s, scales) = setup();
+        let p = MuscleParams::default();
+        let drives: Vec<Drive> = (0..65)
+            .map(|d| drive(&scales[d], &p, 0.1 + 0.01 * d as f64, 0.3))
+            .collect();
+        let placement = Placement::at_x(0.7);
+        let start: Vec<f64> = (0..65).map(|d| 0.3 * s.dofs[d].max).collect();
+        let (mut q1, mut w1) = (start.clone(), vec![0.0; 65]);
+        let (mut q2, mut w2) = (start, vec![0.0; 65]);
+        let (mut a, mut b) = (BodyScratch::default(), BodyScratch::default());
+        for _ in 0..50 {
+            step_body(
+                &s, &scales, &p, &placement, &drives, &mut q1, &mut w1, 0.001, 10, &mut a, None,
+            );
+            let known = crate::body::kinematics::forward(&s, &placement, &q2);
+            step_body(
+                &s,
+                &scales,
+                &p,
+                &placement,
+                &drives,
+                &mut q2,
+                &mut w2,
+                0.001,
+                10,
+                &mut b,
+                Some(&known),
+            );
+        }
+        assert!(q1.iter().zip(&q2).all(|(x, y)| x.to_bits() == y.to_bits()));
+        assert!(w1.iter().zip(&w2).all(|(x, y)| x.to_bits() == y.to_bits()));
+        // and the pose matters: a wrong one steps differently (gravity acts at the pose given)
+        let wrong = crate::body::kinematics::forward(&s, &placement, &vec![0.0; 65]);
+        let (mut q3, mut w3) = (q1.clone(), w1.clone());
+        step_body(
+            &s, &scales, &p, &placement, &drives, &mut q1, &mut w1, 0.001, 10, &mut a, None,
+        );
+        step_body(
+            &s,
+            &scales,
+            &p,
+            &placement,
+            &drives,
+            &mut q3,
+            &mut w3,
+            0.001,
+            10,
+            &mut b,
+            Some(&wrong),
+        );
+        assert!(q1 != q3);
+    }
+
     proptest! {
         #[test]
         fn integration_stays_finite_and_inside_limits(
@@ -474,7 +511,7 @@ mod tests {
             let mut w = vec![0.0; 65];
             let mut scratch = BodyScratch::default();
             for _ in 0..200 {
-                step_body(&s, &scales, &p, &Placement::default(), &drives, &mut q, &mut w, 0.001, 10, &mut scratch);
+                step_body(&s, &scales, &p, &Placement::default(), &drives, &mut q, &mut w, 0.001, 10, &mut scratch, None);
             }
             for d in 0..65 {
                 let dof = &s.dofs[d];

@@ -184,6 +184,7 @@ impl RestState {
                 0.001,
                 10,
                 &mut scratch,
+                None,
             );
         }
         Self { angles: q }
