@@ -29,7 +29,9 @@
 //! `unit → node` link) and **when** — the ticks until that link's window opens from the unit's activity
 //! now ([`ticks_to_window`]). The spinal cord moves there in a straight line arriving then, so each
 //! segment is replayed at its demonstrated speed, and the postures arrive on time rather than a fixed
-//! lag after each onset.
+//! lag after each onset. A unit whose learned successors are all slips (a step segmented differently in
+//! different repetitions forks the chain) is **bridged** to the chain's next unit, which fires at its
+//! moment ([`bridge`]): the replay does not stop there.
 //!
 //! # Choices, and the traps they solve
 //! * **Winner-take-all** ("inhibition by the next step"), with links used in one direction per phase: a
@@ -107,6 +109,9 @@ pub struct Cerebellum {
     pub active: Option<usize>,
     /// While completing a recognised skill: the unit to fire and the ticks until it fires.
     pub complete_from: Option<(usize, u64)>,
+    /// While replaying from a unit whose learned successors are all slips ([`bridge`]): the next unit of
+    /// the chain and the ticks until it fires.
+    pub bridge: Option<(usize, u64)>,
 }
 
 /// A skill the cerebellum has learned: its name and the scene it was learned from.
@@ -188,6 +193,7 @@ impl Cerebellum {
         self.pulsed.iter_mut().for_each(|p| *p = false);
         self.last_moment = None;
         self.current = None;
+        self.bridge = None;
     }
 
     /// A unit is part of the learned sequence when its movement was seen in at least 1/θ of the
@@ -288,6 +294,35 @@ pub fn next_posture(pm: &Projection, unit: usize, y: f64, p: &DramaParams) -> Op
             let epsilon = crate::drama::kernel::window(l, p);
             (*n, ticks_to_window(y, l.tau, p.decay, epsilon))
         })
+}
+
+/// Where a replay goes from `unit` when none of its learned successors may fire: the next replayable
+/// unit in the order of the moments, and the ticks until its moment comes (`now`: ticks into the
+/// repetition; at least 1).
+/// `None` when some replayable unit has a link from `unit` (eq. 2 fires it) or `unit` is the chain's last.
+///
+/// Why: a step seen with a different segmentation in different repetitions forks the chain — A → S → B
+/// in one, A → S′ → B in another — and when the slips S, S′ are each seen once they are not replayed, so
+/// A has no successor that may fire although B was seen every time. The units' moments (learned as the
+/// mean onset over the repetitions) still order the chain and time the gap: the next unit fires at its
+/// moment in the repetition, as the first one does, so the replay's small lead on its links is not
+/// carried over the bridge.
+pub fn bridge(
+    unit: usize,
+    now: u64,
+    moment: &[f64],
+    replayable: &[bool],
+    successors: impl Fn(usize) -> bool,
+) -> Option<(usize, u64)> {
+    let at = *moment.get(unit)?;
+    let can = |v: usize| replayable.get(v).copied().unwrap_or(false);
+    if (0..moment.len()).any(|v| v != unit && can(v) && successors(v)) {
+        return None;
+    }
+    (0..moment.len())
+        .filter(|&v| v != unit && can(v) && moment[v] > at)
+        .min_by(|&a, &b| moment[a].total_cmp(&moment[b]))
+        .map(|v| (v, (moment[v] - now as f64).round().max(1.0) as u64))
 }
 
 /// Winner-take-all after a step. While watching (`recall = false`) the cerebellum follows the world:
@@ -471,6 +506,16 @@ fn cerebellum_inputs(
         cb.complete_from = cb
             .complete_from
             .and_then(|(u, t)| t.checked_sub(1).map(|t| (u, t)));
+        // a chain bridged over its slips: the next unit fires when its moment comes
+        if let Some((unit, 1)) = cb.bridge
+            && unit < x.len()
+        {
+            x[unit] = 1.0;
+            cb.onset_unit = Some(unit);
+        }
+        cb.bridge = cb
+            .bridge
+            .and_then(|(u, t)| t.checked_sub(1).filter(|&t| t > 0).map(|t| (u, t)));
     }
     if drive.new_trial {
         cb.new_trial();
@@ -479,6 +524,7 @@ fn cerebellum_inputs(
 }
 
 fn cerebellum_competition(
+    clock: Res<crate::schedule::SimClock>,
     drive: Res<super::drive::Drive>,
     mut cb_q: Query<(Entity, &crate::drama::DramaNetwork, &mut Cerebellum)>,
     mut layers: crate::neural::Layers,
@@ -488,16 +534,18 @@ fn cerebellum_competition(
     };
     let mut y = layers.activity_vec(entity);
     let cb = &mut *cb;
+    let mut replayable = Vec::new();
     if drive.motor_output() {
         // a unit not part of the skill's learned sequence never fires
         cb.fill_moments(y.len());
-        let replayable = cb.active_consolidated(network.params.theta);
+        replayable = cb.active_consolidated(network.params.theta);
         for (u, v) in y.iter_mut().enumerate() {
             if !replayable.get(u).copied().unwrap_or(false) {
                 *v = 0.0;
             }
         }
     }
+    let before = cb.current;
     cb.current = competition(
         &mut y,
         &cb.previous,
@@ -505,6 +553,20 @@ fn cerebellum_competition(
         cb.current,
         drive.motor_output(),
     );
+    if drive.motor_output()
+        && cb.current != before
+        && let Some(u) = cb.current
+    {
+        // a newly fired unit: bridged if nothing it learned may follow it (it counts from this tick)
+        let now = drive.repetition_tick(&clock);
+        cb.bridge = bridge(u, now, &cb.moment, &replayable, |v| {
+            network
+                .connections
+                .incoming(v)
+                .iter()
+                .any(|l| l.from == u && l.weight > 0.0)
+        });
+    }
     layers.set_activities(entity, &y);
 }
 
@@ -573,6 +635,34 @@ mod tests {
             net.set_activity(&y);
         }
         fired
+    }
+
+    #[test]
+    fn a_chain_forked_by_slips_is_bridged_to_its_next_unit_at_its_moment() {
+        // units by moment: A 100, S 130 (a slip, not replayable), B 160, S' 140 (another), C 220
+        let moment = [100.0, 130.0, 160.0, 140.0, 220.0];
+        let replayable = [true, false, true, false, true];
+        // A's learned successors are the slips only: bridged to B, due at B's moment
+        let links =
+            |from: usize, to: usize| matches!((from, to), (0, 1) | (0, 3) | (1, 2) | (3, 2));
+        assert_eq!(
+            bridge(0, 100, &moment, &replayable, |v| links(0, v)),
+            Some((2, 60))
+        );
+        // counted from now, not from A's moment: a replay running 3 ticks early keeps B's moment
+        assert_eq!(
+            bridge(0, 97, &moment, &replayable, |v| links(0, v)),
+            Some((2, 63))
+        );
+        // a unit with a replayable successor is left to eq. 2
+        let b_to_c = |v: usize| v == 4;
+        assert_eq!(bridge(2, 160, &moment, &replayable, b_to_c), None);
+        // the chain's last unit goes nowhere; a moment already past fires on the next tick
+        assert_eq!(bridge(4, 220, &moment, &replayable, |_| false), None);
+        assert_eq!(
+            bridge(2, 250, &moment, &replayable, |_| false),
+            Some((4, 1))
+        );
     }
 
     #[test]
