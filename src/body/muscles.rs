@@ -450,46 +450,25 @@ mod tests {
         let (mut q1, mut w1) = (start.clone(), vec![0.0; 65]);
         let (mut q2, mut w2) = (start, vec![0.0; 65]);
         let (mut a, mut b) = (BodyScratch::default(), BodyScratch::default());
+        // one tick of the body, given its pose or computing it
+        let step =
+            |q: &mut Vec<f64>, w: &mut Vec<f64>, sc: &mut BodyScratch, known: Option<&Pose>| {
+                step_body(
+                    &s, &scales, &p, &placement, &drives, q, w, 0.001, 10, sc, known,
+                )
+            };
         for _ in 0..50 {
-            step_body(
-                &s, &scales, &p, &placement, &drives, &mut q1, &mut w1, 0.001, 10, &mut a, None,
-            );
-            let known = crate::body::kinematics::forward(&s, &placement, &q2);
-            step_body(
-                &s,
-                &scales,
-                &p,
-                &placement,
-                &drives,
-                &mut q2,
-                &mut w2,
-                0.001,
-                10,
-                &mut b,
-                Some(&known),
-            );
+            step(&mut q1, &mut w1, &mut a, None);
+            let known = forward(&s, &placement, &q2);
+            step(&mut q2, &mut w2, &mut b, Some(&known));
         }
         assert!(q1.iter().zip(&q2).all(|(x, y)| x.to_bits() == y.to_bits()));
         assert!(w1.iter().zip(&w2).all(|(x, y)| x.to_bits() == y.to_bits()));
         // and the pose matters: a wrong one steps differently (gravity acts at the pose given)
-        let wrong = crate::body::kinematics::forward(&s, &placement, &vec![0.0; 65]);
+        let wrong = forward(&s, &placement, &vec![0.0; 65]);
         let (mut q3, mut w3) = (q1.clone(), w1.clone());
-        step_body(
-            &s, &scales, &p, &placement, &drives, &mut q1, &mut w1, 0.001, 10, &mut a, None,
-        );
-        step_body(
-            &s,
-            &scales,
-            &p,
-            &placement,
-            &drives,
-            &mut q3,
-            &mut w3,
-            0.001,
-            10,
-            &mut b,
-            Some(&wrong),
-        );
+        step(&mut q1, &mut w1, &mut a, None);
+        step(&mut q3, &mut w3, &mut b, Some(&wrong));
         assert!(q1 != q3);
     }
 
