@@ -16,6 +16,8 @@ struct ScreenshotPlan {
     frame: u32,
     requested_at: Option<u32>,
     started: Option<Instant>,
+    /// The process's CPU seconds (every thread, the software rasteriser's too) when the timing started.
+    cpu_at_start: Option<f64>,
 }
 
 /// Take a screenshot of `path` after `frames` frames.
@@ -26,6 +28,7 @@ pub fn plan(app: &mut App, path: PathBuf, frames: u32) {
         frame: 0,
         requested_at: None,
         started: None,
+        cpu_at_start: None,
     })
     .add_systems(Last, take_screenshot);
 }
@@ -63,6 +66,18 @@ fn print_limbs(
     }
 }
 
+/// User plus system CPU seconds of the whole process, from `/proc/self/stat` (Linux; its clock ticks
+/// are 1/100 s on every architecture Linux exports `USER_HZ` for).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // fields after the parenthesised command name, which may itself hold spaces
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let mut fields = rest.split_whitespace().skip(11);
+    let user: f64 = fields.next()?.parse().ok()?;
+    let system: f64 = fields.next()?.parse().ok()?;
+    Some((user + system) / 100.0)
+}
+
 /// The frame the frame rate is timed from.
 fn timed_from(frames: u32) -> u32 {
     (frames / 2).clamp(2, 30)
@@ -87,6 +102,7 @@ fn take_screenshot(
     // shaders are compiled (a software rasteriser spends seconds on them)
     if plan.frame == timed_from(plan.frames) {
         plan.started = Some(Instant::now());
+        plan.cpu_at_start = process_cpu_seconds();
     }
     if plan.frame == READY_FRAME.min(plan.frames) {
         print_limbs(&model, avatars.as_deref(), &poses, &avatar_q, &cameras);
@@ -112,8 +128,16 @@ fn take_screenshot(
         if let Some(start) = plan.started {
             let seconds = start.elapsed().as_secs_f64();
             let timed = plan.frames - timed_from(plan.frames);
+            // CPU time per frame is the steadier figure on a shared machine, where other guests take
+            // wall time from this one
+            let cpu = match (plan.cpu_at_start, process_cpu_seconds()) {
+                (Some(a), Some(b)) => {
+                    format!(", {:.0} ms of CPU per frame", 1e3 * (b - a) / timed as f64)
+                }
+                _ => String::new(),
+            };
             println!(
-                "rendered {timed} frames in {seconds:.1} s: {:.1} frames per second",
+                "rendered {timed} frames in {seconds:.1} s: {:.1} frames per second{cpu}",
                 timed as f64 / seconds.max(1e-9)
             );
         }

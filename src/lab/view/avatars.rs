@@ -41,8 +41,8 @@ pub fn dress_avatars(
     avatars: Query<&Avatar>,
     new_segments: Query<(Entity, &Segment), Added<Segment>>,
     mut meshes: ResMut<Assets<Mesh>>,
-    mut materials: ResMut<Assets<StandardMaterial>>,
-    mut palette: Local<Option<[Handle<StandardMaterial>; 2]>>,
+    mut materials: ResMut<Assets<super::flat::FlatMaterial>>,
+    mut palette: Local<Option<[Handle<super::flat::FlatMaterial>; 2]>>,
     mut shapes: Local<Option<Shapes>>,
 ) {
     if new_segments.is_empty() {
@@ -50,10 +50,8 @@ pub fn dress_avatars(
     }
     let palette = palette.get_or_insert_with(|| {
         [IMITATEE_COLOR, IMITATOR_COLOR].map(|c| {
-            materials.add(StandardMaterial {
-                base_color: c,
-                perceptual_roughness: 0.7,
-                ..default()
+            materials.add(super::flat::FlatMaterial {
+                base_color: c.into(),
             })
         })
     });

@@ -1,10 +1,12 @@
 //! The 3D view: the avatars ([`avatars`]), the orbiting camera ([`camera`]), posing by dragging the
 //! imitatee's limbs ([`drag`]), the ghost of the demonstration over a reproduction ([`ghost`]) and the
-//! name labels ([`labels`]); a second camera draws the panels over the whole window.
+//! name labels ([`labels`]); a second camera draws the panels over the whole window. The avatars are
+//! lit in their material ([`flat`]): the scene has no light entities.
 
 pub mod avatars;
 pub mod camera;
 pub mod drag;
+pub mod flat;
 pub mod ghost;
 pub mod labels;
 
@@ -18,7 +20,8 @@ pub struct ViewPlugin;
 
 impl Plugin for ViewPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<ViewportArea>()
+        app.add_plugins(flat::plugin)
+            .init_resource::<ViewportArea>()
             .init_resource::<drag::LimbDrag>()
             .add_plugins(MeshPickingPlugin)
             // the limb drag casts its own ray (drag.rs): the picking backend need not hover-test every
@@ -28,11 +31,6 @@ impl Plugin for ViewPlugin {
                 ..default()
             })
             .insert_resource(ClearColor(Color::srgb(0.12, 0.13, 0.16)))
-            .insert_resource(GlobalAmbientLight {
-                color: Color::WHITE,
-                brightness: 400.0,
-                ..default()
-            })
             .add_systems(Startup, setup)
             .add_systems(
                 Update,
@@ -100,13 +98,5 @@ fn setup(mut commands: Commands, mut egui_settings: ResMut<bevy_egui::EguiGlobal
             clear_color: ClearColorConfig::None,
             ..default()
         },
-    ));
-    commands.spawn((
-        DirectionalLight {
-            illuminance: 9000.0,
-            shadow_maps_enabled: false,
-            ..default()
-        },
-        Transform::from_xyz(2.0, 4.0, 3.0).looking_at(Vec3::ZERO, Vec3::Y),
     ));
 }
