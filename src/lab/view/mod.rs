@@ -9,6 +9,7 @@ pub mod drag;
 pub mod flat;
 pub mod ghost;
 pub mod labels;
+pub mod software;
 
 use bevy::prelude::*;
 use bevy_egui::EguiPrimaryContextPass;
@@ -20,7 +21,7 @@ pub struct ViewPlugin;
 
 impl Plugin for ViewPlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins(flat::plugin)
+        app.add_plugins((flat::plugin, software::plugin))
             .init_resource::<ViewportArea>()
             .init_resource::<drag::LimbDrag>()
             .add_plugins(MeshPickingPlugin)
@@ -41,37 +42,12 @@ impl Plugin for ViewPlugin {
                     ghost::draw_ghost,
                 ),
             )
-            .add_systems(
-                EguiPrimaryContextPass,
-                (labels::overlay_labels, plain_edges_on_a_software_rasteriser),
-            )
+            .add_systems(EguiPrimaryContextPass, labels::overlay_labels)
             .add_systems(
                 PostUpdate,
                 avatars::follow_joints.before(bevy::transform::TransformSystems::Propagate),
             );
     }
-}
-
-/// On a software rasteriser (lavapipe, llvmpipe, SwiftShader: `DeviceType::Cpu`) egui's anti-aliasing
-/// feathers — a strip of extra translucent triangles along every edge of every shape, plot line and
-/// panel — cost a fifth of each frame (4.0–4.3 → 4.9–5.3 fps under Xvfb): there the panels are drawn
-/// with plain edges. A GPU keeps them.
-fn plain_edges_on_a_software_rasteriser(
-    adapter: Option<Res<bevy::render::renderer::RenderAdapterInfo>>,
-    mut contexts: bevy_egui::EguiContexts,
-    mut done: Local<bool>,
-) {
-    let (false, Some(adapter)) = (*done, adapter) else {
-        return;
-    };
-    let Ok(ctx) = contexts.ctx_mut() else {
-        return;
-    };
-    // wgpu's `DeviceType` is not re-exported by Bevy; its variant's name is
-    if format!("{:?}", adapter.device_type) == "Cpu" {
-        ctx.tessellation_options_mut(|o| o.feathering = false);
-    }
-    *done = true;
 }
 
 fn setup(mut commands: Commands, mut egui_settings: ResMut<bevy_egui::EguiGlobalSettings>) {
