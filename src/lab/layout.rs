@@ -1,10 +1,10 @@
 //! The one layout system: it places the panels (the status bar along the window's foot, the plots
 //! above it, the drive, parameters, network and log on the left, the connectivity on the right), the
-//! help and file windows, and gives the 3D view what they leave — its camera's viewport and the
+//! help and file windows, and gives the 3D view what they leave — its camera's sub-view and the
 //! rectangle in which the camera may take the pointer. What the panels produce is sent on as
 //! [`SimCommand`]s and [`LabIntent`]s.
 
-use bevy::camera::Viewport;
+use bevy::camera::SubCameraView;
 use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
 use bevy_egui::{EguiContexts, egui};
@@ -145,8 +145,10 @@ fn lesson_playing(view: &SimView, state: &UiState) -> Option<f64> {
         .then(|| d.repetition_tick(&view.clock) as f64 * crate::schedule::TICK_SECONDS)
 }
 
-/// The 3D view fills what the panels leave: the camera's viewport, and the rectangle where the pointer
-/// is the camera's when egui neither uses it nor has a window or popup under it.
+/// The 3D view fills what the panels leave: the camera draws the whole window (the panels cover the
+/// rest) through a sub-view whose centre rectangle is exactly what a camera with that viewport would
+/// show, and the pointer is the camera's there when egui neither uses it nor has a window or popup
+/// under it.
 fn give_the_rest_to_the_view(ctx: &egui::Context, free: egui::Rect, target: ViewTarget) {
     let (mut area, mut camera, window) = target;
     let floating = ctx
@@ -158,27 +160,29 @@ fn give_the_rest_to_the_view(ctx: &egui::Context, free: egui::Rect, target: View
     let (Ok(mut cam), Ok(window)) = (camera.single_mut(), window.single()) else {
         return;
     };
-    let scale = window.scale_factor();
-    let pos = UVec2::new((free.min.x * scale) as u32, (free.min.y * scale) as u32);
     let full = UVec2::new(window.physical_width(), window.physical_height());
+    if let Some(view) = view_of(free, window.scale_factor(), full)
+        && cam.sub_camera_view != Some(view)
+    {
+        cam.sub_camera_view = Some(view);
+    }
+}
+
+/// The sub-view that shows, over a window of `full` physical pixels, the picture a camera whose
+/// viewport were `free` (logical) would draw: the "full" picture is `free`'s, and the window is the
+/// part of its plane from the window's corner (a negative offset) over the window's size.
+fn view_of(free: egui::Rect, scale: f32, full: UVec2) -> Option<SubCameraView> {
+    let pos = Vec2::new(free.min.x * scale, free.min.y * scale).round();
     let size = UVec2::new(
         (free.width() * scale) as u32,
         (free.height() * scale) as u32,
     )
-    .min(full.saturating_sub(pos));
-    if size.x > 10 && size.y > 10 {
-        let same = cam
-            .viewport
-            .as_ref()
-            .is_some_and(|v| v.physical_position == pos && v.physical_size == size);
-        if !same {
-            cam.viewport = Some(Viewport {
-                physical_position: pos,
-                physical_size: size,
-                ..default()
-            });
-        }
-    }
+    .min(full.saturating_sub(pos.as_uvec2()));
+    (size.x > 10 && size.y > 10).then_some(SubCameraView {
+        full_size: size,
+        offset: -pos,
+        size: full,
+    })
 }
 
 /// The lab's own intents that only the UI's state answers.
@@ -187,5 +191,57 @@ pub fn toggle_help(mut intents: MessageReader<LabIntent>, mut state: ResMut<UiSt
         if *intent == LabIntent::ToggleHelp {
             state.show_help = !state.show_help;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy::camera::{CameraProjection, PerspectiveProjection};
+
+    /// A view-space point's pixel: through the sub-view over the whole window, and through a camera
+    /// whose viewport is the free rectangle (its projection with that rectangle's aspect), offset to
+    /// the rectangle's corner. They must be the same pixel.
+    #[test]
+    fn the_sub_view_shows_what_a_viewport_camera_would() {
+        let full = UVec2::new(1280, 800);
+        for (free, scale) in [
+            (
+                egui::Rect::from_min_max(egui::pos2(330.0, 0.0), egui::pos2(900.0, 570.0)),
+                1.0,
+            ),
+            (
+                egui::Rect::from_min_max(egui::pos2(10.0, 40.0), egui::pos2(600.0, 300.0)),
+                2.0,
+            ),
+        ] {
+            let full = full * scale as u32;
+            let view = view_of(free, scale, full).expect("a view");
+            let size = Vec2::new(free.width(), free.height()) * scale;
+            let corner = Vec2::new(free.min.x, free.min.y) * scale;
+            let mut p = PerspectiveProjection::default();
+            p.update(size.x, size.y);
+            let viewport_clip = p.get_clip_from_view();
+            let window_clip = p.get_clip_from_view_for_sub(&view);
+            let pixel = |clip: Mat4, at: Vec2, extent: Vec2, point: Vec3| {
+                let ndc = clip.project_point3(point);
+                at + Vec2::new((ndc.x + 1.0) / 2.0, (1.0 - ndc.y) / 2.0) * extent
+            };
+            for point in [
+                Vec3::new(0.0, 0.0, -5.0),
+                Vec3::new(1.2, -0.7, -4.0),
+                Vec3::new(-3.0, 2.0, -9.0),
+            ] {
+                let through_viewport = pixel(viewport_clip, corner, size, point);
+                let through_window = pixel(window_clip, Vec2::ZERO, full.as_vec2(), point);
+                assert!(
+                    (through_viewport - through_window).length() < 0.05,
+                    "{point}: {through_viewport} vs {through_window}"
+                );
+            }
+        }
+        // a rectangle too small for a view gives none
+        let tiny = egui::Rect::from_min_max(egui::pos2(5.0, 5.0), egui::pos2(12.0, 300.0));
+        assert_eq!(view_of(tiny, 1.0, full), None);
     }
 }

@@ -166,8 +166,11 @@ pub fn frame_avatars(
         Projection::Perspective(p) => p.fov,
         _ => std::f32::consts::FRAC_PI_4,
     };
+    // the view's own shape: the camera draws the whole window, the view is its sub-view's centre
     let aspect = camera
-        .logical_viewport_size()
+        .sub_camera_view
+        .map(|v| v.full_size.as_vec2())
+        .or_else(|| camera.logical_viewport_size())
         .map(|s| s.x / s.y.max(1.0))
         .unwrap_or(1.6);
     *orbit = framing(&points, fov, aspect);

@@ -1,6 +1,6 @@
 //! The 3D view: the avatars ([`avatars`]), the orbiting camera ([`camera`]), posing by dragging the
 //! imitatee's limbs ([`drag`]), the ghost of the demonstration over a reproduction ([`ghost`]) and the
-//! name labels ([`labels`]); a second camera draws the panels over the whole window. The avatars are
+//! name labels ([`labels`]); the same camera draws the panels over them. The avatars are
 //! lit in their material ([`flat`]): the scene has no light entities.
 
 pub mod avatars;
@@ -52,11 +52,16 @@ impl Plugin for ViewPlugin {
 
 fn setup(mut commands: Commands, mut egui_settings: ResMut<bevy_egui::EguiGlobalSettings>) {
     let orbit = OrbitCamera::default();
-    commands.spawn((Camera3d::default(), Msaa::Off, orbit.transform(), orbit));
-    // The panels get a camera of their own, over the whole window (the 3D camera's viewport is only what
-    // the panels leave).
+    // One camera draws the view and, over it, the panels: a second camera for the panels cost a
+    // full-window pass of its own (on lavapipe 20–30 ms of CPU a frame). The view still shows only
+    // what the panels leave: the layout gives the camera a sub-view whose centre is that rectangle
+    // (`layout::give_the_rest_to_the_view`).
     egui_settings.auto_create_primary_context = false;
     commands.spawn((
+        Camera3d::default(),
+        Msaa::Off,
+        orbit.transform(),
+        orbit,
         bevy_egui::PrimaryEguiContext,
         // egui's picking backend reports the pointer over egui, but egui counts the whole window (the
         // panels are laid out in a root `Ui` of the lab's, so egui never learns which part the panels
@@ -65,14 +70,6 @@ fn setup(mut commands: Commands, mut egui_settings: ResMut<bevy_egui::EguiGlobal
         Pickable {
             should_block_lower: false,
             is_hoverable: true,
-        },
-        Camera2d,
-        bevy::camera::visibility::RenderLayers::none(),
-        Msaa::Off,
-        Camera {
-            order: 1,
-            clear_color: ClearColorConfig::None,
-            ..default()
         },
     ));
 }
