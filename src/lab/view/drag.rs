@@ -92,7 +92,7 @@ pub fn drag_limbs(
         let ray = at
             .zip(area.rect)
             .filter(|(c, r)| area.pointer_free && r.contains(*c))
-            // (the camera takes window coordinates and subtracts its viewport's corner itself)
+            // (the camera takes window coordinates: it draws the whole window, the view through its sub-view)
             .and_then(|(c, _)| camera.viewport_to_world(cam_transform, c).ok())?;
         let only = |e: Entity| imitatee_segment(e).is_some();
         let settings = MeshRayCastSettings::default().with_filter(&only);
