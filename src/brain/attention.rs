@@ -251,7 +251,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             a.posture_ago = ago;
             a.since_posture = ago;
             a.via = c.smoothed_posture(ago as usize);
-            let mut sums = Vec::new();
+            let mut sums = super::constancy::Sums::default();
             a.moved.clear();
             a.moved.extend((0..c.span.len()).map(|d| {
                 c.dof_motion(

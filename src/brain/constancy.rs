@@ -10,13 +10,18 @@
 //!   `θ(t) − 3θ(t−1) + 3θ(t−2) − θ(t−3)`, from the median of its absolute value over the last
 //!   [`NOISE_TICKS`] ticks (a smooth movement has almost no third difference, noise plenty; the median
 //!   ignores the jerk of a movement's start); the eyes' low-pass filter shapes how that noise shows in
-//!   every average ([`Filtered`], which also skips the filter's start-up after a reset). A DOF noisier
-//!   than [`UNRESOLVED_NOISE`] per tick is not [`resolved`](Constancy::resolved): nothing is read from it;
+//!   every average ([`Filtered`], which also skips the filter's start-up after a reset). The noise of
+//!   an angle depends on the pose — a shoulder's flexion is eight times noisier with the arm raised
+//!   sideways — so each third difference is taken in units of the angle's **gain** at its tick
+//!   ([`super::angle_noise`]: how the points' noise propagates into it), the median is of those, and
+//!   the noise now is that scale times the present gain. A DOF noisier than [`UNRESOLVED_NOISE`] per
+//!   tick is not [`resolved`](Constancy::resolved): nothing is read from it;
 //! * **its movement** ([`Constancy::motion`]): every split of the ticks since its last posture into
 //!   *before* and *after* — the likelihood-ratio test of a change in its mean — in units of `sigmas`
-//!   standard deviations of that difference under noise alone (and of a floor rate). Big moves are seen
-//!   at once, small moves in heavy noise later; the maximum-likelihood split **dates** the movement's
-//!   start, so one seen late is known to have started earlier;
+//!   standard deviations of that difference under noise alone, each side's noise from its own ticks'
+//!   gains (so a joint whose noise just fell is not taken to move by its noisier past), and of a floor
+//!   rate. Big moves are seen at once, small moves in heavy noise later; the maximum-likelihood split
+//!   **dates** the movement's start, so one seen late is known to have started earlier;
 //! * **what is seen** of it: the mean of the last `span` angles (the fewest ticks, at most [`MAX_SPAN`],
 //!   that bring the mean's noise down to [`TARGET_NOISE`]), which what is seen follows only when they
 //!   differ by more than [`HYSTERESIS`] standard deviations of that mean: noise alone almost never moves
@@ -178,7 +183,14 @@ pub fn median(v: &mut [f64]) -> f64 {
     *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
-/// Per-DOF constancy state.
+/// Running sums for the movement test ([`Constancy::dof_motion`]), kept between calls for their
+/// allocations.
+#[derive(Clone, Debug, Default)]
+pub struct Sums {
+    angle: Vec<f64>,
+    gain2: Vec<f64>,
+}
+
 /// How much a noise estimate from `n` third differences is raised: the median's standard error is
 /// about `1.25 σ/√n`, so an estimate from the dozen samples the first judgement waits for is often 30 %
 /// low — and a bound 30 % low, tested at every split of every DOF, sees movements in noise (the false
@@ -201,7 +213,11 @@ pub struct Constancy {
     pub held: Vec<f64>,
     /// The last angles (at most [`HISTORY`]), one column per DOF: see [`Columns`].
     history: Columns,
-    /// Each DOF's recent absolute third differences.
+    /// The square of each DOF's noise gain at the same ticks ([`Constancy::update_with_gains`]).
+    gains2: Columns,
+    /// Each DOF's noise in units of its gain: the noise per tick is `scale · gain`.
+    scale: Vec<f64>,
+    /// Each DOF's recent absolute third differences, in units of their gain.
     thirds: Vec<VecDeque<f64>>,
     /// Per DOF, ticks since a posture last changed it (or the last reset): its movement is judged over
     /// these only, so a movement taken into a posture is not seen again while a joint that took no part
@@ -218,6 +234,7 @@ impl Constancy {
     /// what is then seen. The noise estimate, a property of the eyes, is kept.
     pub fn reset(&mut self) {
         self.history.len = 0;
+        self.gains2.len = 0;
         self.held.clear();
         self.since_change.iter_mut().for_each(|s| *s = 0);
         self.since_reset = 0;
@@ -238,17 +255,28 @@ impl Constancy {
         self.history.column(d)[h - n..].iter().sum::<f64>() / n as f64
     }
 
-    /// One tick of recovered angles `raw`.
+    /// One tick of recovered angles `raw`, whose noise does not depend on the pose.
     pub fn update(&mut self, raw: &[f64], filtered: &Filtered) {
+        self.update_with_gains(raw, &[], filtered);
+    }
+
+    /// One tick of recovered angles `raw`, whose noise is in proportion to `gains` (one per DOF, at
+    /// the pose seen now: [`super::angle_noise`]; empty: all 1). The noise is estimated in units of
+    /// the gains and scaled to the present pose, and the movement test weighs each tick's angles by the
+    /// noise it had: a joint whose noise changed because another moved (a shoulder's flexion with the
+    /// arm raised sideways) is judged by the noise it has, not by the last two seconds' average.
+    pub fn update_with_gains(&mut self, raw: &[f64], gains: &[f64], filtered: &Filtered) {
         let n = raw.len();
         if self.thirds.len() != n {
             *self = Constancy {
                 thirds: vec![VecDeque::new(); n],
                 jitter: vec![0.0; n],
+                scale: vec![0.0; n],
                 span: vec![1; n],
                 ..Default::default()
             };
         }
+        let gain = |d: usize| gains.get(d).map_or(1.0, |&g| g.max(1e-12));
         // the eyes' filter restarted at the reset: its first samples are noisier than the rest
         self.since_reset += 1;
         if self.since_reset <= filtered.transient {
@@ -257,6 +285,9 @@ impl Constancy {
             return;
         }
         self.history.push(raw);
+        self.scratch.clear();
+        self.scratch.extend((0..n).map(|d| gain(d) * gain(d)));
+        self.gains2.push(&self.scratch);
         let h = self.history.len;
         if h >= 4 {
             for d in 0..n {
@@ -266,7 +297,7 @@ impl Constancy {
                 if q.len() == NOISE_TICKS {
                     q.pop_front();
                 }
-                q.push_back(j.abs());
+                q.push_back(j.abs() / gain(d));
             }
         }
         self.ticks += 1;
@@ -278,14 +309,17 @@ impl Constancy {
                 self.scratch.extend(self.thirds[d].iter().copied());
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                self.jitter[d] =
+                self.scale[d] =
                     median(&mut self.scratch) / 0.6745 * young_estimate(self.thirds[d].len());
-                let mut m = 1;
-                while m < MAX_SPAN && filtered.mean[m] * self.jitter[d] > TARGET_NOISE {
-                    m += 1;
-                }
-                self.span[d] = m;
             }
+        }
+        for d in 0..n {
+            self.jitter[d] = self.scale[d] * gain(d);
+            let mut m = 1;
+            while m < MAX_SPAN && filtered.mean[m] * self.jitter[d] > TARGET_NOISE {
+                m += 1;
+            }
+            self.span[d] = m;
         }
         self.seen.resize(n, 0.0);
         for d in 0..n {
@@ -318,7 +352,7 @@ impl Constancy {
     /// again: only ticks since the last posture count.
     pub fn motion(&self, filtered: &Filtered, sigmas: f64, floor: f64) -> (f64, usize, usize) {
         let mut best = (0.0, 0);
-        let mut sums = Vec::with_capacity(HISTORY + 1);
+        let mut sums = Sums::default();
         for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
             // no split can show more change than the DOF's range: skip what cannot beat the best
             if self.motion_bound(d, filtered, sigmas, floor) <= best.0 {
@@ -338,20 +372,24 @@ impl Constancy {
         (best.0, best.1, dated)
     }
 
-    /// The ticks DOF `d`'s movement is judged over, and their sums newest first (`sums[k]`: the sum
-    /// of the last k angles).
-    fn split_sums(&self, d: usize, sums: &mut Vec<f64>) -> usize {
+    /// The ticks DOF `d`'s movement is judged over, and their sums newest first (`sums.angle[k]`:
+    /// the sum of the last k angles; `sums.gain2[k]`, of their squared gains).
+    fn split_sums(&self, d: usize, sums: &mut Sums) -> usize {
         let (h, len) = (self.history.len, self.judged_len(d));
         if len < 2 {
             return len;
         }
-        sums.clear();
-        sums.push(0.0);
-        let mut sum = 0.0;
-        for &v in self.history.column(d)[h - len..].iter().rev() {
-            sum += v;
-            sums.push(sum);
-        }
+        let fill = |out: &mut Vec<f64>, column: &[f64]| {
+            out.clear();
+            out.push(0.0);
+            let mut sum = 0.0;
+            for &v in column[h - len..].iter().rev() {
+                sum += v;
+                out.push(sum);
+            }
+        };
+        fill(&mut sums.angle, self.history.column(d));
+        fill(&mut sums.gain2, self.gains2.column(d));
         len
     }
 
@@ -362,9 +400,10 @@ impl Constancy {
             .min(self.since_change.get(d).copied().unwrap_or(0))
     }
 
-    /// The squared noise and floor bounds of DOF `d`'s test over `len` ticks.
+    /// The squared noise (in units of the gain: times a tick's squared gain, its noise) and floor
+    /// bounds of DOF `d`'s test over `len` ticks.
     fn bounds2(&self, d: usize, len: usize, sigmas: f64, floor: f64) -> (f64, f64) {
-        let noise2 = (sigmas * self.jitter[d]).powi(2);
+        let noise2 = (sigmas * self.scale[d]).powi(2);
         let least2 = (floor * 0.5 * len as f64).powi(2).max(1e-24);
         (noise2, least2)
     }
@@ -377,6 +416,9 @@ impl Constancy {
             return 0.0;
         }
         let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+        let quietest = self.gains2.column(d)[h - len..]
+            .iter()
+            .fold(f64::INFINITY, |a, &b| a.min(b));
         let window = &self.history.column(d)[h - len..];
         let mut chunks = window.chunks_exact(4);
         for c in &mut chunks {
@@ -392,7 +434,7 @@ impl Constancy {
         let range = hi.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
             - lo.iter().fold(f64::INFINITY, |a, &b| a.min(b));
         let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
-        let tightest2 = (noise2 * filtered.least_spread2[len]).max(least2);
+        let tightest2 = (noise2 * quietest * filtered.least_spread2[len]).max(least2);
         // a little above the exact ratio's largest value, so rounding never skips a DOF that would win
         (range * range / tightest2).sqrt() * (1.0 + 1e-9)
     }
@@ -404,20 +446,24 @@ impl Constancy {
         filtered: &Filtered,
         sigmas: f64,
         floor: f64,
-        sums: &mut Vec<f64>,
+        sums: &mut Sums,
     ) -> f64 {
         let len = self.split_sums(d, sums);
         if len < 2 {
             return 0.0;
         }
-        let total = sums[len];
+        let (angle, gain2) = (&sums.angle, &sums.gain2);
+        let (total, total_gain2) = (angle[len], gain2[len]);
         let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
         let m2 = &filtered.mean2;
+        // each side's mean is as noisy as its ticks' mean squared gain says
         let ratio = |after: usize| {
             let before = len - after;
-            let recent = sums[after];
+            let recent = angle[after];
             let change = recent / after as f64 - (total - recent) / before as f64;
-            let bound2 = (noise2 * (m2[after] + m2[before])).max(least2);
+            let spread = m2[after] * (gain2[after] / after as f64)
+                + m2[before] * ((total_gain2 - gain2[after]) / before as f64);
+            let bound2 = (noise2 * spread).max(least2);
             change * change / bound2
         };
         let mut lanes = [0.0f64; 4];
@@ -442,7 +488,7 @@ impl Constancy {
         filtered: &Filtered,
         sigmas: f64,
         floor: f64,
-        sums: &mut Vec<f64>,
+        sums: &mut Sums,
     ) -> (f64, usize) {
         let strength = self.strength(d, filtered, sigmas, floor, sums);
         let len = self.judged_len(d);
@@ -451,9 +497,9 @@ impl Constancy {
         }
         // (`sums` as `strength` left them) the maximum-likelihood split of a step in the mean dates
         // the movement's start: |Δmean|·√(n₁n₂/n), compared squared
-        let total = sums[len];
+        let total = sums.angle[len];
         let mut likeliest = (f64::NEG_INFINITY, 1);
-        for (after, &recent) in sums.iter().enumerate().take(len).skip(1) {
+        for (after, &recent) in sums.angle.iter().enumerate().take(len).skip(1) {
             let before = len - after;
             let change = recent / after as f64 - (total - recent) / before as f64;
             let score2 = change * change * (after * before) as f64 / len as f64;
@@ -743,6 +789,34 @@ mod tests {
             motion[300]
         );
         assert!(motion[300 + HISTORY].0 < 1.0);
+    }
+
+    #[test]
+    fn a_joint_whose_noise_falls_is_not_taken_to_move() {
+        // a still joint seen with 10° of noise per tick for 1.5 s, then (another joint moved: its gain
+        // fell tenfold) with 1°: weighed by its gains no split reads as motion; judged by one noise
+        // for the whole history (no gains), its noisier past does
+        let watch = |with_gains: bool| {
+            let f = Filtered::new(1.0);
+            let mut c = Constancy::default();
+            let mut noise = Noise(5);
+            let mut strongest = 0.0f64;
+            for t in 0..300 {
+                let gain = if t < 150 { 10.0 } else { 1.0 };
+                let raw = [1f64.to_radians() * gain * noise.next()];
+                if with_gains {
+                    c.update_with_gains(&raw, &[gain], &f);
+                } else {
+                    c.update(&raw, &f);
+                }
+                if t > 150 && c.settled() {
+                    strongest = strongest.max(c.motion(&f, 6.0, 1e-4).0);
+                }
+            }
+            strongest
+        };
+        assert!(watch(true) < 1.0, "{}", watch(true));
+        assert!(watch(false) > 1.0, "{}", watch(false));
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! muscles. Each module owns its state: PM its node table and M1 projection, the cerebellum its
 //! projection with PM, M1 its two layers; a module reads another's output, never writes it.
 
+pub mod angle_noise;
 pub mod attention;
 pub mod cerebellum;
 pub mod constancy;

@@ -27,6 +27,7 @@
 use bevy::prelude::*;
 use nalgebra::{Matrix3, Vector3};
 
+use super::angle_noise::NoiseGeometry;
 use super::constancy::{Constancy, Filtered};
 use crate::body::pose::{cells, decompose};
 use crate::body::skeleton::Skeleton;
@@ -89,6 +90,13 @@ pub fn kabsch(pairs: &[(Vector3<f64>, Vector3<f64>)]) -> Matrix3<f64> {
 pub struct RecoveryScratch {
     rotation: Vec<Matrix3<f64>>,
     pairs: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl RecoveryScratch {
+    /// Each segment's world rotation as the last recovery estimated it.
+    pub fn rotations(&self) -> &[Matrix3<f64>] {
+        &self.rotation
+    }
 }
 
 /// Recover every joint angle from observed world positions (joint centres then markers, in
@@ -163,13 +171,17 @@ pub struct TemporalCortex {
     /// How the eyes' filter shapes noise, for the current `visual_smoothing`.
     pub filtered: Filtered,
     filtered_for: f64,
+    /// How noise on the seen points shows in each angle at the pose seen ([`super::angle_noise`]).
+    pub noise: NoiseGeometry,
 }
 
 impl TemporalCortex {
     /// The TC of a skeleton.
     pub fn new(skeleton: &Skeleton) -> Self {
+        let frames = frame_points(skeleton);
         Self {
-            frames: frame_points(skeleton),
+            noise: NoiseGeometry::new(skeleton, &frames),
+            frames,
             perceived: vec![0.0; skeleton.dof_count()],
             constancy: Constancy::default(),
             filtered: Filtered::new(1.0),
@@ -271,7 +283,14 @@ fn recognize_angles(
         &mut tc.perceived,
         recovery,
     );
-    tc.constancy.update(&tc.perceived, &tc.filtered);
+    let gains = tc.noise.refresh(
+        &model.skeleton,
+        recovery.rotations(),
+        &tc.perceived,
+        vision.fresh_since_reset(),
+    );
+    tc.constancy
+        .update_with_gains(&tc.perceived, gains, &tc.filtered);
     cells(&model.skeleton, tc.seen(), values);
     layers.set_activities(layer, values);
 }

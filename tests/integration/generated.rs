@@ -5,7 +5,8 @@
 //! learned and reproduced to every criterion, and attention must see no movement start where the script
 //! moves nothing (no false onsets).
 //!
-//! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure).
+//! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure);
+//! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing.
 
 use std::collections::BTreeMap;
 
@@ -158,17 +159,43 @@ fn run(scene: &Scene, noise: f64) -> (Metrics, Vec<u64>) {
             matches!(a.gate, Gate::Closed | Gate::Confirming(_)),
         );
         let drive = world.resource::<Drive>();
-        if drive.observing() && event == Some(AttentionEvent::Onset) && was_closed {
-            let clock = world.resource::<SimClock>();
-            starts.push(
-                drive
-                    .repetition_tick(clock)
-                    .saturating_sub(started_ago as u64),
-            );
+        let clock = world.resource::<SimClock>();
+        let (observing, tick, repetition) = (
+            drive.observing(),
+            drive.repetition_tick(clock),
+            drive.repetition,
+        );
+        if observing && event == Some(AttentionEvent::Onset) && was_closed {
+            let start = tick.saturating_sub(started_ago as u64);
+            starts.push(start);
+            if std::env::var("MIMESIS_GENERATED_ONSETS").is_ok() {
+                print_onset(world, repetition, start);
+            }
         }
         was_closed = closed;
     }
     (measure(&mut app, &scene.name, scene.seed).0, starts)
+}
+
+/// For `MIMESIS_GENERATED_ONSETS`: a movement start attention saw, with the DOF that moved most, its
+/// noise and what is seen of it.
+fn print_onset(world: &mut bevy::prelude::World, repetition: u32, start: u64) {
+    use mimesis::brain::attention::SIGMAS;
+    use mimesis::brain::temporal_cortex::TemporalCortex;
+    use mimesis::params::Params;
+    use mimesis::schedule::TICK_SECONDS;
+    let floor = world.resource::<Params>().attention_threshold * TICK_SECONDS;
+    let mut q = world.query::<&TemporalCortex>();
+    let Ok(tc) = q.single(world) else { return };
+    let c = &tc.constancy;
+    let (strength, d, after) = c.motion(&tc.filtered, SIGMAS, floor);
+    println!(
+        "  repetition {repetition}, tick {start}: {} moves ({strength:.2} of the bound, started \
+         {after} ticks ago; noise {:.2}°, seen at {:.1}°)",
+        Skeleton::humanoid().dofs[d].name,
+        c.jitter[d].to_degrees(),
+        c.seen[d].to_degrees()
+    );
 }
 
 /// Why a run misses the bar (None: it meets it). `at`: the script's step times (ticks).
@@ -249,17 +276,17 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails (measured: 11 of 24 at
-// 3 mm, 6 of 24 at 10 mm, since the noise estimate is conservative while young — 8 and 3 before).
-// The misses are false movement starts at a repetition's first ticks and where a small move is
-// seen again late, lost steps and, at 10 mm, small ankle and waist moves.
+// hold the measured rate as a floor, so a change that loses ground fails (measured: 13 of 24 at
+// 3 mm, 11 of 24 at 10 mm since the noise is judged at the pose seen — 11 and 6 before). The misses
+// are lost steps and timing (small moves seen late), false starts on fingertips whose tens of degrees
+// of noise per tick are far from Gaussian, and small moves dated early.
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 24, 10);
+    sweep(0.003, true, 6000, 24, 12);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 24, 5);
+    sweep(0.01, false, 7000, 24, 10);
 }
