@@ -201,6 +201,7 @@ pub fn young_estimate(n: usize) -> f64 {
     1.0 + 1.5 / n.sqrt() - 1.5 / (NOISE_TICKS as f64).sqrt()
 }
 
+/// Per-DOF constancy state.
 #[derive(Clone, Debug, Default)]
 pub struct Constancy {
     /// What is seen of each DOF (rad).
