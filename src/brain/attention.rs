@@ -29,7 +29,14 @@
 //!
 //! After a posture the gate follows: if some joint departs from that posture by more than its tolerance
 //! the next segment starts from it (an onset dated to the posture); if none does within
-//! `attention_window`, the movement has ended and the gate closes.
+//! `attention_window`, the movement has ended and the gate closes. When the posture was **held** — no
+//! movement seen for [`MIN_SEGMENT_TICKS`] ticks or more after it, before the movement that now departs —
+//! the next segment starts where that movement did (its change point), not at the posture: a pause,
+//! then a new move. Why: in noise the gate can still be following a slow settle when the next step
+//! starts; dated to the posture, that step became a slow drift from the posture plus a late onset, the
+//! k-th onset of one repetition was another step than in the next, and the replay crept through the
+//! pause where the demonstration held still (sequence 1 with 3 mm of noise lost "arms up"). A movement
+//! that goes on through the posture is seen moving, so it is continued from the posture as before.
 //!
 //! Why straight segments in time: the imitator replays each segment as a straight move from one posture
 //! to the next, arriving when the cerebellum's learned delay says ([`super::cerebellum`]), so what it
@@ -90,6 +97,9 @@ pub struct Sight {
     pub bend: Option<u32>,
     /// Some joint departed from the last posture by more than its tolerance.
     pub departed: bool,
+    /// No movement was seen since the last posture before the present run of moving ticks: the posture
+    /// was held, so a departure now is a new movement, starting where it did.
+    pub held: bool,
     /// Where a segment cut at the window ends (ticks ago): as far back as the angles are read centred.
     pub cut_ago: u32,
 }
@@ -142,8 +152,14 @@ pub fn step_gate(
         Gate::Following { since } => {
             let since = since + 1;
             if sight.departed {
-                *gate = Gate::Open { age: since };
-                (true, Some((AttentionEvent::Onset, since)))
+                // held at the posture, then moved: the segment starts where the movement did
+                let ago = if sight.held && sight.started_ago + MIN_SEGMENT_TICKS <= since {
+                    sight.started_ago.max(1)
+                } else {
+                    since
+                };
+                *gate = Gate::Open { age: ago };
+                (true, Some((AttentionEvent::Onset, ago)))
             } else if since >= window {
                 *gate = Gate::Closed;
                 (false, None)
@@ -176,6 +192,12 @@ pub struct Attention {
     pub since_posture: u32,
     /// Onsets since the trial started.
     pub onsets: u32,
+    /// Consecutive ticks up to this one on which some joint was seen to move.
+    pub moving_run: u32,
+    /// Some joint was seen to move since the last posture, before the present run of moving ticks.
+    pub stirred: bool,
+    /// Ticks seen still since the last posture event.
+    pub still: u32,
 }
 
 impl Attention {
@@ -215,6 +237,15 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
         (0.0, 0, 0)
     };
     a.motion = motion;
+    let departed =
+        matches!(a.gate, Gate::Following { .. }) && c.departed(&a.via, f, LEAST_TOLERANCE);
+    if motion > 1.0 {
+        a.moving_run += 1;
+    } else {
+        a.stirred |= a.moving_run > 0;
+        a.moving_run = 0;
+        a.still = a.still.saturating_add(1);
+    }
     let sight = Sight {
         moving: motion > 1.0,
         // a movement starts after the last one's posture
@@ -235,8 +266,8 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
                 .map(|b| b as u32),
             _ => None,
         },
-        departed: matches!(a.gate, Gate::Following { .. })
-            && c.departed(&a.via, f, LEAST_TOLERANCE),
+        departed,
+        held: motion > 1.0 && !a.stirred && a.still >= MIN_SEGMENT_TICKS,
     };
     let (open, event) = step_gate(&mut a.gate, sight, window_ticks(&params));
     a.since_posture = a.since_posture.saturating_add(1);
@@ -250,6 +281,9 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
         Some((AttentionEvent::Posture, ago)) => {
             a.posture_ago = ago;
             a.since_posture = ago;
+            a.moving_run = 0;
+            a.stirred = false;
+            a.still = 0;
             a.via = c.smoothed_posture(ago as usize);
             let mut sums = super::constancy::Sums::default();
             a.moved.clear();
@@ -359,5 +393,35 @@ mod tests {
             .collect();
         let e = events(&run(&p, 30));
         assert_eq!(e[0], (6, AttentionEvent::Onset, 22));
+    }
+    #[test]
+    fn a_posture_held_then_left_starts_the_next_segment_where_the_movement_did() {
+        use AttentionEvent::*;
+        // a segment bends at tick 20 (3 back); the posture is held, and at tick 40 a movement seen to
+        // have started 2 ticks back departs from it
+        let mut p: Vec<Sight> = (0..60).map(|_| Sight::default()).collect();
+        for s in p.iter_mut().take(21).skip(5) {
+            *s = moving(1);
+        }
+        p[20].bend = Some(3);
+        let departing = Sight {
+            departed: true,
+            ..moving(2)
+        };
+        p[40] = Sight {
+            held: true,
+            ..departing
+        };
+        let e = events(&run(&p, 30));
+        assert_eq!(e[1], (20, Posture, 3));
+        assert_eq!(
+            e[2],
+            (40, Onset, 2),
+            "dated where it started, not at the posture"
+        );
+        // not held (the joints stirred since the posture): the segment goes on from the posture
+        p[40] = departing;
+        let e = events(&run(&p, 30));
+        assert_eq!(e[2], (40, Onset, 23));
     }
 }

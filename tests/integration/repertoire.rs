@@ -96,6 +96,56 @@ fn a_movement_never_learned_is_unknown_and_not_completed() {
     assert!(cues[2]["completion"].is_null(), "no completion asked");
 }
 
+/// The repertoire scene with another seed (the observation noise's draws) and extra `--set`s.
+fn repertoire_with_seed(dir: &std::path::Path, seed: u64) -> std::path::PathBuf {
+    let text = fs::read_to_string(repo().join("scenes/repertoire.ron")).unwrap();
+    assert!(text.contains("    seed: 1,"));
+    let path = dir.join(format!("repertoire_seed{seed}.ron"));
+    fs::write(
+        &path,
+        text.replace("    seed: 1,", &format!("    seed: {seed},")),
+    )
+    .unwrap();
+    path
+}
+
+/// Issue 14's bar under noise: with 3 mm of observation noise (in learning and in the cue), each skill
+/// is recognised from its first two steps and its completion meets the bar, for two seeds of the
+/// noise; and a skill never taught is still reported unknown.
+#[test]
+fn skills_are_recognised_and_completed_through_3_mm_of_noise() {
+    let dir = scratch_dir("repertoire-noise");
+    for seed in [1, 2] {
+        let path = repertoire_with_seed(&dir, seed);
+        let m = run_json(&[
+            "run",
+            path.to_str().unwrap(),
+            "--set",
+            "observation_noise=0.003",
+        ]);
+        let cues = m["recognition"].as_array().expect("recognition");
+        assert_eq!(cues.len(), 3);
+        for cue in cues {
+            assert_eq!(cue["recognised"], cue["shown"], "seed {seed}: {cue}");
+            assert!(cue["confidence"].as_f64().unwrap() >= 0.5, "{cue}");
+            assert!(meets_bar(&cue["completion"]), "seed {seed}: {cue}");
+        }
+    }
+    let path = taught_one_shown_two(&dir);
+    let m = run_json(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "observation_noise=0.003",
+    ]);
+    let cues = m["recognition"].as_array().unwrap();
+    assert_eq!(cues[0]["recognised"], "sequence3", "{m}");
+    assert!(meets_bar(&cues[0]["completion"]), "{}", cues[0]);
+    for cue in &cues[1..] {
+        assert_eq!(cue["recognised"], "unknown", "never taught: {cue}");
+    }
+}
+
 #[test]
 fn bad_repertoires_are_located_errors() {
     let dir = scratch_dir("repertoire-bad");
@@ -161,7 +211,20 @@ fn saves_hold_skills_round_trip_and_grow() {
     let out = mimesis_ok(&["run", scene, "--load", "net.ron"], &dir);
     let b: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(a["skills"], b["skills"]);
-    assert_eq!(a["recognition"], b["recognition"]);
+    // recognition the same; its confidence allows for each cell's noise slack, estimated by the
+    // observer from what it saw since its last reset — which differs when the observing was skipped
+    let (ra, rb) = (
+        a["recognition"].as_array().unwrap(),
+        b["recognition"].as_array().unwrap(),
+    );
+    assert_eq!(ra.len(), rb.len());
+    for (x, y) in ra.iter().zip(rb) {
+        for key in ["shown", "recognised", "steps_seen", "completion"] {
+            assert_eq!(x[key], y[key], "{key}: {x} vs {y}");
+        }
+        let c = |v: &Value| v["confidence"].as_f64().unwrap();
+        assert!((c(x) - c(y)).abs() < 1e-6, "{x} vs {y}");
+    }
     // a version-1 save (the shipped one) loads as one skill named after its scene and, with --learn,
     // grows a second skill from a scene naming it; the grown save is format 3 with both
     let v1 = repo().join("saves/example_sequence1.ron");
