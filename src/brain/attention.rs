@@ -192,8 +192,8 @@ pub struct Attention {
     pub since_posture: u32,
     /// Onsets since the trial started.
     pub onsets: u32,
-    /// Consecutive ticks up to this one on which some joint was seen to move.
-    pub moving_run: u32,
+    /// Some joint was seen to move on the last tick.
+    pub was_moving: bool,
     /// Some joint was seen to move since the last posture, before the present run of moving ticks.
     pub stirred: bool,
     /// Ticks seen still since the last posture event.
@@ -240,10 +240,10 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
     let departed =
         matches!(a.gate, Gate::Following { .. }) && c.departed(&a.via, f, LEAST_TOLERANCE);
     if motion > 1.0 {
-        a.moving_run += 1;
+        a.was_moving = true;
     } else {
-        a.stirred |= a.moving_run > 0;
-        a.moving_run = 0;
+        a.stirred |= a.was_moving;
+        a.was_moving = false;
         a.still = a.still.saturating_add(1);
     }
     let sight = Sight {
@@ -281,7 +281,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
         Some((AttentionEvent::Posture, ago)) => {
             a.posture_ago = ago;
             a.since_posture = ago;
-            a.moving_run = 0;
+            a.was_moving = false;
             a.stirred = false;
             a.still = 0;
             a.via = c.smoothed_posture(ago as usize);
