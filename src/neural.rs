@@ -1,13 +1,33 @@
 //! Neural populations as entities: a *layer* entity (a module's population, e.g. M1 layer 1 or the
 //! cerebellum) owns its neurons through the [`NeuronOf`] relationship; each neuron entity carries its
-//! [`Activity`] and [`Input`]. This is the one place activities live; systems gather a layer into a
-//! slice, call a pure kernel and scatter the result back.
+//! [`Activity`] and [`Input`], which is what everything outside the tick reads and writes (the lab, the
+//! tests, a test's input, a newly recruited unit's first input).
+//!
+//! Within the tick the systems work on each layer's [`LayerState`], the same values as one slice per
+//! layer: a tick reads and writes whole layers many times (the spinal cord's posture, PM, the cerebellum,
+//! the recorder), and a component lookup per neuron per access cost a tenth of the tick. The two agree
+//! at every tick's boundaries: [`gather_neurons`] copies the entities into the layers first thing in a
+//! tick (so whatever was written to them between ticks counts), [`publish_neurons`] copies the layers
+//! back at its end, and a neuron spawned during the tick is read from its entity when first accessed.
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 
+use crate::schedule::TickSystems;
+
+/// Keeps the neuron entities and their layers' [`LayerState`] in step around every tick.
+pub struct NeuralPlugin;
+
+impl Plugin for NeuralPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, gather_neurons.in_set(TickSystems::Clock))
+            .add_systems(FixedUpdate, publish_neurons.in_set(TickSystems::Publish));
+    }
+}
+
 /// A neural population.
 #[derive(Component, Debug, Clone)]
+#[require(LayerState)]
 pub struct Layer {
     /// A readable name ("premotor", "m1_layer1", …).
     pub name: String,
@@ -67,29 +87,126 @@ pub fn spawn_layer(
     layer
 }
 
-/// Read and write whole layers as slices.
+/// A layer's activities and inputs in neuron index order, the copy the tick's systems work on (see the
+/// module's doc). It may be shorter than the layer (neurons spawned since the last tick began, read
+/// from their entities when first accessed) or longer (neurons despawned; the surplus is never read).
+#[derive(Component, Debug, Default, Clone, PartialEq)]
+pub struct LayerState {
+    pub activity: Vec<f64>,
+    pub input: Vec<f64>,
+}
+
+impl LayerState {
+    /// Make the state cover the `neurons` of its layer, the ones it lacks read from their entities.
+    fn cover(&mut self, neurons: &[Entity], read: impl Fn(Entity) -> (f64, f64)) {
+        for &e in neurons.get(self.activity.len()..).unwrap_or_default() {
+            let (y, x) = read(e);
+            self.activity.push(y);
+            self.input.push(x);
+        }
+        self.input.resize(self.activity.len(), 0.0);
+    }
+}
+
+/// First in a tick: each layer's state takes what was written to its neurons' entities since (the
+/// entities [`publish_neurons`] wrote hold the state already, and it writes them unseen by change
+/// detection).
+pub fn gather_neurons(
+    neurons: Query<(&NeuronOf, &Activity, &Input), Or<(Changed<Activity>, Changed<Input>)>>,
+    mut layers: Query<&mut LayerState>,
+) {
+    let mut current: Option<(Entity, Mut<LayerState>)> = None;
+    for (of, y, x) in &neurons {
+        if current.as_ref().map(|c| c.0) != Some(of.layer) {
+            current = layers.get_mut(of.layer).ok().map(|s| (of.layer, s));
+        }
+        let Some((_, state)) = current.as_mut() else {
+            continue;
+        };
+        let state = state.bypass_change_detection();
+        if state.activity.len() <= of.index {
+            state.activity.resize(of.index + 1, 0.0);
+            state.input.resize(of.index + 1, 0.0);
+        }
+        state.activity[of.index] = y.0;
+        state.input[of.index] = x.0;
+    }
+}
+
+/// Last in a tick: the neuron entities take their layers' states (unseen by change detection, which
+/// tells [`gather_neurons`] what was written from outside).
+pub fn publish_neurons(
+    mut neurons: Query<(&NeuronOf, &mut Activity, &mut Input)>,
+    layers: Query<&LayerState>,
+) {
+    let mut current: Option<(Entity, &LayerState)> = None;
+    for (of, mut y, mut x) in &mut neurons {
+        if current.map(|c| c.0) != Some(of.layer) {
+            current = layers.get(of.layer).ok().map(|s| (of.layer, s));
+        }
+        let Some((_, state)) = current else {
+            continue;
+        };
+        if let Some(&v) = state.activity.get(of.index) {
+            y.bypass_change_detection().0 = v;
+        }
+        if let Some(&v) = state.input.get(of.index) {
+            x.bypass_change_detection().0 = v;
+        }
+    }
+}
+
+/// Read and write whole layers as slices (their [`LayerState`]).
 #[derive(SystemParam)]
 pub struct Layers<'w, 's> {
-    layers: Query<'w, 's, &'static LayerNeurons>,
-    neurons: Query<'w, 's, (&'static mut Activity, &'static mut Input)>,
+    layers: Query<'w, 's, (&'static LayerNeurons, &'static mut LayerState)>,
+    neurons: Query<'w, 's, (&'static Activity, &'static Input)>,
 }
 
 impl Layers<'_, '_> {
     /// Number of neurons in `layer`.
     pub fn len(&self, layer: Entity) -> usize {
-        self.layers.get(layer).map(|l| l.0.len()).unwrap_or(0)
+        self.layers.get(layer).map(|l| l.0.0.len()).unwrap_or(0)
+    }
+
+    /// The state of `layer` covering its neurons, and how many it has.
+    fn state_mut(&mut self, layer: Entity) -> Option<(Mut<'_, LayerState>, usize)> {
+        let (list, mut state) = self.layers.get_mut(layer).ok()?;
+        let neurons = &self.neurons;
+        let n = list.0.len();
+        if state.activity.len() < n {
+            state.cover(&list.0, |e| {
+                neurons
+                    .get(e)
+                    .map(|(y, x)| (y.0, x.0))
+                    .unwrap_or((0.0, 0.0))
+            });
+        }
+        Some((state, n))
+    }
+
+    /// `layer`'s activities (`input`: false) or inputs into `out`; neurons the state does not cover yet
+    /// are read from their entities.
+    fn read(&self, layer: Entity, input: bool, out: &mut Vec<f64>) {
+        out.clear();
+        let Ok((list, state)) = self.layers.get(layer) else {
+            return;
+        };
+        let values = if input { &state.input } else { &state.activity };
+        let n = list.0.len();
+        let k = n.min(values.len());
+        out.extend_from_slice(&values[..k]);
+        out.extend(list.0[k..].iter().map(|&e| {
+            self.neurons
+                .get(e)
+                .map(|(y, x)| if input { x.0 } else { y.0 })
+                .unwrap_or(0.0)
+        }));
     }
 
     /// The activities of `layer` into `out` (resized).
     pub fn activities(&self, layer: Entity, out: &mut Vec<f64>) {
-        out.clear();
-        if let Ok(list) = self.layers.get(layer) {
-            out.extend(
-                list.0
-                    .iter()
-                    .map(|&e| self.neurons.get(e).map(|(a, _)| a.0).unwrap_or(0.0)),
-            );
-        }
+        self.read(layer, false, out);
     }
 
     /// The activities of `layer` as a new vector.
@@ -99,45 +216,32 @@ impl Layers<'_, '_> {
         v
     }
 
-    /// Write `values` as the activities of `layer`.
+    /// Write `values` as the activities of `layer` (as many as it has neurons).
     pub fn set_activities(&mut self, layer: Entity, values: &[f64]) {
-        if let Ok(list) = self.layers.get(layer) {
-            for (&e, &v) in list.0.iter().zip(values) {
-                if let Ok((mut a, _)) = self.neurons.get_mut(e) {
-                    a.0 = v;
-                }
-            }
+        if let Some((mut state, n)) = self.state_mut(layer) {
+            let k = n.min(values.len());
+            state.activity[..k].copy_from_slice(&values[..k]);
         }
     }
 
-    /// Write `values` as the inputs of `layer`.
+    /// Write `values` as the inputs of `layer` (as many as it has neurons).
     pub fn set_inputs(&mut self, layer: Entity, values: &[f64]) {
-        if let Ok(list) = self.layers.get(layer) {
-            for (&e, &v) in list.0.iter().zip(values) {
-                if let Ok((_, mut x)) = self.neurons.get_mut(e) {
-                    x.0 = v;
-                }
-            }
+        if let Some((mut state, n)) = self.state_mut(layer) {
+            let k = n.min(values.len());
+            state.input[..k].copy_from_slice(&values[..k]);
         }
     }
 
     /// The inputs of `layer` into `out`.
     pub fn inputs(&self, layer: Entity, out: &mut Vec<f64>) {
-        out.clear();
-        if let Ok(list) = self.layers.get(layer) {
-            out.extend(
-                list.0
-                    .iter()
-                    .map(|&e| self.neurons.get(e).map(|(_, x)| x.0).unwrap_or(0.0)),
-            );
-        }
+        self.read(layer, true, out);
     }
 }
 
-/// Read-only access to layers (for displays).
+/// Read-only access to layers (for displays, and readouts within the tick).
 #[derive(SystemParam)]
 pub struct LayersRead<'w, 's> {
-    layers: Query<'w, 's, &'static LayerNeurons>,
+    layers: Query<'w, 's, (&'static LayerNeurons, &'static LayerState)>,
     activity: Query<'w, 's, &'static Activity>,
     names: Query<'w, 's, &'static NeuronName>,
 }
@@ -147,9 +251,13 @@ impl LayersRead<'_, '_> {
     pub fn activities(&self, layer: Entity) -> Vec<f64> {
         self.layers
             .get(layer)
-            .map(|l| {
+            .map(|(l, state)| {
                 l.0.iter()
-                    .map(|&e| self.activity.get(e).map(|a| a.0).unwrap_or(0.0))
+                    .enumerate()
+                    .map(|(i, &e)| match state.activity.get(i) {
+                        Some(&y) => y,
+                        None => self.activity.get(e).map(|a| a.0).unwrap_or(0.0),
+                    })
                     .collect()
             })
             .unwrap_or_default()
@@ -159,7 +267,7 @@ impl LayersRead<'_, '_> {
     pub fn names(&self, layer: Entity) -> Vec<String> {
         self.layers
             .get(layer)
-            .map(|l| {
+            .map(|(l, _)| {
                 l.0.iter()
                     .map(|&e| self.names.get(e).map(|n| n.0.clone()).unwrap_or_default())
                     .collect()

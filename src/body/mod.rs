@@ -328,17 +328,27 @@ pub fn update_kinematics(
     mut avatars: Query<(&Avatar, &mut PoseMemo)>,
     joints: Query<&JointState>,
     mut poses: Query<&mut SegmentPose>,
+    mut angles: Local<Vec<f64>>,
 ) {
+    let angles = &mut *angles;
     let sk = &model.skeleton;
     for (avatar, mut memo) in &mut avatars {
         let memo = &mut *memo;
-        gather_angles(sk, avatar, &joints, &mut memo.angles);
-        let angles = &memo.angles;
-        let pose = memo
-            .pose
-            .get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
-        kinematics::forward_into(sk, &avatar.placement, angles, pose);
-        memo.placement = Some(avatar.placement);
+        gather_angles(sk, avatar, &joints, angles);
+        // a body that did not move (a recording's imitatee between takes, a still imitator) keeps its
+        // pose: the same angles, bit for bit, give the same pose
+        if memo.pose_for(angles, &avatar.placement).is_none() {
+            std::mem::swap(&mut memo.angles, angles);
+            let angles = &memo.angles;
+            let pose = memo
+                .pose
+                .get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
+            kinematics::forward_into(sk, &avatar.placement, angles, pose);
+            memo.placement = Some(avatar.placement);
+        }
+        let Some(pose) = memo.pose.as_ref() else {
+            continue;
+        };
         for (i, &e) in avatar.segments.iter().enumerate() {
             if let Ok(mut p) = poses.get_mut(e) {
                 let new = SegmentPose {

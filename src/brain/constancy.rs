@@ -75,6 +75,63 @@ impl Columns {
     }
 }
 
+/// The least and greatest of a DOF's angles, and the least of its squared gains, over the ticks its
+/// movement is judged over (those since its last posture): monotone queues of (tick number, value),
+/// so that [`Constancy::motion`]'s bound costs a lookup per DOF instead of a pass over its window.
+/// Each queue's front, once entries older than the window are skipped, is the window's extreme.
+#[derive(Clone, Debug, Default)]
+struct Extremes {
+    low: VecDeque<(usize, f64)>,
+    high: VecDeque<(usize, f64)>,
+    quietest: VecDeque<(usize, f64)>,
+}
+
+impl Extremes {
+    fn push(&mut self, seq: usize, angle: f64, gain2: f64) {
+        // NaN is skipped, as `f64::min` and `max` skip it
+        fn push_least(q: &mut VecDeque<(usize, f64)>, seq: usize, v: f64) {
+            if v.is_nan() {
+                return;
+            }
+            while q.back().is_some_and(|&(_, b)| b >= v) {
+                q.pop_back();
+            }
+            q.push_back((seq, v));
+        }
+        push_least(&mut self.low, seq, angle);
+        push_least(&mut self.quietest, seq, gain2);
+        if !angle.is_nan() {
+            while self.high.back().is_some_and(|&(_, b)| b <= angle) {
+                self.high.pop_back();
+            }
+            self.high.push_back((seq, angle));
+        }
+    }
+
+    /// Forget the entries before tick number `start`.
+    fn forget_before(&mut self, start: usize) {
+        for q in [&mut self.low, &mut self.high, &mut self.quietest] {
+            while q.front().is_some_and(|&(s, _)| s < start) {
+                q.pop_front();
+            }
+        }
+    }
+
+    /// The window's (least angle, greatest angle, least squared gain) from tick number `start` on.
+    fn from(&self, start: usize) -> (f64, f64, f64) {
+        let first = |q: &VecDeque<(usize, f64)>, empty: f64| {
+            q.iter()
+                .find(|&&(s, _)| s >= start)
+                .map_or(empty, |&(_, v)| v)
+        };
+        (
+            first(&self.low, f64::INFINITY),
+            first(&self.high, f64::NEG_INFINITY),
+            first(&self.quietest, f64::INFINITY),
+        )
+    }
+}
+
 /// Ticks of third differences the noise estimate looks back over (2 s).
 pub const NOISE_TICKS: usize = 200;
 /// The noise estimate is refreshed every this many ticks.
@@ -224,6 +281,10 @@ pub struct Constancy {
     /// these only, so a movement taken into a posture is not seen again while a joint that took no part
     /// keeps its whole history as the baseline a small move of it is seen against.
     since_change: Vec<usize>,
+    /// Per DOF, the extremes of the ticks its movement is judged over.
+    extremes: Vec<Extremes>,
+    /// Angles pushed into the history since the state began (the tick numbers of [`Extremes`]).
+    pushed: usize,
     since_reset: usize,
     ticks: usize,
     scratch: Vec<f64>,
@@ -304,6 +365,14 @@ impl Constancy {
         self.ticks += 1;
         self.since_change.resize(n, 0);
         self.since_change.iter_mut().for_each(|s| *s += 1);
+        self.pushed += 1;
+        self.extremes.resize(n, Extremes::default());
+        for d in 0..n {
+            let start = self.window_start(d);
+            let e = &mut self.extremes[d];
+            e.push(self.pushed, raw[d], self.scratch[d]);
+            e.forget_before(start);
+        }
         if self.ticks % NOISE_EVERY == 1 || self.ticks < NOISE_EVERY {
             for d in 0..n {
                 self.scratch.clear();
@@ -394,6 +463,11 @@ impl Constancy {
         len
     }
 
+    /// The tick number ([`Extremes`]) of the first tick DOF `d`'s movement is judged over.
+    fn window_start(&self, d: usize) -> usize {
+        self.pushed + 1 - self.judged_len(d)
+    }
+
     /// How many of the last ticks DOF `d`'s movement is judged over: those since its last posture.
     fn judged_len(&self, d: usize) -> usize {
         self.history
@@ -412,28 +486,15 @@ impl Constancy {
     /// An upper bound of [`strength`](Self::strength): the DOF's range over the ticks judged against
     /// the test's tightest bound.
     fn motion_bound(&self, d: usize, filtered: &Filtered, sigmas: f64, floor: f64) -> f64 {
-        let (h, len) = (self.history.len, self.judged_len(d));
+        let len = self.judged_len(d);
         if len < 2 {
             return 0.0;
         }
-        let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
-        let quietest = self.gains2.column(d)[h - len..]
-            .iter()
-            .fold(f64::INFINITY, |a, &b| a.min(b));
-        let window = &self.history.column(d)[h - len..];
-        let mut chunks = window.chunks_exact(4);
-        for c in &mut chunks {
-            for i in 0..4 {
-                lo[i] = lo[i].min(c[i]);
-                hi[i] = hi[i].max(c[i]);
-            }
-        }
-        for &v in chunks.remainder() {
-            lo[0] = lo[0].min(v);
-            hi[0] = hi[0].max(v);
-        }
-        let range = hi.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
-            - lo.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let (lo, hi, quietest) = match self.extremes.get(d) {
+            Some(e) => e.from(self.window_start(d)),
+            None => return f64::INFINITY,
+        };
+        let range = hi - lo;
         let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
         let tightest2 = (noise2 * quietest * filtered.least_spread2[len]).max(least2);
         // a little above the exact ratio's largest value, so rounding never skips a DOF that would win

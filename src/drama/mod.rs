@@ -2,15 +2,15 @@
 //! ECS: each network is a [`Layer`] entity carrying a [`DramaNetwork`] (its parameters, its sparse learned
 //! connections and this tick's learning gate); each unit is a neuron entity of that layer with its
 //! [`Activity`] and [`Input`] (and optionally a [`DecayOverride`]). [`step_networks`] steps every network
-//! once per tick with the pure [`kernel`], reading and writing the unit entities — the only copy of the
-//! activities.
+//! once per tick with the pure [`kernel`], on the layer's [`LayerState`] (the tick's copy of the unit
+//! entities' values, see [`crate::neural`]).
 
 pub mod cli;
 pub mod kernel;
 
 use bevy::prelude::*;
 
-use crate::neural::{Activity, Input, Layer, LayerNeurons, NeuronName, NeuronOf};
+use crate::neural::{Activity, Input, Layer, LayerNeurons, LayerState, NeuronName, NeuronOf};
 use crate::schedule::TickSystems;
 pub use kernel::{Connections, DramaParams, Link, Projection};
 
@@ -43,6 +43,9 @@ pub struct DramaPlugin;
 
 impl Plugin for DramaPlugin {
     fn build(&self, app: &mut App) {
+        if !app.is_plugin_added::<crate::neural::NeuralPlugin>() {
+            app.add_plugins(crate::neural::NeuralPlugin);
+        }
         app.add_systems(FixedUpdate, step_networks.in_set(TickSystems::Drama));
     }
 }
@@ -105,34 +108,41 @@ pub struct Scratch {
     next: Vec<f64>,
 }
 
-/// One DRAMA step of every network.
+/// One DRAMA step of every network, on its layer's [`LayerState`] (units spawned this tick read from
+/// their entities).
 pub fn step_networks(
-    mut networks: Query<(&mut DramaNetwork, &LayerNeurons)>,
-    mut units: Query<(&NeuronOf, &mut Activity, &Input, Option<&DecayOverride>)>,
+    mut networks: Query<(Entity, &mut DramaNetwork, &LayerNeurons, &mut LayerState)>,
+    units: Query<(&Activity, &Input)>,
+    overrides: Query<(&NeuronOf, &DecayOverride)>,
     mut scratch: Local<Scratch>,
 ) {
     let s = &mut *scratch;
-    for (mut network, members) in &mut networks {
+    for (layer, mut network, members, mut state) in &mut networks {
         let n = network.connections.units();
+        let members = members.entities();
+        // the units the layer has, up to the network's size
+        let m = n.min(members.len());
+        let covered = m.min(state.activity.len());
         s.previous.clear();
-        s.previous.resize(n, 0.0);
+        s.previous.extend_from_slice(&state.activity[..covered]);
         s.input.clear();
+        s.input.extend_from_slice(&state.input[..covered]);
+        for &e in &members[covered..m] {
+            let (y, x) = units.get(e).map(|(y, x)| (y.0, x.0)).unwrap_or((0.0, 0.0));
+            s.previous.push(y);
+            s.input.push(x);
+        }
+        s.previous.resize(n, 0.0);
         s.input.resize(n, 0.0);
         s.decay.clear();
         s.decay.resize(n, network.params.decay);
-        s.next.clear();
-        s.next.resize(n, 0.0);
-        for &e in members.entities() {
-            if let Ok((of, y, x, decay)) = units.get(e)
-                && of.index < n
-            {
-                s.previous[of.index] = y.0;
-                s.input[of.index] = x.0;
-                if let Some(d) = decay {
-                    s.decay[of.index] = d.0;
-                }
+        for (of, d) in &overrides {
+            if of.layer == layer && of.index < n {
+                s.decay[of.index] = d.0;
             }
         }
+        s.next.clear();
+        s.next.resize(n, 0.0);
         let params = network.params;
         kernel::retrieve(
             &network.connections,
@@ -150,12 +160,15 @@ pub fn step_networks(
                 params.increment,
             );
         }
-        for &e in members.entities() {
-            if let Ok((of, mut y, _, _)) = units.get_mut(e)
-                && of.index < n
-            {
-                y.0 = s.next[of.index];
-            }
+        // the state covers the layer's units from now on
+        let state = &mut *state;
+        if state.activity.len() < m {
+            state.activity.resize(m, 0.0);
         }
+        if state.input.len() < m {
+            let k = state.input.len();
+            state.input.extend_from_slice(&s.input[k..m]);
+        }
+        state.activity[..m].copy_from_slice(&s.next[..m]);
     }
 }

@@ -118,7 +118,7 @@ fn a_three_unit_sequence_is_learned_and_replayed_in_order_at_its_delays() {
 }
 
 #[test]
-fn activities_live_only_in_the_unit_entities() {
+fn what_is_written_to_the_unit_entities_between_ticks_is_what_the_next_step_reads() {
     let mut app = app();
     {
         let mut commands = app.world_mut().commands();
