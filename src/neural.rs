@@ -108,11 +108,14 @@ impl LayerState {
     }
 }
 
+/// Neurons whose entity was written since the system last ran.
+type WrittenFromOutside = Or<(Changed<Activity>, Changed<Input>)>;
+
 /// First in a tick: each layer's state takes what was written to its neurons' entities since (the
 /// entities [`publish_neurons`] wrote hold the state already, and it writes them unseen by change
 /// detection).
 pub fn gather_neurons(
-    neurons: Query<(&NeuronOf, &Activity, &Input), Or<(Changed<Activity>, Changed<Input>)>>,
+    neurons: Query<(&NeuronOf, &Activity, &Input), WrittenFromOutside>,
     mut layers: Query<&mut LayerState>,
 ) {
     let mut current: Option<(Entity, Mut<LayerState>)> = None;

@@ -367,10 +367,10 @@ impl Constancy {
         self.since_change.iter_mut().for_each(|s| *s += 1);
         self.pushed += 1;
         self.extremes.resize(n, Extremes::default());
-        for d in 0..n {
+        for (d, (&angle, &gain2)) in raw.iter().zip(&self.scratch).enumerate() {
             let start = self.window_start(d);
             let e = &mut self.extremes[d];
-            e.push(self.pushed, raw[d], self.scratch[d]);
+            e.push(self.pushed, angle, gain2);
             e.forget_before(start);
         }
         if self.ticks % NOISE_EVERY == 1 || self.ticks < NOISE_EVERY {
