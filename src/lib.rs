@@ -19,7 +19,7 @@
 //!    and its primitives;
 //! 8. `drama` — the DRAMA kernel and its networks as entities;
 //! 9. `plan` (phases, plan, drive state and rules), `neural` (layers of neuron entities);
-//! 10. `schedule`, `rng`, `fsutil`, `params`, `scope`.
+//! 10. `schedule`, `rng`, `fsutil`, `par`, `params`, `scope`.
 
 pub mod body;
 pub mod brain;
@@ -31,6 +31,7 @@ pub mod experiment;
 pub mod fsutil;
 pub mod lab;
 pub mod neural;
+pub mod par;
 pub mod params;
 pub mod persist;
 pub mod plan;

@@ -3,25 +3,31 @@
 //! [`Activity`] and [`Input`], which is what everything outside the tick reads and writes (the lab, the
 //! tests, a test's input, a newly recruited unit's first input).
 //!
-//! Within the tick the systems work on each layer's [`LayerState`], the same values as one slice per
+//! Within the ticks the systems work on each layer's [`LayerState`], the same values as one slice per
 //! layer: a tick reads and writes whole layers many times (the spinal cord's posture, PM, the cerebellum,
 //! the recorder), and a component lookup per neuron per access cost a tenth of the tick. The two agree
-//! at every tick's boundaries: [`gather_neurons`] copies the entities into the layers first thing in a
-//! tick (so whatever was written to them between ticks counts), [`publish_neurons`] copies the layers
-//! back at its end, and a neuron spawned during the tick is read from its entity when first accessed.
+//! whenever anything outside the ticks can look, around the fixed-step loop of every app update (one or
+//! two ticks a frame in the lab, one per update in a test that steps tick by tick, fifty in a batch
+//! run): [`gather_neurons`] takes what was written to the entities before the loop,
+//! [`publish_neurons`] copies the layers back after it, and a neuron spawned during a tick is read from
+//! its entity when first accessed. Nothing inside a tick reads the neuron entities.
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 
-use crate::schedule::TickSystems;
-
-/// Keeps the neuron entities and their layers' [`LayerState`] in step around every tick.
+/// Keeps the neuron entities and their layers' [`LayerState`] in step around the ticks.
 pub struct NeuralPlugin;
 
 impl Plugin for NeuralPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, gather_neurons.in_set(TickSystems::Clock))
-            .add_systems(FixedUpdate, publish_neurons.in_set(TickSystems::Publish));
+        use bevy::app::{RunFixedMainLoop, RunFixedMainLoopSystems};
+        app.add_systems(
+            RunFixedMainLoop,
+            (
+                gather_neurons.in_set(RunFixedMainLoopSystems::BeforeFixedMainLoop),
+                publish_neurons.in_set(RunFixedMainLoopSystems::AfterFixedMainLoop),
+            ),
+        );
     }
 }
 
@@ -111,7 +117,7 @@ impl LayerState {
 /// Neurons whose entity was written since the system last ran.
 type WrittenFromOutside = Or<(Changed<Activity>, Changed<Input>)>;
 
-/// First in a tick: each layer's state takes what was written to its neurons' entities since (the
+/// Before the ticks of an update: each layer's state takes what was written to its neurons' entities since (the
 /// entities [`publish_neurons`] wrote hold the state already, and it writes them unseen by change
 /// detection).
 pub fn gather_neurons(
@@ -136,7 +142,7 @@ pub fn gather_neurons(
     }
 }
 
-/// Last in a tick: the neuron entities take their layers' states (unseen by change detection, which
+/// After the ticks of an update: the neuron entities take their layers' states (unseen by change detection, which
 /// tells [`gather_neurons`] what was written from outside).
 pub fn publish_neurons(
     mut neurons: Query<(&NeuronOf, &mut Activity, &mut Input)>,

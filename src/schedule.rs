@@ -7,7 +7,7 @@
 //! the flow; M1 layer 1 encodes them; PM and the cerebellum (DRAMA) learn or recall; M1 layer 2 commands;
 //! the spinal cord drives the motor neurons; the muscles turn activation into spring-damper drives; the
 //! body integrates its dynamics in [`SUBSTEPS`] substeps of 1 ms (dynamics → kinematics); the
-//! recorder writes the tick; the neuron entities take the layers' activities.
+//! recorder writes the tick.
 
 use std::time::Duration;
 
@@ -52,8 +52,6 @@ pub enum TickSystems {
     Kinematics,
     /// Record the tick.
     Record,
-    /// The neuron entities take the tick's activities (see [`crate::neural`]).
-    Publish,
     /// Bookkeeping after everything else.
     End,
 }
@@ -122,7 +120,6 @@ impl Plugin for TickSchedulePlugin {
                     Body,
                     Kinematics,
                     Record,
-                    Publish,
                     End,
                 )
                     .chain()

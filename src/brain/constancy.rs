@@ -423,13 +423,21 @@ impl Constancy {
     pub fn motion(&self, filtered: &Filtered, sigmas: f64, floor: f64) -> (f64, usize, usize) {
         let mut best = (0.0, 0);
         let mut sums = Sums::default();
-        for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
-            // no split can show more change than the DOF's range: skip what cannot beat the best
-            if self.motion_bound(d, filtered, sigmas, floor) <= best.0 {
-                continue;
+        // no split can show more change than the DOF's range: the DOF are judged from the widest
+        // bound down, and once a bound cannot beat the strongest so far, none after it can
+        let mut order: Vec<(f64, usize)> = (0..self.jitter.len())
+            .filter(|&d| self.resolved(d, filtered))
+            .map(|d| (self.motion_bound(d, filtered, sigmas, floor), d))
+            .filter(|&(bound, _)| bound > 0.0)
+            .collect();
+        order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for (bound, d) in order {
+            if bound <= best.0 {
+                break;
             }
             let m = self.strength(d, filtered, sigmas, floor, &mut sums);
-            if m > best.0 {
+            // equal strengths go to the first DOF, as in DOF order
+            if m > best.0 || (m == best.0 && m > 0.0 && d < best.1) {
                 best = (m, d);
             }
         }

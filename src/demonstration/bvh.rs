@@ -35,41 +35,48 @@ struct Joint {
 
 struct Lexer<'a> {
     file: &'a str,
+    /// The lines not yet split into tokens: the hierarchy is read token by token, and the frames
+    /// (nearly all of a file) line by line without ever becoming tokens.
+    lines: std::iter::Enumerate<std::str::Lines<'a>>,
     tokens: Vec<(usize, &'a str)>,
     at: usize,
 }
 
 impl<'a> Lexer<'a> {
     fn new(file: &'a str, text: &'a str) -> Self {
-        let tokens = text
-            .lines()
-            .enumerate()
-            .flat_map(|(n, line)| line.split_whitespace().map(move |t| (n + 1, t)))
-            .collect();
         Self {
             file,
-            tokens,
+            lines: text.lines().enumerate(),
+            tokens: Vec::new(),
             at: 0,
         }
     }
 
-    fn line(&self) -> usize {
-        self.tokens
-            .get(self.at)
-            .or(self.tokens.last())
+    /// Token `k` (line, text), splitting further lines as needed.
+    fn token(&mut self, k: usize) -> Option<(usize, &'a str)> {
+        while self.tokens.len() <= k {
+            let (n, line) = self.lines.next()?;
+            self.tokens
+                .extend(line.split_whitespace().map(move |t| (n + 1, t)));
+        }
+        self.tokens.get(k).copied()
+    }
+
+    fn line(&mut self) -> usize {
+        self.token(self.at)
+            .or(self.tokens.last().copied())
             .map(|t| t.0)
             .unwrap_or(1)
     }
 
-    fn err(&self, message: impl Into<String>) -> RecordingError {
+    fn err(&mut self, message: impl Into<String>) -> RecordingError {
         RecordingError::at_line(self.file, self.line(), message)
     }
 
     fn next(&mut self, expected: &str) -> Result<&'a str, RecordingError> {
-        let t = self
-            .tokens
-            .get(self.at)
-            .ok_or_else(|| self.err(format!("the file ends where {expected} was expected")))?;
+        let Some(t) = self.token(self.at) else {
+            return Err(self.err(format!("the file ends where {expected} was expected")));
+        };
         self.at += 1;
         Ok(t.1)
     }
@@ -104,8 +111,8 @@ impl<'a> Lexer<'a> {
         Ok(v)
     }
 
-    fn peek(&self) -> Option<&'a str> {
-        self.tokens.get(self.at).map(|t| t.1)
+    fn peek(&mut self) -> Option<&'a str> {
+        self.token(self.at).map(|t| t.1)
     }
 }
 
@@ -155,11 +162,9 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     // Frames: one line each.
     let first_frame_token = lx.at;
     let mut warnings = Vec::new();
-    let mut values: Vec<Vec<f64>> = Vec::new();
     let lines: Vec<(usize, &str)> = {
         let start_line = lx
-            .tokens
-            .get(first_frame_token)
+            .token(first_frame_token)
             .map(|t| t.0)
             .unwrap_or(usize::MAX);
         text.lines()
@@ -178,16 +183,18 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
             ),
         ));
     }
-    for (n, line) in &lines {
+    // the frames are read apart from each other, split over the cores; the first bad line counts
+    let read = crate::par::map(lines.len(), 256, |k| {
+        let (n, line) = lines[k];
         let mut frame = Vec::with_capacity(channels_total);
         for (k, t) in line.split_whitespace().enumerate() {
             let v: f64 = t.parse().map_err(|_| {
-                RecordingError::at_line(file, *n, format!("value {}: `{t}` is not a number", k + 1))
+                RecordingError::at_line(file, n, format!("value {}: `{t}` is not a number", k + 1))
             })?;
             if !v.is_finite() {
                 return Err(RecordingError::at_line(
                     file,
-                    *n,
+                    n,
                     format!("value {}: `{t}` is not finite", k + 1),
                 ));
             }
@@ -196,15 +203,16 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
         if frame.len() != channels_total {
             return Err(RecordingError::at_line(
                 file,
-                *n,
+                n,
                 format!(
                     "{} values; the hierarchy has {channels_total} channels",
                     frame.len()
                 ),
             ));
         }
-        values.push(frame);
-    }
+        Ok(frame)
+    });
+    let values = read.into_iter().collect::<Result<Vec<Vec<f64>>, _>>()?;
     if values.len() != declared {
         if values.len() + 1 == declared || values.len() == declared + 1 {
             warnings.push(format!(
@@ -226,14 +234,10 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     // included), beside the joint positions every BVH gives.
     let skeleton = crate::body::skeleton::Skeleton::humanoid();
     let own = own_avatar(&joints, &skeleton);
-    let mut own_angles: Vec<Vec<f64>> = Vec::new();
-    // Forward kinematics per frame (and of the zero pose, for the rest frame).
+    // Forward kinematics per frame (and of the zero pose, for the rest frame), each frame alone.
     let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
-    let mut frames = Vec::with_capacity(values.len());
-    let mut roots = Vec::with_capacity(values.len());
     let zero = vec![0.0; channels_total];
-    let mut rest = Vec::new();
-    for (k, v) in std::iter::once(&zero).chain(values.iter()).enumerate() {
+    let pose = |v: &[f64]| {
         let mut rot: Vec<Matrix3<f64>> = Vec::with_capacity(joints.len());
         let mut pos: Vec<Vector3<f64>> = Vec::with_capacity(joints.len());
         let mut q = own.as_ref().map(|_| vec![0.0; skeleton.dof_count()]);
@@ -261,13 +265,17 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
                 super::avatar_bvh::joint_angles(&skeleton, s, &r, q);
             }
         }
-        if k == 0 {
-            rest = pos;
-        } else {
-            own_angles.extend(q);
-            roots.push(rot[0]);
-            frames.push(pos.into_iter().map(Some).collect());
-        }
+        (rot[0], pos, q)
+    };
+    let rest = pose(&zero).1;
+    let posed = crate::par::map(values.len(), 256, |k| pose(&values[k]));
+    let mut frames = Vec::with_capacity(values.len());
+    let mut roots = Vec::with_capacity(values.len());
+    let mut own_angles: Vec<Vec<f64>> = Vec::new();
+    for (root, pos, q) in posed {
+        own_angles.extend(q);
+        roots.push(root);
+        frames.push(pos.into_iter().map(Some).collect());
     }
     let parents = joints.iter().map(|j| j.parent).collect();
     Ok(Recording {
@@ -322,13 +330,9 @@ fn parse_joint(
         return Err(lx.err(format!("more than {MAX_JOINTS} joints")));
     }
     // the name is the rest of the keyword's line: names may hold spaces (`Bip01 L Thigh`)
-    let keyword_line = lx
-        .at
-        .checked_sub(1)
-        .and_then(|k| lx.tokens.get(k))
-        .map(|t| t.0);
+    let keyword_line = lx.at.checked_sub(1).and_then(|k| lx.token(k)).map(|t| t.0);
     let mut words = Vec::new();
-    while let Some(&(line, t)) = lx.tokens.get(lx.at) {
+    while let Some((line, t)) = lx.token(lx.at) {
         if Some(line) != keyword_line || t == "{" {
             break;
         }

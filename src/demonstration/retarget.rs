@@ -627,7 +627,6 @@ fn frame(u: &Vector3<f64>, v: &Vector3<f64>) -> Option<Matrix3<f64>> {
 pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -> Retargeted {
     let n = skeleton.dof_count();
     let mut mapped = vec![false; n];
-    let mut angles = Vec::with_capacity(r.frames.len());
     let has = |name: &str| m.landmarks.contains_key(name);
     for rule in &RULES {
         let Some(s) = skeleton.segment_index(rule.segment) else {
@@ -643,11 +642,11 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             }
         }
     }
-    for f in 0..r.frames.len() {
+    // each frame alone: the frames are split over the cores
+    let angles = crate::par::map(r.frames.len(), 256, |f| {
         let mut q = vec![0.0; n];
         let Some((origin, basis)) = frame_basis(r, m, f, plane) else {
-            angles.push(q);
-            continue;
+            return q;
         };
         let side_view = r.planar && matches!(plane, Plane::Sagittal | Plane::SagittalFacingLeft);
         let at = |name: &str| -> Option<Vector3<f64>> {
@@ -727,8 +726,8 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             }
             world[s] = parent * r_rel;
         }
-        angles.push(q);
-    }
+        q
+    });
     Retargeted {
         angles,
         mapped,

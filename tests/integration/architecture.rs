@@ -10,7 +10,7 @@ use crate::common::repo;
 /// The layers, lowest first; a module may use modules of strictly lower layers only (so the imitatee's
 /// `demonstration` and the imitator's `brain`, on one layer, never reach each other).
 const LAYERS: &[&[&str]] = &[
-    &["schedule", "rng", "fsutil", "params", "scope"],
+    &["schedule", "rng", "fsutil", "par", "params", "scope"],
     &["plan", "neural"],
     &["drama"],
     &["body"],
