@@ -270,6 +270,39 @@ fn excursion_deg(angles: &[Vec<f64>], dofs: &[usize]) -> f64 {
 /// recording).
 pub fn measure(demo: &Series, repro: &Series, mask: &[bool], kind: Kind) -> Measures {
     let dofs = involved(&demo.angles, mask);
+    // the reference learners depend on the demonstration alone: fitted on another core meanwhile
+    std::thread::scope(|scope| {
+        let references = scope.spawn(|| {
+            let perceived = (!demo.perceived.is_empty())
+                .then(|| dmp::reference_rmse_deg(&demo.perceived, &demo.angles, &dofs, TICK))
+                .flatten();
+            (
+                dmp::reference_rmse_deg(&demo.angles, &demo.angles, &dofs, TICK),
+                perceived,
+            )
+        });
+        let measures = measure_imitation(demo, repro, mask, kind, &dofs);
+        let (reference, perceived) = match references.join() {
+            Ok(r) => r,
+            Err(panic) => std::panic::resume_unwind(panic),
+        };
+        Measures {
+            reference_dmp_rmse_deg: reference,
+            reference_dmp_perceived_rmse_deg: perceived,
+            ..measures
+        }
+    })
+}
+
+/// [`measure`] less the reference learners (left `None`).
+fn measure_imitation(
+    demo: &Series,
+    repro: &Series,
+    mask: &[bool],
+    kind: Kind,
+    dofs: &[usize],
+) -> Measures {
+    let dofs = dofs.to_vec();
     let lags = (
         (LAG_RANGE_S.0 / TICK).round() as i64,
         (LAG_RANGE_S.1 / TICK).round() as i64,
@@ -358,9 +391,6 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], kind: Kind) -> Meas
             (hi - lo).to_degrees() <= INVOLVED_DEG
         })
         .collect();
-    let perceived = (!demo.perceived.is_empty())
-        .then(|| dmp::reference_rmse_deg(&demo.perceived, &demo.angles, &dofs, TICK))
-        .flatten();
     Measures {
         kind,
         steps_demonstrated: d_on.len(),
@@ -376,8 +406,8 @@ pub fn measure(demo: &Series, repro: &Series, mask: &[bool], kind: Kind) -> Meas
         trajectory_rmse_deg: best.map(|(_, rms)| rms.to_degrees()),
         trajectory_lag_s: best.map(|(lag, _)| lag as f64 * TICK),
         time_warp_rms_s: warp,
-        reference_dmp_rmse_deg: dmp::reference_rmse_deg(&demo.angles, &demo.angles, &dofs, TICK),
-        reference_dmp_perceived_rmse_deg: perceived,
+        reference_dmp_rmse_deg: None,
+        reference_dmp_perceived_rmse_deg: None,
         demonstration_seconds: demo.angles.len() as f64 * TICK,
         demonstrated_onsets: d_on,
         reproduced_onsets: r_on,
