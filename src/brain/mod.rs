@@ -387,6 +387,10 @@ pub fn install_learned(world: &mut World, learned: Learned) {
         for e in old {
             world.despawn(e);
         }
+        // the layer's slice of the old units goes with them: the new units' own values count
+        world
+            .entity_mut(network)
+            .insert(crate::neural::LayerState::default());
         for (index, name) in names.into_iter().enumerate() {
             world.spawn((
                 crate::neural::NeuronOf {

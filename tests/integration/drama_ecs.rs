@@ -142,3 +142,43 @@ fn what_is_written_to_the_unit_entities_between_ticks_is_what_the_next_step_read
     assert_eq!(activities(&mut app), vec![0.95, 0.475]);
     let _ = Duration::ZERO;
 }
+
+#[test]
+fn units_respawned_between_ticks_are_read_with_their_own_values() {
+    let mut app = app();
+    let net = {
+        let mut commands = app.world_mut().commands();
+        spawn_network(&mut commands, "n", DramaParams::default(), 2, |i| {
+            format!("u{i}")
+        })
+    };
+    app.world_mut().flush();
+    set_input(&mut app, 0, 0.8);
+    tick(&mut app);
+    clear_inputs(&mut app);
+    tick(&mut app);
+    assert!(activities(&mut app)[0] > 0.5, "{:?}", activities(&mut app));
+    // the units replaced (as a loaded network replaces them), the first one silent, the second active
+    let old: Vec<Entity> = app
+        .world()
+        .get::<mimesis::neural::LayerNeurons>(net)
+        .unwrap()
+        .entities()
+        .to_vec();
+    for e in old {
+        app.world_mut().despawn(e);
+    }
+    for (index, y) in [0.0, 0.4].into_iter().enumerate() {
+        app.world_mut().spawn((
+            NeuronOf { layer: net, index },
+            Activity(y),
+            Input(0.0),
+            mimesis::neural::NeuronName(format!("v{index}")),
+        ));
+    }
+    tick(&mut app);
+    // the old unit's activity is gone; the new one decays from its own value (τ = 0.95)
+    let y = activities(&mut app);
+    assert_eq!(y[0], 0.0, "{y:?}");
+    assert!((y[1] - 0.38).abs() < 1e-12, "{y:?}");
+}
