@@ -93,9 +93,9 @@ pub fn spawn_layer(
     layer
 }
 
-/// A layer's activities and inputs in neuron index order, the copy the tick's systems work on (see the
-/// module's doc). It may be shorter than the layer (neurons spawned since the last tick began, read
-/// from their entities when first accessed) or longer (neurons despawned; the surplus is never read).
+/// A layer's activities and inputs in neuron index order, the copy the ticks' systems work on (see the
+/// module's doc). It may be shorter than the layer (neurons spawned during the ticks, read from their
+/// entities when first accessed) or longer (neurons despawned; the surplus is never read).
 #[derive(Component, Debug, Default, Clone, PartialEq)]
 pub struct LayerState {
     pub activity: Vec<f64>,
@@ -117,9 +117,9 @@ impl LayerState {
 /// Neurons whose entity was written since the system last ran.
 type WrittenFromOutside = Or<(Changed<Activity>, Changed<Input>)>;
 
-/// Before the ticks of an update: each layer's state takes what was written to its neurons' entities since (the
-/// entities [`publish_neurons`] wrote hold the state already, and it writes them unseen by change
-/// detection).
+/// Before the ticks of an update: each layer's state takes what was written to its neurons' entities
+/// since (the entities [`publish_neurons`] wrote hold the state already, and it writes them unseen by
+/// change detection).
 pub fn gather_neurons(
     neurons: Query<(&NeuronOf, &Activity, &Input), WrittenFromOutside>,
     mut layers: Query<&mut LayerState>,
@@ -142,8 +142,8 @@ pub fn gather_neurons(
     }
 }
 
-/// After the ticks of an update: the neuron entities take their layers' states (unseen by change detection, which
-/// tells [`gather_neurons`] what was written from outside).
+/// After the ticks of an update: the neuron entities take their layers' states (unseen by change
+/// detection, which tells [`gather_neurons`] what was written from outside).
 pub fn publish_neurons(
     mut neurons: Query<(&NeuronOf, &mut Activity, &mut Input)>,
     layers: Query<&LayerState>,
