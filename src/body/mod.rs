@@ -6,7 +6,8 @@
 //! ([`JointState`]), its motor neurons' activation ([`MotorNeurons`], written by the spinal cord), its
 //! muscles' spring-damper drive ([`MuscleDrives`]) and its world pose ([`SegmentPose`]). The systems are
 //! thin adapters over the pure kernels in [`skeleton`], [`kinematics`] and [`muscles`]:
-//! muscles (once per tick) → dynamics ([`SUBSTEPS`] semi-implicit substeps of 1 ms) → kinematics.
+//! muscles (once per tick) → dynamics ([`SUBSTEPS`] semi-implicit substeps of 1 ms) → kinematics. A body
+//! at rest ([`Stillness`]) is not integrated, and a body whose angles did not change keeps its pose.
 
 pub mod ik;
 pub mod kinematics;
@@ -66,6 +67,7 @@ impl Role {
 
 /// An avatar's root entity.
 #[derive(Component, Debug, Clone)]
+#[require(Stillness)]
 pub struct Avatar {
     pub role: Role,
     pub placement: Placement,
@@ -246,11 +248,12 @@ struct DynamicsScratch {
     body: BodyScratch,
 }
 
-/// Dynamics: [`SUBSTEPS`] substeps of the joint integrator for every avatar.
+/// Dynamics: [`SUBSTEPS`] substeps of the joint integrator for every avatar, except one at rest
+/// ([`Stillness`]).
 fn integrate_dynamics(
     model: Res<BodyModel>,
     params: Res<Params>,
-    avatars: Query<(&Avatar, Option<&PoseMemo>), Without<Kinematic>>,
+    mut avatars: Query<(&Avatar, Option<&PoseMemo>, &mut Stillness), Without<Kinematic>>,
     mut segments: Query<(&mut JointState, &MuscleDrives)>,
     mut scratch: Local<DynamicsScratch>,
 ) {
@@ -258,7 +261,7 @@ fn integrate_dynamics(
     let p = params.muscles();
     let h = TICK_SECONDS / SUBSTEPS as f64;
     let s = &mut *scratch;
-    for (avatar, memo) in &avatars {
+    for (avatar, memo, mut stillness) in &mut avatars {
         let n = sk.dof_count();
         s.angles.resize(n, 0.0);
         s.velocities.resize(n, 0.0);
@@ -272,6 +275,10 @@ fn integrate_dynamics(
                 }
             }
         }
+        if stillness.holds(&s.angles, &s.velocities, &s.drives, &p, &avatar.placement) {
+            continue;
+        }
+        stillness.before(&s.angles, &s.velocities);
         // the pose the last kinematics step computed, while nothing has turned a joint since
         let known = memo.and_then(|m| m.pose_for(&s.angles, &avatar.placement));
         muscles::step_body(
@@ -287,6 +294,7 @@ fn integrate_dynamics(
             &mut s.body,
             known,
         );
+        stillness.after(&s.angles, &s.velocities, &s.drives, &p, &avatar.placement);
         for (i, seg) in sk.segments.iter().enumerate() {
             if let Ok((mut j, _)) = segments.get_mut(avatar.segments[i]) {
                 for (slot, &d) in seg.dofs.iter().enumerate() {
@@ -295,6 +303,92 @@ fn integrate_dynamics(
                 }
             }
         }
+    }
+}
+
+/// Whether an avatar is at rest: its last tick of dynamics moved no DOF by more than [`STILL_ANGLE`]
+/// nor changed its velocity by more than [`STILL_VELOCITY`], and its muscles' drives, the body's
+/// parameters and its placement are what they were. The next tick from the same state would do the same
+/// again, so it is not integrated: the body keeps its angles and velocities (and its pose, which
+/// [`update_kinematics`] then need not compute) until anything changes — a drive, a parameter, or a
+/// joint turned from outside (a reset, the lab's posing), which the stored state no longer matches.
+///
+/// Why it is sound: a DOF whose tick changes its angle by δ ≤ 10⁻¹² rad and its velocity by
+/// ≤ 10⁻¹⁰ rad/s would, left integrating, creep by at most δ per tick plus what that acceleration adds
+/// — under 2·10⁻⁵ rad in a minute of rest — while a held avatar (the imitator watching, the imitatee
+/// after a demonstration) settles into a limit cycle of the last bits (10⁻¹⁶ rad) that costs a full
+/// body step and forward kinematics every tick. Written only by `integrate_dynamics`.
+#[derive(Component, Debug, Default, Clone)]
+pub struct Stillness {
+    angles: Vec<f64>,
+    velocities: Vec<f64>,
+    drives: Vec<Drive>,
+    params: Option<muscles::MuscleParams>,
+    placement: Option<Placement>,
+    still: bool,
+}
+
+/// The largest change of a DOF's angle in one tick of a body at rest (rad).
+pub const STILL_ANGLE: f64 = 1e-12;
+/// The largest change of a DOF's velocity in one tick of a body at rest (rad/s).
+pub const STILL_VELOCITY: f64 = 1e-10;
+
+impl Stillness {
+    /// The last tick of dynamics left the body where it was.
+    pub fn at_rest(&self) -> bool {
+        self.still
+    }
+
+    /// At rest, and nothing changed since the last tick left it so.
+    fn holds(
+        &self,
+        angles: &[f64],
+        velocities: &[f64],
+        drives: &[Drive],
+        params: &muscles::MuscleParams,
+        placement: &Placement,
+    ) -> bool {
+        self.still
+            && self.params.as_ref() == Some(params)
+            && self.placement.as_ref() == Some(placement)
+            && self.angles == angles
+            && self.velocities == velocities
+            && self.drives == drives
+    }
+
+    /// The state before a tick of dynamics.
+    fn before(&mut self, angles: &[f64], velocities: &[f64]) {
+        self.angles.clear();
+        self.angles.extend_from_slice(angles);
+        self.velocities.clear();
+        self.velocities.extend_from_slice(velocities);
+    }
+
+    /// The state after it, and what it ran under: still when no DOF changed by more than the bounds.
+    fn after(
+        &mut self,
+        angles: &[f64],
+        velocities: &[f64],
+        drives: &[Drive],
+        params: &muscles::MuscleParams,
+        placement: &Placement,
+    ) {
+        self.still = self.angles.len() == angles.len()
+            && self
+                .angles
+                .iter()
+                .zip(angles)
+                .all(|(a, b)| (a - b).abs() <= STILL_ANGLE)
+            && self
+                .velocities
+                .iter()
+                .zip(velocities)
+                .all(|(a, b)| (a - b).abs() <= STILL_VELOCITY);
+        self.before(angles, velocities);
+        self.drives.clear();
+        self.drives.extend_from_slice(drives);
+        self.params = Some(*params);
+        self.placement = Some(*placement);
     }
 }
 
@@ -335,20 +429,19 @@ pub fn update_kinematics(
     for (avatar, mut memo) in &mut avatars {
         let memo = &mut *memo;
         gather_angles(sk, avatar, &joints, angles);
-        // a body that did not move (a recording's imitatee between takes, a still imitator) keeps its
-        // pose: the same angles, bit for bit, give the same pose
-        if memo.pose_for(angles, &avatar.placement).is_none() {
-            std::mem::swap(&mut memo.angles, angles);
-            let angles = &memo.angles;
-            let pose = memo
-                .pose
-                .get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
-            kinematics::forward_into(sk, &avatar.placement, angles, pose);
-            memo.placement = Some(avatar.placement);
-        }
-        let Some(pose) = memo.pose.as_ref() else {
+        // a body that did not move (a recording's imitatee between takes, an avatar at rest) keeps
+        // its pose: the same angles, bit for bit, give the same pose, which its segments already hold
+        // (whatever turns a joint from outside the tick writes the poses of the angles it sets)
+        if memo.pose_for(angles, &avatar.placement).is_some() {
             continue;
-        };
+        }
+        std::mem::swap(&mut memo.angles, angles);
+        let angles = &memo.angles;
+        let pose = memo
+            .pose
+            .get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
+        kinematics::forward_into(sk, &avatar.placement, angles, pose);
+        memo.placement = Some(avatar.placement);
         for (i, &e) in avatar.segments.iter().enumerate() {
             if let Ok(mut p) = poses.get_mut(e) {
                 let new = SegmentPose {

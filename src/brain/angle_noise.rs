@@ -84,6 +84,9 @@ pub struct NoiseGeometry {
     /// The gains last computed, and ticks since.
     gains: Vec<f64>,
     age: u32,
+    /// The rotations and angles they were computed from: the same ones, bit for bit (an avatar at
+    /// rest seen without noise), give the same gains, which are then not computed again.
+    computed_from: (Vec<Matrix3<f64>>, Vec<f64>),
 }
 
 impl NoiseGeometry {
@@ -133,7 +136,8 @@ impl NoiseGeometry {
     }
 
     /// The gains at the pose seen now ([`gains`](Self::gains)), recomputed every [`GAINS_EVERY`]
-    /// calls and whenever `afresh` (a new trial: the pose jumped).
+    /// calls and whenever `afresh` (a new trial: the pose jumped), unless the pose is bit for bit
+    /// the one they were computed at.
     pub fn refresh(
         &mut self,
         skeleton: &Skeleton,
@@ -142,9 +146,27 @@ impl NoiseGeometry {
         afresh: bool,
     ) -> &[f64] {
         if afresh || self.age >= GAINS_EVERY || self.gains.len() != skeleton.dof_count() {
-            let mut gains = std::mem::take(&mut self.gains);
-            self.gains(skeleton, rotations, angles, &mut gains);
-            self.gains = gains;
+            let bits = |a: &[f64], b: &[f64]| {
+                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+            };
+            let (from_rotations, from_angles) = &self.computed_from;
+            let same = self.gains.len() == skeleton.dof_count()
+                && from_rotations.len() == rotations.len()
+                && from_rotations
+                    .iter()
+                    .zip(rotations)
+                    .all(|(a, b)| bits(a.as_slice(), b.as_slice()))
+                && bits(from_angles, angles);
+            if !same {
+                let mut gains = std::mem::take(&mut self.gains);
+                self.gains(skeleton, rotations, angles, &mut gains);
+                self.gains = gains;
+                let (from_rotations, from_angles) = &mut self.computed_from;
+                from_rotations.clear();
+                from_rotations.extend_from_slice(rotations);
+                from_angles.clear();
+                from_angles.extend_from_slice(angles);
+            }
             self.age = 0;
         }
         self.age += 1;

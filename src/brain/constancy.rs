@@ -240,6 +240,23 @@ pub fn median(v: &mut [f64]) -> f64 {
     *v.select_nth_unstable_by(k, f64::total_cmp).1
 }
 
+/// [`median`] of values that are all ≥ 0 (or NaN without a sign), through their bit patterns: for
+/// them the order of `f64::total_cmp` is the order of the bits as integers, which are cheaper to
+/// select among. The same value as [`median`]; any other input goes to it.
+pub fn median_of_magnitudes(v: &[f64], bits: &mut Vec<u64>) -> f64 {
+    bits.clear();
+    bits.extend(v.iter().map(|x| x.to_bits()));
+    if bits.iter().any(|&b| b >> 63 != 0) {
+        let mut v = v.to_vec();
+        return median(&mut v);
+    }
+    if bits.is_empty() {
+        return 0.0;
+    }
+    let k = bits.len() / 2;
+    f64::from_bits(*bits.select_nth_unstable(k).1)
+}
+
 /// Running sums for the movement test ([`Constancy::dof_motion`]), kept between calls for their
 /// allocations.
 #[derive(Clone, Debug, Default)]
@@ -288,6 +305,7 @@ pub struct Constancy {
     since_reset: usize,
     ticks: usize,
     scratch: Vec<f64>,
+    bits: Vec<u64>,
 }
 
 impl Constancy {
@@ -379,8 +397,8 @@ impl Constancy {
                 self.scratch.extend(self.thirds[d].iter().copied());
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                self.scale[d] =
-                    median(&mut self.scratch) / 0.6745 * young_estimate(self.thirds[d].len());
+                self.scale[d] = median_of_magnitudes(&self.scratch, &mut self.bits) / 0.6745
+                    * young_estimate(self.thirds[d].len());
             }
         }
         for d in 0..n {
@@ -643,17 +661,29 @@ impl Constancy {
         let mut best = (1.0, None);
         let mut series = Vec::with_capacity(len + 1);
         for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
+            // `smoothed(d, a)` for every a, the column looked up once
+            let (column, span) = (self.history.column(d), self.span[d]);
             series.clear();
-            series.extend((0..=len).map(|a| self.smoothed(d, a)));
+            series.extend((0..=len).map(|a| {
+                let end = h - a;
+                let n = span.clamp(1, end);
+                column[end - n..end].iter().sum::<f64>() / n as f64
+            }));
             let (now, then) = (series[0], series[len]);
             let tol = self.tolerance(d, filtered, least);
             let noise = self.tolerance(d, filtered, 0.0);
             if series.iter().all(|&v| (v - then).abs() <= 2.0 * noise) {
                 continue;
             }
+            let line = |a: usize| now + (then - now) * a as f64 / len as f64;
+            // division by the tolerance keeps the order of the distances: a DOF whose farthest is no
+            // bend beyond the best so far has none
+            let farthest = (1..len).fold(0.0f64, |m, a| m.max((series[a] - line(a)).abs()));
+            if farthest / tol <= best.0 {
+                continue;
+            }
             for (a, &v) in series.iter().enumerate().take(len).skip(1) {
-                let line = now + (then - now) * a as f64 / len as f64;
-                let excess = (v - line).abs() / tol;
+                let excess = (v - line(a)).abs() / tol;
                 if excess > best.0 {
                     best = (excess, Some(a + self.lag(d)));
                 }
@@ -748,6 +778,24 @@ impl Constancy {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn the_median_of_magnitudes_is_the_median(
+            v in proptest::collection::vec(prop_oneof![
+                0.0..1e-3f64, 0.0..10.0f64, Just(0.0), Just(f64::INFINITY), Just(1e-300)
+            ], 0..250),
+            negative in proptest::option::of(-1.0..0.0f64),
+        ) {
+            let mut v = v;
+            if let Some(x) = negative { v.push(x) }
+            let mut copy = v.clone();
+            let expected = median(&mut copy);
+            let got = median_of_magnitudes(&v, &mut Vec::new());
+            prop_assert_eq!(got.to_bits(), expected.to_bits());
+        }
+    }
 
     #[test]
     fn a_young_noise_estimate_is_raised_until_the_window_is_full() {

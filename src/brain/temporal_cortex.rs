@@ -173,6 +173,9 @@ pub struct TemporalCortex {
     filtered_for: f64,
     /// How noise on the seen points shows in each angle at the pose seen ([`super::angle_noise`]).
     pub noise: NoiseGeometry,
+    /// The points `perceived` was recovered from: the same points, bit for bit (an avatar at rest
+    /// seen without noise), give the same angles, which are then not recovered again.
+    recovered_from: Vec<Vector3<f64>>,
 }
 
 impl TemporalCortex {
@@ -186,6 +189,7 @@ impl TemporalCortex {
             constancy: Constancy::default(),
             filtered: Filtered::new(1.0),
             filtered_for: f64::NAN,
+            recovered_from: Vec::new(),
         }
     }
 
@@ -276,13 +280,27 @@ fn recognize_angles(
     if vision.fresh_since_reset() {
         tc.constancy.reset();
     }
-    recover_angles(
-        &model.skeleton,
-        &tc.frames,
-        &vision.smoothed,
-        &mut tc.perceived,
-        recovery,
-    );
+    let same = |a: &Vector3<f64>, b: &Vector3<f64>| {
+        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    };
+    let unchanged = tc.recovered_from.len() == vision.smoothed.len()
+        && recovery.rotations().len() == model.skeleton.segments.len()
+        && tc
+            .recovered_from
+            .iter()
+            .zip(&vision.smoothed)
+            .all(|(a, b)| same(a, b));
+    if !unchanged {
+        recover_angles(
+            &model.skeleton,
+            &tc.frames,
+            &vision.smoothed,
+            &mut tc.perceived,
+            recovery,
+        );
+        tc.recovered_from.clear();
+        tc.recovered_from.extend_from_slice(&vision.smoothed);
+    }
     let gains = tc.noise.refresh(
         &model.skeleton,
         recovery.rotations(),

@@ -223,3 +223,105 @@ fn the_same_commands_give_a_bit_identical_trajectory() {
     };
     assert_eq!(trajectory(), trajectory());
 }
+
+/// An avatar's angles and velocities in DOF order, and its muscles' drives.
+fn body_state(app: &App, role: Role) -> (Vec<f64>, Vec<f64>, Vec<mimesis::body::muscles::Drive>) {
+    let model = app.world().resource::<BodyModel>();
+    let avatar = app
+        .world()
+        .get::<Avatar>(app.world().resource::<Avatars>().get(role))
+        .unwrap();
+    let n = model.skeleton.dof_count();
+    let (mut q, mut w, mut drives) = (vec![0.0; n], vec![0.0; n], vec![Default::default(); n]);
+    for (s, seg) in model.skeleton.segments.iter().enumerate() {
+        let e = avatar.segments[s];
+        let j = app.world().get::<JointState>(e).unwrap();
+        let m = app.world().get::<mimesis::body::MuscleDrives>(e).unwrap();
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            (q[d], w[d], drives[d]) = (j.angle[slot], j.velocity[slot], m.0[slot]);
+        }
+    }
+    (q, w, drives)
+}
+
+fn at_rest(app: &App, role: Role) -> bool {
+    let e = app.world().resource::<Avatars>().get(role);
+    app.world()
+        .get::<mimesis::body::Stillness>(e)
+        .unwrap()
+        .at_rest()
+}
+
+#[test]
+fn a_body_at_rest_is_left_alone_until_something_moves_it() {
+    let mut app = body_app();
+    hold_rest(&mut app, Role::Imitator);
+    run(&mut app, 0.5);
+    assert!(
+        !at_rest(&app, Role::Imitator),
+        "still settling after half a second"
+    );
+    run(&mut app, 30.0);
+    assert!(at_rest(&app, Role::Imitator), "settled after half a minute");
+    let (q, w, drives) = body_state(&app, Role::Imitator);
+    run(&mut app, 1.0);
+    assert_eq!(body_state(&app, Role::Imitator).0, q, "left where it was");
+
+    // the dynamics, had they gone on, would have kept it there: ten seconds of the kernel from the
+    // frozen state move no DOF by more than 1e-9 rad
+    let model = app.world().resource::<BodyModel>().clone();
+    let p = app.world().resource::<Params>().muscles();
+    let placement = mimesis::body::kinematics::Placement::at_x(mimesis::body::AVATAR_SPACING);
+    let (mut q2, mut w2) = (q.clone(), w.clone());
+    let mut scratch = mimesis::body::muscles::BodyScratch::default();
+    for _ in 0..1000 {
+        mimesis::body::muscles::step_body(
+            &model.skeleton,
+            &model.scales,
+            &p,
+            &placement,
+            &drives,
+            &mut q2,
+            &mut w2,
+            0.001,
+            10,
+            &mut scratch,
+            None,
+        );
+    }
+    let drift = q
+        .iter()
+        .zip(&q2)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        drift < 1e-9,
+        "the kernel drifts {drift} rad from the resting state"
+    );
+
+    // a joint turned from outside wakes it: it moves back
+    set_angle(&mut app, Role::Imitator, SHOULDER, 0.5);
+    run(&mut app, 0.01);
+    assert!(!at_rest(&app, Role::Imitator));
+    assert!(
+        angle(&app, Role::Imitator, SHOULDER) < 0.5,
+        "falls back at once"
+    );
+    run(&mut app, 30.0);
+    assert!(at_rest(&app, Role::Imitator));
+    let d = model.skeleton.dof_index(SHOULDER).unwrap();
+    assert!(
+        (angle(&app, Role::Imitator, SHOULDER) - q[d]).abs() < 1e-6,
+        "back at rest"
+    );
+
+    // so does a new command: it goes where it is sent
+    let (f, e) = command_for(&app, SHOULDER, 45.0, 0.6);
+    command(&mut app, Role::Imitator, SHOULDER, f, e);
+    run(&mut app, 2.0);
+    assert!(
+        (angle(&app, Role::Imitator, SHOULDER).to_degrees() - 45.0).abs() < 3.0,
+        "commanded: {}°",
+        angle(&app, Role::Imitator, SHOULDER).to_degrees()
+    );
+}
