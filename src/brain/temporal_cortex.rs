@@ -70,8 +70,127 @@ pub fn frame_points(skeleton: &Skeleton) -> Vec<FramePoints> {
         .collect()
 }
 
-/// The rotation R minimising Σ |R·local_i − observed_i|² (Kabsch).
+/// The rotation R minimising Σ |R·local_i − observed_i|² (Kabsch), by Horn's quaternion method: R
+/// maximises Σ observed_i·(R local_i) = tr(R·S) with S = Σ local_i·observed_iᵀ, and its quaternion is
+/// the unit eigenvector of the largest eigenvalue of Horn's symmetric, trace-free 4×4 matrix N(S)
+/// (Horn 1987). That eigenvalue is the largest root of N's characteristic polynomial
+/// `λ⁴ − (tr N²/2)·λ² − (tr N³/3)·λ + det N`, found by Newton's method from the bound
+/// `(Σ|local_i|² + Σ|observed_i|²)/2`, above every root, where the polynomial is convex and increasing
+/// (Theobald 2005, "QCP"); the eigenvector is the largest column of the adjugate of `N − λI`, which has
+/// rank 3 (Liu, Agrafiotis & Theobald 2010). The same rotation as [`kabsch_svd`] (an SVD with the
+/// reflection corrected), at a fifth of the cost; where the largest eigenvalue is (nearly) double — the
+/// points leave a turn unseen, and no rotation is the single best — the SVD answers.
 pub fn kabsch(pairs: &[(Vector3<f64>, Vector3<f64>)]) -> Matrix3<f64> {
+    let mut s = Matrix3::zeros();
+    let mut bound = 0.0;
+    for (local, observed) in pairs {
+        s += local * observed.transpose();
+        bound += local.norm_squared() + observed.norm_squared();
+    }
+    bound *= 0.5;
+    let (sxx, sxy, sxz) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
+    let (syx, syy, syz) = (s[(1, 0)], s[(1, 1)], s[(1, 2)]);
+    let (szx, szy, szz) = (s[(2, 0)], s[(2, 1)], s[(2, 2)]);
+    let n = nalgebra::Matrix4::new(
+        sxx + syy + szz,
+        syz - szy,
+        szx - sxz,
+        sxy - syx,
+        syz - szy,
+        sxx - syy - szz,
+        sxy + syx,
+        szx + sxz,
+        szx - sxz,
+        sxy + syx,
+        -sxx + syy - szz,
+        syz + szy,
+        sxy - syx,
+        szx + sxz,
+        syz + szy,
+        -sxx - syy + szz,
+    );
+    let n2 = n * n;
+    let (a, b) = (-0.5 * n2.trace(), -n2.component_mul(&n).sum() / 3.0);
+    let c = adjugate4(&n).1;
+    let mut lambda = bound;
+    for _ in 0..50 {
+        let l2 = lambda * lambda;
+        let p = l2 * l2 + a * l2 + b * lambda + c;
+        let dp = 4.0 * l2 * lambda + 2.0 * a * lambda + b;
+        // (NaN stops it too)
+        if dp.is_nan() || dp <= 0.0 {
+            break;
+        }
+        let next = lambda - p / dp;
+        if next.is_nan() || next >= lambda {
+            break;
+        }
+        lambda = next;
+    }
+    let adj = adjugate4(&(n - nalgebra::Matrix4::identity() * lambda)).0;
+    // (symmetric, as N is) its largest column
+    let (mut best, mut best_norm) = (nalgebra::Vector4::zeros(), 0.0);
+    for col in adj.column_iter() {
+        let norm = col.norm_squared();
+        if norm > best_norm {
+            (best, best_norm) = (col.into_owned(), norm);
+        }
+    }
+    // the adjugate is the product of the other eigenvalues' gaps below λ times the eigenvector's
+    // outer product: a product under 1e-6 of the scale cubed means a second eigenvalue within about
+    // 1e-7 of the scale of the largest, and an eigenvector that rounding could turn
+    let scale = bound.max(f64::MIN_POSITIVE);
+    if !best_norm.is_finite() || best_norm.sqrt() <= 1e-6 * scale * scale * scale {
+        return kabsch_svd(pairs);
+    }
+    let q = nalgebra::Quaternion::new(best[0], best[1], best[2], best[3]);
+    nalgebra::UnitQuaternion::from_quaternion(q)
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// The adjugate of a 4×4 matrix (`adj(A)·A = det(A)·I`) and its determinant, from the twelve 2×2
+/// minors of its top and bottom row pairs (Laplace expansion along them).
+pub fn adjugate4(m: &nalgebra::Matrix4<f64>) -> (nalgebra::Matrix4<f64>, f64) {
+    let a = |i: usize, j: usize| m[(i, j)];
+    let s0 = a(0, 0) * a(1, 1) - a(1, 0) * a(0, 1);
+    let s1 = a(0, 0) * a(1, 2) - a(1, 0) * a(0, 2);
+    let s2 = a(0, 0) * a(1, 3) - a(1, 0) * a(0, 3);
+    let s3 = a(0, 1) * a(1, 2) - a(1, 1) * a(0, 2);
+    let s4 = a(0, 1) * a(1, 3) - a(1, 1) * a(0, 3);
+    let s5 = a(0, 2) * a(1, 3) - a(1, 2) * a(0, 3);
+    let c5 = a(2, 2) * a(3, 3) - a(3, 2) * a(2, 3);
+    let c4 = a(2, 1) * a(3, 3) - a(3, 1) * a(2, 3);
+    let c3 = a(2, 1) * a(3, 2) - a(3, 1) * a(2, 2);
+    let c2 = a(2, 0) * a(3, 3) - a(3, 0) * a(2, 3);
+    let c1 = a(2, 0) * a(3, 2) - a(3, 0) * a(2, 2);
+    let c0 = a(2, 0) * a(3, 1) - a(3, 0) * a(2, 1);
+    let det = s0 * c5 - s1 * c4 + s2 * c3 + s3 * c2 - s4 * c1 + s5 * c0;
+    #[rustfmt::skip]
+    let adj = nalgebra::Matrix4::new(
+        a(1, 1) * c5 - a(1, 2) * c4 + a(1, 3) * c3,
+        -a(0, 1) * c5 + a(0, 2) * c4 - a(0, 3) * c3,
+        a(3, 1) * s5 - a(3, 2) * s4 + a(3, 3) * s3,
+        -a(2, 1) * s5 + a(2, 2) * s4 - a(2, 3) * s3,
+        -a(1, 0) * c5 + a(1, 2) * c2 - a(1, 3) * c1,
+        a(0, 0) * c5 - a(0, 2) * c2 + a(0, 3) * c1,
+        -a(3, 0) * s5 + a(3, 2) * s2 - a(3, 3) * s1,
+        a(2, 0) * s5 - a(2, 2) * s2 + a(2, 3) * s1,
+        a(1, 0) * c4 - a(1, 1) * c2 + a(1, 3) * c0,
+        -a(0, 0) * c4 + a(0, 1) * c2 - a(0, 3) * c0,
+        a(3, 0) * s4 - a(3, 1) * s2 + a(3, 3) * s0,
+        -a(2, 0) * s4 + a(2, 1) * s2 - a(2, 3) * s0,
+        -a(1, 0) * c3 + a(1, 1) * c1 - a(1, 2) * c0,
+        a(0, 0) * c3 - a(0, 1) * c1 + a(0, 2) * c0,
+        -a(3, 0) * s3 + a(3, 1) * s1 - a(3, 2) * s0,
+        a(2, 0) * s3 - a(2, 1) * s1 + a(2, 2) * s0,
+    );
+    (adj, det)
+}
+
+/// [`kabsch`] by the singular-value decomposition of `Σ local_i·observed_iᵀ = U Σ Vᵀ`:
+/// `R = V·diag(1, 1, sign det(V Uᵀ))·Uᵀ`.
+pub fn kabsch_svd(pairs: &[(Vector3<f64>, Vector3<f64>)]) -> Matrix3<f64> {
     let mut h = Matrix3::zeros();
     for (local, observed) in pairs {
         h += local * observed.transpose();
@@ -326,6 +445,76 @@ mod tests {
             .zip(u)
             .map(|(d, &x)| d.min + (d.max - d.min) * x)
             .collect()
+    }
+
+    proptest! {
+        #[test]
+        fn the_quaternion_fit_is_the_svd_fit(
+            axis in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+            angle in -3.1..3.1f64,
+            points in proptest::collection::vec(
+                ((-0.4..0.4f64, -0.4..0.4f64, -0.4..0.4f64), (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)),
+                2..7,
+            ),
+            noise in prop_oneof![Just(0.0), 0.0..0.01f64],
+        ) {
+            let axis = Vector3::new(axis.0, axis.1, axis.2);
+            prop_assume!(axis.norm() > 0.1);
+            let r = kinematics::axis_rotation(&axis.normalize(), angle);
+            let pairs: Vec<_> = points
+                .iter()
+                .map(|(l, e)| {
+                    let l = Vector3::new(l.0, l.1, l.2);
+                    (l, r * l + Vector3::new(e.0, e.1, e.2) * noise)
+                })
+                .collect();
+            // the fit is well posed when the points span more than a line through the joint
+            let spread = pairs.iter().map(|(l, _)| l * l.transpose()).sum::<Matrix3<f64>>();
+            let eig = spread.symmetric_eigen().eigenvalues;
+            let mut e: Vec<f64> = eig.iter().copied().collect();
+            e.sort_by(f64::total_cmp);
+            prop_assume!(e[1] > 1e-3);
+            let (fast, svd) = (kabsch(&pairs), kabsch_svd(&pairs));
+            prop_assert!((fast - svd).norm() < 1e-9, "{fast} vs {svd}");
+            prop_assert!((fast.transpose() * fast - Matrix3::identity()).norm() < 1e-12);
+            prop_assert!((fast.determinant() - 1.0).abs() < 1e-12);
+            if noise == 0.0 {
+                prop_assert!((fast - r).norm() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn the_adjugate_times_the_matrix_is_the_determinant() {
+        let m = nalgebra::Matrix4::from_fn(|i, j| {
+            ((i * 7 + j * 3) % 5) as f64 - 1.7 + 0.3 * (i * j) as f64
+        });
+        let (adj, det) = adjugate4(&m);
+        assert!((det - m.determinant()).abs() < 1e-9 * m.norm().powi(4));
+        assert!((adj * m - nalgebra::Matrix4::identity() * det).norm() < 1e-9 * m.norm().powi(4));
+        assert!(
+            det.abs() > 1e-3,
+            "a test matrix that is not singular: {det}"
+        );
+    }
+
+    #[test]
+    fn a_fit_that_leaves_a_turn_unseen_is_still_a_rotation() {
+        // points on one line through the joint: the turn about it is not seen; both fits give a
+        // rotation that puts the line where it is seen
+        let r = kinematics::axis_rotation(&Vector3::new(0.3, 1.0, -0.2).normalize(), 1.1);
+        let pairs: Vec<_> = [0.1, 0.25, -0.2]
+            .iter()
+            .map(|&t| {
+                let l = Vector3::new(0.0, t, 0.0);
+                (l, r * l)
+            })
+            .collect();
+        let fit = kabsch(&pairs);
+        assert!((fit.determinant() - 1.0).abs() < 1e-12);
+        for (l, o) in &pairs {
+            assert!((fit * l - o).norm() < 1e-9);
+        }
     }
 
     #[test]
