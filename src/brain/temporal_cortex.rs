@@ -10,8 +10,8 @@
 //! after the eyes' noise and smoothing ([`crate::brain::vision`]) — never its angles or motor neurons.
 //! For every segment it estimates the world orientation from the positions of the points fixed on it
 //! (its child joints and markers) relative to its own joint centre: a least-squares rotation (Kabsch's
-//! problem, solved by Horn's quaternion method: [`kabsch`]) for segments with a 3-DOF joint or points in more than one direction, and for 1-DOF joints the
-//! least-squares angle about the (known) joint axis. The rotation relative to the parent segment — the
+//! problem, solved by Horn's quaternion method: [`kabsch`]) for segments with a 3-DOF joint or points in
+//! more than one direction, and for 1-DOF joints the least-squares angle about the (known) joint axis. The rotation relative to the parent segment — the
 //! intrinsic frame — is decomposed into the joint's own angles (Tait–Bryan angles about its three axes in
 //! order; the middle axis's range stays inside ±90°, so the decomposition is unique). Twist (e.g. wrist
 //! pronation) comes out of the same fit: the hand's orientation is fixed by the positions of its five
@@ -78,7 +78,7 @@ pub fn frame_points(skeleton: &Skeleton) -> Vec<FramePoints> {
 /// `(Σ|local_i|² + Σ|observed_i|²)/2`, above every root, where the polynomial is convex and increasing
 /// (Theobald 2005, "QCP"); the eigenvector is the largest column of the adjugate of `N − λI`, which has
 /// rank 3 (Liu, Agrafiotis & Theobald 2010). The same rotation as [`kabsch_svd`] (an SVD with the
-/// reflection corrected), at a fifth of the cost; where the largest eigenvalue is (nearly) double — the
+/// reflection corrected), at about a third of its cost; where the largest eigenvalue is (nearly) double — the
 /// points leave a turn unseen, and no rotation is the single best — the SVD answers.
 pub fn kabsch(pairs: &[(Vector3<f64>, Vector3<f64>)]) -> Matrix3<f64> {
     let mut s = Matrix3::zeros();
