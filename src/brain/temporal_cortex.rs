@@ -12,8 +12,9 @@
 //! (its child joints and markers) relative to its own joint centre: a least-squares rotation (Kabsch's
 //! problem, solved by Horn's quaternion method: [`kabsch`]) for segments with a 3-DOF joint or points in
 //! more than one direction, and for 1-DOF joints the least-squares angle about the (known) joint axis.
-//! The rotation relative to the parent segment — the intrinsic frame — is decomposed into the joint's own angles (Tait–Bryan angles about its three axes in
-//! order; the middle axis's range stays inside ±90°, so the decomposition is unique). Twist (e.g. wrist
+//! The rotation relative to the parent segment — the intrinsic frame — is decomposed into the joint's
+//! own angles (Tait–Bryan angles about its three axes in order; the middle axis's range stays inside
+//! ±90°, so the decomposition is unique). Twist (e.g. wrist
 //! pronation) comes out of the same fit: the hand's orientation is fixed by the positions of its five
 //! finger bases, the forearm's by the upper arm and the elbow angle.
 //!
