@@ -14,9 +14,9 @@
 //! more than one direction, and for 1-DOF joints the least-squares angle about the (known) joint axis.
 //! The rotation relative to the parent segment — the intrinsic frame — is decomposed into the joint's
 //! own angles (Tait–Bryan angles about its three axes in order; the middle axis's range stays inside
-//! ±90°, so the decomposition is unique). Twist (e.g. wrist
-//! pronation) comes out of the same fit: the hand's orientation is fixed by the positions of its five
-//! finger bases, the forearm's by the upper arm and the elbow angle.
+//! ±90°, so the decomposition is unique). Twist (e.g. wrist pronation) comes out of the same fit: the
+//! hand's orientation is fixed by the positions of its five finger bases, the forearm's by the upper arm
+//! and the elbow angle.
 //!
 //! With the body's marker set every DOF is observable at every pose inside the joint ranges (checked
 //! numerically by the tests); [`UNOBSERVABLE_DOF`] is therefore empty.
