@@ -202,9 +202,14 @@ impl Cerebellum {
     /// (Within the unit's skill: each skill is consolidated over its own repetitions.)
     pub fn consolidated(&self, unit: usize, theta: f64) -> bool {
         let most = self.most_seen(self.skill_of.get(unit).copied());
+        self.seen_enough(unit, most as f64, theta)
+    }
+
+    /// [`Cerebellum::consolidated`] given the sightings of the unit's skill's most-seen unit.
+    fn seen_enough(&self, unit: usize, most: f64, theta: f64) -> bool {
         self.seen
             .get(unit)
-            .is_some_and(|&s| s as f64 >= most as f64 / theta)
+            .is_some_and(|&s| s as f64 >= most / theta)
     }
 
     /// The sightings of a skill's most-seen unit (`skill` None: the units no skill claims).
@@ -223,7 +228,7 @@ impl Cerebellum {
     pub fn active_consolidated(&self, theta: f64) -> Vec<bool> {
         let most = self.most_seen(self.active) as f64;
         (0..self.seen.len())
-            .map(|u| self.in_active(u) && self.seen[u] as f64 >= most / theta)
+            .map(|u| self.in_active(u) && self.seen_enough(u, most, theta))
             .collect()
     }
 
@@ -238,10 +243,12 @@ impl Cerebellum {
         nodes
     }
 
-    /// The unit a replay of the active skill starts from: its earliest consolidated one.
+    /// The unit a replay of the active skill starts from: its earliest consolidated one. (Asked every
+    /// tick of a reproduction: the skill's most-seen count is found once, not once per unit.)
     pub fn first(&self, theta: f64) -> Option<usize> {
+        let most = self.most_seen(self.active) as f64;
         (0..self.moment.len())
-            .filter(|&u| self.in_active(u) && self.consolidated(u, theta))
+            .filter(|&u| self.in_active(u) && self.seen_enough(u, most, theta))
             .min_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]))
     }
 
