@@ -288,14 +288,13 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             let mut sums = super::constancy::Sums::default();
             a.moved.clear();
             a.moved.extend((0..c.span.len()).map(|d| {
-                c.dof_motion(
+                c.moved(
                     d,
                     f,
                     SIGMAS,
                     params.attention_threshold * TICK_SECONDS,
                     &mut sums,
                 )
-                .0 > 1.0
             }));
         }
         None => {}

@@ -569,6 +569,21 @@ impl Constancy {
         lanes.iter().fold(0.0f64, |a, &b| a.max(b)).sqrt()
     }
 
+    /// DOF `d` is seen to have moved since its last posture: [`dof_motion`](Self::dof_motion)'s
+    /// strength is above 1. Its bound (the window's range against its tightest noise) settles most
+    /// DOF without the test, and no movement is dated.
+    pub fn moved(
+        &self,
+        d: usize,
+        filtered: &Filtered,
+        sigmas: f64,
+        floor: f64,
+        sums: &mut Sums,
+    ) -> bool {
+        self.motion_bound(d, filtered, sigmas, floor) > 1.0
+            && self.strength(d, filtered, sigmas, floor, sums) > 1.0
+    }
+
     /// [`motion`](Self::motion) of one DOF: its strength and dated start.
     pub fn dof_motion(
         &self,
@@ -854,6 +869,35 @@ mod tests {
             });
         }
         (c, seen, motion)
+    }
+
+    #[test]
+    fn moved_is_dof_motion_above_one() {
+        // at every tick of steps and ramps of several sizes in several noises, for every DOF
+        let f = Filtered::new(0.5);
+        let mut agreed_moving = 0;
+        for (seed, sigma) in [(3u64, 0.0), (5, 0.002), (7, 0.02)] {
+            let mut c = Constancy::default();
+            let mut noise = Noise(seed);
+            let mut sums = Sums::default();
+            for t in 0..400 {
+                let t = t as f64;
+                let truth = [
+                    0.2,
+                    if t >= 150.0 { 0.05 } else { 0.0 },
+                    (t - 200.0).max(0.0) * 1e-3,
+                    if t >= 250.0 { 0.4 } else { -0.1 },
+                ];
+                let raw: Vec<f64> = truth.iter().map(|x| x + sigma * noise.next()).collect();
+                c.update(&raw, &f);
+                for d in 0..raw.len() {
+                    let full = c.dof_motion(d, &f, 5.0, 1e-4, &mut sums).0 > 1.0;
+                    assert_eq!(c.moved(d, &f, 5.0, 1e-4, &mut sums), full, "DOF {d} at {t}");
+                    agreed_moving += full as usize;
+                }
+            }
+        }
+        assert!(agreed_moving > 100, "the scenarios move: {agreed_moving}");
     }
 
     #[test]
