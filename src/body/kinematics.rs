@@ -9,6 +9,12 @@ use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 use super::skeleton::Skeleton;
 
+/// The same numbers, bit for bit (NaN equal to itself, 0 and −0 apart): what a pure function of them
+/// gives again, exactly — the test by which unchanged inputs are not computed again.
+pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// Where the avatar stands: the pelvis origin in the world and its heading.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Placement {

@@ -406,12 +406,7 @@ impl PoseMemo {
     /// The pose, if it was computed from exactly `angles` (bit for bit) at `placement`.
     pub fn pose_for(&self, angles: &[f64], placement: &Placement) -> Option<&Pose> {
         let same = self.placement.as_ref() == Some(placement)
-            && self.angles.len() == angles.len()
-            && self
-                .angles
-                .iter()
-                .zip(angles)
-                .all(|(a, b)| a.to_bits() == b.to_bits());
+            && kinematics::same_bits(&self.angles, angles);
         self.pose.as_ref().filter(|_| same)
     }
 }

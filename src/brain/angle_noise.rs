@@ -146,9 +146,7 @@ impl NoiseGeometry {
         afresh: bool,
     ) -> &[f64] {
         if afresh || self.age >= GAINS_EVERY || self.gains.len() != skeleton.dof_count() {
-            let bits = |a: &[f64], b: &[f64]| {
-                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-            };
+            let bits = crate::body::kinematics::same_bits;
             let (from_rotations, from_angles) = &self.computed_from;
             let same = self.gains.len() == skeleton.dof_count()
                 && from_rotations.len() == rotations.len()

@@ -400,9 +400,8 @@ fn recognize_angles(
     if vision.fresh_since_reset() {
         tc.constancy.reset();
     }
-    let same = |a: &Vector3<f64>, b: &Vector3<f64>| {
-        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-    };
+    let same =
+        |a: &Vector3<f64>, b: &Vector3<f64>| kinematics::same_bits(a.as_slice(), b.as_slice());
     let unchanged = tc.recovered_from.len() == vision.smoothed.len()
         && recovery.rotations().len() == model.skeleton.segments.len()
         && tc
