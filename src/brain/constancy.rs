@@ -68,6 +68,11 @@ impl Columns {
     }
 
     /// DOF `d`'s angles held, oldest first.
+    /// Push a row equal to every angle held (a full history of one row): only the position moves.
+    fn push_same(&mut self) {
+        self.next = (self.next + 1) % HISTORY;
+    }
+
     fn column(&self, d: usize) -> &[f64] {
         // the newest is at `next − 1 (+ HISTORY)`
         let end = self.next + HISTORY;
@@ -105,6 +110,16 @@ impl Extremes {
                 self.high.pop_back();
             }
             self.high.push_back((seq, angle));
+        }
+    }
+
+    /// Push the value every entry held has had (the window's extremes are that one entry): only its
+    /// tick number moves.
+    fn push_same(&mut self, seq: usize) {
+        for q in [&mut self.low, &mut self.high, &mut self.quietest] {
+            if let Some(back) = q.back_mut() {
+                back.0 = seq;
+            }
         }
     }
 
@@ -306,6 +321,16 @@ pub struct Constancy {
     ticks: usize,
     scratch: Vec<f64>,
     bits: Vec<u64>,
+    /// The last row of angles and of squared gains pushed, and how many pushes in a row have been
+    /// bit for bit the same as the one before: see [`Constancy::steady`].
+    last_raw: Vec<f64>,
+    last_gain2: Vec<f64>,
+    repeated: usize,
+    /// Tests compare the steady shortcut with the whole update.
+    #[cfg(test)]
+    never_steady: bool,
+    #[cfg(test)]
+    shortcuts: usize,
 }
 
 impl Constancy {
@@ -318,6 +343,28 @@ impl Constancy {
         self.held.clear();
         self.since_change.iter_mut().for_each(|s| *s = 0);
         self.since_reset = 0;
+        self.repeated = 0;
+    }
+
+    /// Every angle held, every squared gain and every third difference is one value per DOF, the
+    /// same bit for bit as the row pushed now (an avatar seen at rest without noise, for longer than
+    /// the history): pushing the row changes nothing but the tick numbers, and the noise estimate
+    /// taken from those third differences is the one already taken (a refresh came at least
+    /// [`NOISE_EVERY`] ticks after the third differences became one value). So none of it is redone.
+    fn steady(&self) -> bool {
+        #[cfg(test)]
+        if self.never_steady {
+            return false;
+        }
+        self.repeated >= HISTORY
+            && self.history.len == HISTORY
+            && self.ticks >= NOISE_EVERY
+            && self.thirds.iter().all(|q| q.len() == NOISE_TICKS)
+            && self
+                .last_raw
+                .iter()
+                .chain(&self.last_gain2)
+                .all(|v| v.is_finite())
     }
 
     /// Angles seen since the last reset (at most [`HISTORY`]).
@@ -353,6 +400,8 @@ impl Constancy {
                 jitter: vec![0.0; n],
                 scale: vec![0.0; n],
                 span: vec![1; n],
+                #[cfg(test)]
+                never_steady: self.never_steady,
                 ..Default::default()
             };
         }
@@ -364,9 +413,32 @@ impl Constancy {
             self.seen.extend_from_slice(raw);
             return;
         }
-        self.history.push(raw);
         self.scratch.clear();
         self.scratch.extend((0..n).map(|d| gain(d) * gain(d)));
+        let same = !self.last_raw.is_empty()
+            && crate::body::kinematics::same_bits(raw, &self.last_raw)
+            && crate::body::kinematics::same_bits(&self.scratch, &self.last_gain2);
+        self.repeated = if same { self.repeated + 1 } else { 0 };
+        if same && self.steady() {
+            #[cfg(test)]
+            {
+                self.shortcuts += 1;
+            }
+            self.history.push_same();
+            self.gains2.push_same();
+            self.ticks += 1;
+            self.since_change.iter_mut().for_each(|s| *s += 1);
+            self.pushed += 1;
+            for e in &mut self.extremes {
+                e.push_same(self.pushed);
+            }
+            self.follow(gains, filtered);
+            return;
+        }
+        self.last_raw.clear();
+        self.last_raw.extend_from_slice(raw);
+        self.last_gain2.clone_from(&self.scratch);
+        self.history.push(raw);
         self.gains2.push(&self.scratch);
         let h = self.history.len;
         if h >= 4 {
@@ -401,6 +473,14 @@ impl Constancy {
                     * young_estimate(self.thirds[d].len());
             }
         }
+        self.follow(gains, filtered);
+    }
+
+    /// Each DOF's noise now, its span, and what is seen of it, from the angles held.
+    fn follow(&mut self, gains: &[f64], filtered: &Filtered) {
+        let n = self.thirds.len();
+        let gain = |d: usize| gains.get(d).map_or(1.0, |&g| g.max(1e-12));
+        let h = self.history.len;
         for d in 0..n {
             self.jitter[d] = self.scale[d] * gain(d);
             let mut m = 1;
@@ -441,22 +521,40 @@ impl Constancy {
     pub fn motion(&self, filtered: &Filtered, sigmas: f64, floor: f64) -> (f64, usize, usize) {
         let mut best = (0.0, 0);
         let mut sums = Sums::default();
-        // no split can show more change than the DOF's range: the DOF are judged from the widest
-        // bound down, and once a bound cannot beat the strongest so far, none after it can
-        let mut order: Vec<(f64, usize)> = (0..self.jitter.len())
-            .filter(|&d| self.resolved(d, filtered))
-            .map(|d| (self.motion_bound(d, filtered, sigmas, floor), d))
-            .filter(|&(bound, _)| bound > 0.0)
-            .collect();
-        order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        for (bound, d) in order {
-            if bound <= best.0 {
-                break;
+        // no split can show more change than the DOF's range: a DOF whose bound cannot beat the
+        // strongest so far cannot win (a bound is a little above its strength, so an equal strength is
+        // never skipped either), whatever order the DOF are judged in. The widest bound is judged
+        // first, which leaves only the few whose bound beats its strength, judged widest first.
+        let mut order: Vec<(f64, usize)> = Vec::with_capacity(self.jitter.len());
+        let mut widest: Option<(f64, usize)> = None;
+        for d in 0..self.jitter.len() {
+            if !self.resolved(d, filtered) {
+                continue;
             }
+            let bound = self.motion_bound(d, filtered, sigmas, floor);
+            if bound > 0.0 {
+                order.push((bound, d));
+                if widest.is_none_or(|(b, _)| bound > b) {
+                    widest = Some((bound, d));
+                }
+            }
+        }
+        let mut judge = |d: usize, best: &mut (f64, usize)| {
             let m = self.strength(d, filtered, sigmas, floor, &mut sums);
             // equal strengths go to the first DOF, as in DOF order
             if m > best.0 || (m == best.0 && m > 0.0 && d < best.1) {
-                best = (m, d);
+                *best = (m, d);
+            }
+        };
+        if let Some((_, first)) = widest {
+            judge(first, &mut best);
+            order.retain(|&(bound, d)| d != first && bound > best.0);
+            order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            for (bound, d) in order {
+                if bound <= best.0 {
+                    break;
+                }
+                judge(d, &mut best);
             }
         }
         if best.0 == 0.0 {
@@ -625,6 +723,27 @@ impl Constancy {
         self.history.column(d)[end - n..end].iter().sum::<f64>() / n as f64
     }
 
+    /// [`smoothed`](Self::smoothed)`(d, a)` for every `a` in `0..=len` (`len` under the angles
+    /// held), the column looked up once. A span of one is the angles themselves (a sum of one value
+    /// is that value, divided by one the same).
+    fn smoothed_series(&self, d: usize, len: usize, series: &mut Vec<f64>) {
+        let (h, column, span) = (self.history.len, self.history.column(d), self.span[d]);
+        series.clear();
+        if h == 0 {
+            series.resize(len + 1, 0.0);
+            return;
+        }
+        if span <= 1 {
+            series.extend(column[h - 1 - len..h].iter().rev());
+            return;
+        }
+        series.extend((0..=len).map(|a| {
+            let end = h - a;
+            let n = span.clamp(1, end);
+            column[end - n..end].iter().sum::<f64>() / n as f64
+        }));
+    }
+
     /// DOF `d`'s angle `ago` ticks back without the lag where it can be: the mean of a span of angles
     /// centred there, or, nearer now than half a span, of the last span (the later angles are not
     /// seen yet).
@@ -676,14 +795,7 @@ impl Constancy {
         let mut best = (1.0, None);
         let mut series = Vec::with_capacity(len + 1);
         for d in (0..self.jitter.len()).filter(|&d| self.resolved(d, filtered)) {
-            // `smoothed(d, a)` for every a, the column looked up once
-            let (column, span) = (self.history.column(d), self.span[d]);
-            series.clear();
-            series.extend((0..=len).map(|a| {
-                let end = h - a;
-                let n = span.clamp(1, end);
-                column[end - n..end].iter().sum::<f64>() / n as f64
-            }));
+            self.smoothed_series(d, len, &mut series);
             let (now, then) = (series[0], series[len]);
             let tol = self.tolerance(d, filtered, least);
             let noise = self.tolerance(d, filtered, 0.0);
@@ -712,13 +824,15 @@ impl Constancy {
     /// centred.
     pub fn moving_span(&self, len: usize, filtered: &Filtered) -> usize {
         let len = len.min(self.history.len.saturating_sub(1));
+        let mut series = Vec::with_capacity(len + 1);
         (0..self.jitter.len())
             .filter(|&d| self.resolved(d, filtered))
             .filter(|&d| {
                 let noise = self.tolerance(d, filtered, 0.0);
-                let (lo, hi) = (0..=len)
-                    .map(|a| self.smoothed(d, a))
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                self.smoothed_series(d, len, &mut series);
+                let (lo, hi) = series
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
                         (lo.min(v), hi.max(v))
                     });
                 hi - lo > noise && hi - lo > 0.0
@@ -869,6 +983,108 @@ mod tests {
             });
         }
         (c, seen, motion)
+    }
+
+    #[test]
+    fn motion_is_the_strongest_dof_motion() {
+        // whatever order the DOF are judged in, the strongest (the first of equals) and its dating
+        let f = Filtered::new(0.5);
+        let mut moving = 0;
+        for (seed, sigma) in [(3u64, 0.0), (5, 0.002), (7, 0.02)] {
+            let mut c = Constancy::default();
+            let mut noise = Noise(seed);
+            let mut sums = Sums::default();
+            for t in 0..400 {
+                let t = t as f64;
+                let truth = [
+                    0.2,
+                    if t >= 150.0 { 0.05 } else { 0.0 },
+                    (t - 200.0).max(0.0) * 1e-3,
+                    if t >= 250.0 { 0.4 } else { -0.1 },
+                    if t >= 250.0 { 0.4 } else { -0.1 },
+                ];
+                let raw: Vec<f64> = truth.iter().map(|x| x + sigma * noise.next()).collect();
+                c.update(&raw, &f);
+                if !c.settled() {
+                    continue;
+                }
+                // every DOF with a range to judge, in DOF order
+                let mut best = (0.0, 0, 0);
+                for d in (0..raw.len())
+                    .filter(|&d| c.resolved(d, &f) && c.motion_bound(d, &f, 5.0, 1e-4) > 0.0)
+                {
+                    let (m, dated) = c.dof_motion(d, &f, 5.0, 1e-4, &mut sums);
+                    if m > best.0 {
+                        best = (m, d, dated);
+                    }
+                }
+                assert_eq!(c.motion(&f, 5.0, 1e-4), best, "at {t}");
+                moving += (best.0 > 1.0) as usize;
+            }
+        }
+        assert!(moving > 100, "the scenarios move: {moving}");
+    }
+
+    #[test]
+    fn an_unchanging_sight_is_followed_as_the_whole_update_follows_it() {
+        // clean angles (a body at rest seen without noise gives the same angles bit for bit): still
+        // far longer than the history, then a move, a posture, still again, a reset
+        let f = Filtered::new(0.5);
+        let (mut fast, mut full) = (Constancy::default(), Constancy::default());
+        full.never_steady = true;
+        let moved = vec![true, false, true];
+        for t in 0..2000usize {
+            let x = |start: usize, to: f64| {
+                if t < start {
+                    0.1
+                } else {
+                    0.1 + (to - 0.1) * ((t - start) as f64 / 40.0).min(1.0)
+                }
+            };
+            let raw = [x(700, 0.5), 0.25, x(1500, -0.3)];
+            let gains = [1.0, 2.0, if t < 900 { 0.5 } else { 0.7 }];
+            if t == 1200 {
+                fast.reset();
+                full.reset();
+            }
+            fast.update_with_gains(&raw, &gains, &f);
+            full.update_with_gains(&raw, &gains, &f);
+            if t % 300 == 160 {
+                assert_eq!(
+                    fast.posture_at(&f, 5, &moved),
+                    full.posture_at(&f, 5, &moved)
+                );
+            }
+            assert_eq!(fast.seen, full.seen, "at {t}");
+            assert_eq!(
+                (&fast.jitter, &fast.span),
+                (&full.jitter, &full.span),
+                "at {t}"
+            );
+            if fast.settled() {
+                assert_eq!(
+                    fast.motion(&f, 5.0, 1e-4),
+                    full.motion(&f, 5.0, 1e-4),
+                    "at {t}"
+                );
+                assert_eq!(fast.bend(30, &f, 1e-3), full.bend(30, &f, 1e-3), "at {t}");
+                assert_eq!(fast.moving_span(30, &f), full.moving_span(30, &f), "at {t}");
+            }
+            if fast.history.data.is_empty() {
+                continue;
+            }
+            assert_eq!(
+                (fast.history.column(2), fast.since_change.clone()),
+                (full.history.column(2), full.since_change.clone()),
+                "at {t}"
+            );
+        }
+        assert!(
+            fast.shortcuts > 500,
+            "the shortcut was taken: {}",
+            fast.shortcuts
+        );
+        assert_eq!(full.shortcuts, 0);
     }
 
     #[test]
