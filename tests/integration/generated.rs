@@ -6,7 +6,9 @@
 //! moves nothing (no false onsets).
 //!
 //! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure);
-//! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing.
+//! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing;
+//! `MIMESIS_GENERATED_SEEDS=a,b` runs only those seeds of a sweep (with `MIMESIS_GENERATED` large
+//! enough to reach them), asserting nothing.
 
 use std::collections::BTreeMap;
 
@@ -133,7 +135,31 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
 
 /// A run's measures, and the moments (ticks into the repetition) attention dated the start of each
 /// movement it saw while watching (onsets from a closed gate, not continuations of a movement).
-fn run(scene: &Scene, noise: f64) -> (Metrics, Vec<u64>) {
+/// What a run shows: its measures, the movement starts attention dated while observing (repetition,
+/// tick of the repetition), and per (repetition, tick) how fast the imitatee's fastest joint turned
+/// (rad per tick, from its true angles).
+struct Watched {
+    metrics: Metrics,
+    starts: Vec<(u32, u64)>,
+    speed: BTreeMap<(u32, u64), (f64, usize)>,
+}
+
+/// The imitatee's true joint angles, in DOF order.
+fn imitatee_angles(world: &mut bevy::prelude::World, sk: &Skeleton) -> Vec<f64> {
+    use mimesis::body::{Avatar, Avatars, JointState};
+    let avatar = world.resource::<Avatars>().imitatee;
+    let segments = world.get::<Avatar>(avatar).unwrap().segments.clone();
+    let mut q = vec![0.0; sk.dof_count()];
+    for (s, seg) in sk.segments.iter().enumerate() {
+        let j = world.get::<JointState>(segments[s]).unwrap();
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            q[d] = j.angle[slot];
+        }
+    }
+    q
+}
+
+fn run(scene: &Scene, noise: f64) -> Watched {
     use bevy::prelude::*;
     use bevy::time::TimeUpdateStrategy;
     use mimesis::brain::attention::{Attention, AttentionEvent, Gate};
@@ -143,7 +169,10 @@ fn run(scene: &Scene, noise: f64) -> (Metrics, Vec<u64>) {
     let total = plan_ticks(&app);
     mimesis::experiment::run::ensure_ready(&mut app);
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    let sk = Skeleton::humanoid();
     let mut starts = Vec::new();
+    let mut speed = BTreeMap::new();
+    let mut last: Option<Vec<f64>> = None;
     let mut was_closed = true;
     for _ in 0..total + 10 {
         app.update();
@@ -167,14 +196,26 @@ fn run(scene: &Scene, noise: f64) -> (Metrics, Vec<u64>) {
         );
         if observing && event == Some(AttentionEvent::Onset) && was_closed {
             let start = tick.saturating_sub(started_ago as u64);
-            starts.push(start);
+            starts.push((repetition, start));
             if std::env::var("MIMESIS_GENERATED_ONSETS").is_ok() {
                 print_onset(world, repetition, start);
             }
         }
         was_closed = closed;
+        let q = imitatee_angles(world, &sk);
+        if observing && let Some(before) = &last {
+            let fastest = (0..q.len())
+                .map(|d| ((q[d] - before[d]).abs(), d))
+                .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+            speed.insert((repetition, tick), fastest);
+        }
+        last = Some(q);
     }
-    (measure(&mut app, &scene.name, scene.seed).0, starts)
+    Watched {
+        metrics: measure(&mut app, &scene.name, scene.seed).0,
+        starts,
+        speed,
+    }
 }
 
 /// For `MIMESIS_GENERATED_ONSETS`: a movement start attention saw, with the DOF that moved most, its
@@ -199,7 +240,8 @@ fn print_onset(world: &mut bevy::prelude::World, repetition: u32, start: u64) {
 }
 
 /// Why a run misses the bar (None: it meets it). `at`: the script's step times (ticks).
-fn miss(m: &Metrics, starts: &[u64], at: &[u64]) -> Option<String> {
+fn miss(w: &Watched, floor: f64, at: &[u64]) -> Option<String> {
+    let (m, sk) = (&w.metrics, Skeleton::humanoid());
     let failed: Vec<String> = m
         .criteria
         .iter()
@@ -218,10 +260,22 @@ fn miss(m: &Metrics, starts: &[u64], at: &[u64]) -> Option<String> {
     }
     // a movement starts where the script moves something: at a step, dated at most 0.1 s early
     // (noise) or 0.4 s late (a small move seen late)
-    let false_starts: Vec<u64> = starts
+    let false_starts: Vec<String> = w
+        .starts
         .iter()
         .copied()
-        .filter(|&t| !at.iter().any(|&a| t + 10 >= a && t <= a + 40))
+        .filter(|&(_, t)| !at.iter().any(|&a| t + 10 >= a && t <= a + 40))
+        .map(|(r, t)| {
+            let (v, d) = (t.saturating_sub(10)..=t + 10)
+                .filter_map(|k| w.speed.get(&(r, k)).copied())
+                .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+            format!(
+                "{t} (repetition {r}: fastest within 0.1 s {} at {:.2}°/s, {})",
+                sk.dofs[d].name,
+                (v / 0.01).to_degrees(),
+                if v > floor { "moving" } else { "still" }
+            )
+        })
         .collect();
     if !false_starts.is_empty() {
         return Some(format!(
@@ -239,7 +293,14 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
         .unwrap_or(default_count);
     let sk = Skeleton::humanoid();
     let mut failures = Vec::new();
+    // `MIMESIS_GENERATED_SEEDS=6039,6044`: only these seeds of this sweep (to look at one closely)
+    let only: Option<Vec<u64>> = std::env::var("MIMESIS_GENERATED_SEEDS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|s| s.trim().parse().ok()).collect());
     for seed in first_seed..first_seed + count {
+        if only.as_ref().is_some_and(|o| !o.contains(&seed)) {
+            continue;
+        }
         let scene = generated_scene(&sk, seed, allow_short);
         let Some(DemonstrationSpec::Program(p)) = &scene.demonstration else {
             unreachable!()
@@ -248,19 +309,25 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
             let text = ron::ser::to_string_pretty(&scene, Default::default()).unwrap();
             std::fs::write(format!("{dir}/gen_{seed}.ron"), text).unwrap();
         }
-        let (m, starts) = run(&scene, noise);
+        let watched = run(&scene, noise);
         let at: Vec<u64> = p
             .steps
             .iter()
             .map(|s| (s.at * 100.0).round() as u64)
             .collect();
-        if let Some(why) = miss(&m, &starts, &at) {
+        // the movement floor attention judges by (rad per tick)
+        let floor = mimesis::params::Params::default().attention_threshold * 0.01;
+        if let Some(why) = miss(&watched, floor, &at) {
             println!(
                 "noise {noise}: seed {seed}: {why}\n  {}",
                 ron::to_string(&scene.demonstration).unwrap()
             );
             failures.push(seed);
         }
+    }
+    if only.is_some() {
+        println!("noise {noise}: seeds {only:?}, failed {failures:?}");
+        return;
     }
     let met = count as usize - failures.len();
     println!("noise {noise}: {met} of {count} met the bar");
