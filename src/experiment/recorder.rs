@@ -16,7 +16,7 @@ use bevy::prelude::*;
 
 pub use super::history::History;
 pub use super::window::{Latest, Take};
-use crate::body::{Avatar, Avatars, BodyModel, JointState, MotorNeurons, Role};
+use crate::body::{Avatar, Avatars, BodyModel, JointState, MotorNeurons, Role, Segment};
 use crate::brain::attention::Attention;
 use crate::brain::temporal_cortex::TemporalCortex;
 use crate::fsutil::fmt_f64;
@@ -173,6 +173,38 @@ pub fn gather(
     }
 }
 
+/// [`gather`] for both avatars (`avatars[k]`, where `found[k]`; the frames of others are left as
+/// they are) in one pass over the segments: what every tick records.
+pub fn gather_both(
+    model: &BodyModel,
+    avatars: [Entity; 2],
+    found: [bool; 2],
+    segments: &Query<(&Segment, &JointState, &MotorNeurons)>,
+    motor: &mut [Vec<f64>; 2],
+    angles: &mut [Vec<f64>; 2],
+) {
+    let sk = &model.skeleton;
+    for k in (0..2).filter(|&k| found[k]) {
+        motor[k].clear();
+        motor[k].resize(2 * sk.dof_count(), 0.0);
+        angles[k].clear();
+        angles[k].resize(sk.dof_count(), 0.0);
+    }
+    for (segment, j, mn) in segments {
+        let Some(k) = (0..2).find(|&k| found[k] && avatars[k] == segment.avatar) else {
+            continue;
+        };
+        let Some(seg) = sk.segments.get(segment.index) else {
+            continue;
+        };
+        for (slot, &d) in seg.dofs.iter().enumerate() {
+            motor[k][2 * d] = mn.flexor[slot];
+            motor[k][2 * d + 1] = mn.extensor[slot];
+            angles[k][d] = j.angle[slot];
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn record(
     clock: Res<SimClock>,
@@ -180,7 +212,7 @@ fn record(
     model: Res<BodyModel>,
     avatars: Option<Res<Avatars>>,
     avatar_q: Query<&Avatar>,
-    segments: Query<(&JointState, &MotorNeurons)>,
+    segments: Query<(&Segment, &JointState, &MotorNeurons)>,
     attention: Query<&Attention>,
     tc: Query<(Entity, &TemporalCortex)>,
     layers: Layers,
@@ -191,11 +223,11 @@ fn record(
 ) {
     let Some(avatars) = avatars else { return };
     frame.tick = clock.tick;
-    for (k, role) in [Role::Imitatee, Role::Imitator].into_iter().enumerate() {
-        if let Ok(a) = avatar_q.get(avatars.get(role)) {
-            let Frame { motor, angles, .. } = &mut *frame;
-            gather(&model, a, &segments, &mut motor[k], &mut angles[k]);
-        }
+    {
+        let Frame { motor, angles, .. } = &mut *frame;
+        let roles = [Role::Imitatee, Role::Imitator].map(|r| avatars.get(r));
+        let found = roles.map(|e| avatar_q.contains(e));
+        gather_both(&model, roles, found, &segments, motor, angles);
     }
     let r = &mut *recorder;
     windows(
