@@ -80,6 +80,41 @@ impl Columns {
     }
 }
 
+/// Every DOF's last [`NOISE_TICKS`] absolute third differences (in units of their gain), as bit
+/// patterns: DOF-major, written round robin. They are ≥ 0, so their bits order as their values, and a
+/// median needs no order among them: the slots held are read as they lie.
+#[derive(Clone, Debug, Default)]
+struct Thirds {
+    bits: Vec<u64>,
+    next: usize,
+    len: usize,
+}
+
+impl Thirds {
+    fn new(dofs: usize) -> Thirds {
+        Thirds {
+            bits: vec![0; dofs * NOISE_TICKS],
+            ..Default::default()
+        }
+    }
+
+    /// DOF `d`'s value of the row being written.
+    fn set(&mut self, d: usize, value: f64) {
+        self.bits[d * NOISE_TICKS + self.next] = value.to_bits();
+    }
+
+    /// The row written: the oldest is forgotten once [`NOISE_TICKS`] are held.
+    fn advance(&mut self) {
+        self.next = (self.next + 1) % NOISE_TICKS;
+        self.len = (self.len + 1).min(NOISE_TICKS);
+    }
+
+    /// DOF `d`'s values held, in no order.
+    fn of(&self, d: usize) -> &[u64] {
+        &self.bits[d * NOISE_TICKS..][..self.len]
+    }
+}
+
 /// The least and greatest of a DOF's angles, and the least of its squared gains, over the ticks its
 /// movement is judged over (those since its last posture): monotone queues of (tick number, value),
 /// so that [`Constancy::motion`]'s bound costs a lookup per DOF instead of a pass over its window.
@@ -272,6 +307,21 @@ pub fn median_of_magnitudes(v: &[f64], bits: &mut Vec<u64>) -> f64 {
     f64::from_bits(*bits.select_nth_unstable(k).1)
 }
 
+/// [`median_of_magnitudes`] of the values whose bit patterns are `v` (in any order).
+pub fn median_of_magnitude_bits(v: &[u64], scratch: &mut Vec<u64>) -> f64 {
+    if v.iter().any(|&b| b >> 63 != 0) {
+        let mut values: Vec<f64> = v.iter().map(|&b| f64::from_bits(b)).collect();
+        return median(&mut values);
+    }
+    if v.is_empty() {
+        return 0.0;
+    }
+    scratch.clear();
+    scratch.extend_from_slice(v);
+    let k = scratch.len() / 2;
+    f64::from_bits(*scratch.select_nth_unstable(k).1)
+}
+
 /// Running sums for the movement test ([`Constancy::dof_motion`]), kept between calls for their
 /// allocations.
 #[derive(Clone, Debug, Default)]
@@ -308,7 +358,7 @@ pub struct Constancy {
     /// Each DOF's noise in units of its gain: the noise per tick is `scale · gain`.
     scale: Vec<f64>,
     /// Each DOF's recent absolute third differences, in units of their gain.
-    thirds: Vec<VecDeque<f64>>,
+    thirds: Thirds,
     /// Per DOF, ticks since a posture last changed it (or the last reset): its movement is judged over
     /// these only, so a movement taken into a posture is not seen again while a joint that took no part
     /// keeps its whole history as the baseline a small move of it is seen against.
@@ -359,7 +409,7 @@ impl Constancy {
         self.repeated >= HISTORY
             && self.history.len == HISTORY
             && self.ticks >= NOISE_EVERY
-            && self.thirds.iter().all(|q| q.len() == NOISE_TICKS)
+            && self.thirds.len == NOISE_TICKS
             && self
                 .last_raw
                 .iter()
@@ -394,9 +444,9 @@ impl Constancy {
     /// arm raised sideways) is judged by the noise it has, not by the last two seconds' average.
     pub fn update_with_gains(&mut self, raw: &[f64], gains: &[f64], filtered: &Filtered) {
         let n = raw.len();
-        if self.thirds.len() != n {
+        if self.scale.len() != n {
             *self = Constancy {
-                thirds: vec![VecDeque::new(); n],
+                thirds: Thirds::new(n),
                 jitter: vec![0.0; n],
                 scale: vec![0.0; n],
                 span: vec![1; n],
@@ -445,12 +495,9 @@ impl Constancy {
             for d in 0..n {
                 let c = &self.history.column(d)[h - 4..];
                 let j = c[3] - 3.0 * c[2] + 3.0 * c[1] - c[0];
-                let q = &mut self.thirds[d];
-                if q.len() == NOISE_TICKS {
-                    q.pop_front();
-                }
-                q.push_back(j.abs() / gain(d));
+                self.thirds.set(d, j.abs() / gain(d));
             }
+            self.thirds.advance();
         }
         self.ticks += 1;
         self.since_change.resize(n, 0);
@@ -465,12 +512,11 @@ impl Constancy {
         }
         if self.ticks % NOISE_EVERY == 1 || self.ticks < NOISE_EVERY {
             for d in 0..n {
-                self.scratch.clear();
-                self.scratch.extend(self.thirds[d].iter().copied());
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                self.scale[d] = median_of_magnitudes(&self.scratch, &mut self.bits) / 0.6745
-                    * young_estimate(self.thirds[d].len());
+                self.scale[d] = median_of_magnitude_bits(self.thirds.of(d), &mut self.bits)
+                    / 0.6745
+                    * young_estimate(self.thirds.len);
             }
         }
         self.follow(gains, filtered);
@@ -478,7 +524,7 @@ impl Constancy {
 
     /// Each DOF's noise now, its span, and what is seen of it, from the angles held.
     fn follow(&mut self, gains: &[f64], filtered: &Filtered) {
-        let n = self.thirds.len();
+        let n = self.scale.len();
         let gain = |d: usize| gains.get(d).map_or(1.0, |&g| g.max(1e-12));
         let h = self.history.len;
         for d in 0..n {
@@ -922,6 +968,12 @@ mod tests {
             let mut copy = v.clone();
             let expected = median(&mut copy);
             let got = median_of_magnitudes(&v, &mut Vec::new());
+            prop_assert_eq!(got.to_bits(), expected.to_bits());
+            // from bit patterns, in any order (a round-robin buffer's)
+            let mut bits: Vec<u64> = v.iter().map(|x| x.to_bits()).collect();
+            let turn = bits.len() / 3;
+            bits.rotate_left(turn);
+            let got = median_of_magnitude_bits(&bits, &mut Vec::new());
             prop_assert_eq!(got.to_bits(), expected.to_bits());
         }
     }
