@@ -46,7 +46,17 @@ use crate::scope::SceneScoped;
 
 /// A motor neuron's next activity: exact update of a leaky integrator toward `drive` over one tick.
 pub fn motor_neuron(activity: f64, drive: f64, time_constant: f64) -> f64 {
-    let k = 1.0 - (-TICK_SECONDS / time_constant.max(1e-6)).exp();
+    toward(activity, drive, tick_share(time_constant))
+}
+
+/// The share of the way to its drive a leaky integrator of `time_constant` (s) goes in one tick,
+/// `1 − e^(−Δt/τ)`: the same for every motor neuron, so computed once per tick.
+pub fn tick_share(time_constant: f64) -> f64 {
+    1.0 - (-TICK_SECONDS / time_constant.max(1e-6)).exp()
+}
+
+/// [`motor_neuron`] with its [`tick_share`] `k`.
+fn toward(activity: f64, drive: f64, k: f64) -> f64 {
     activity + (drive - activity) * k
 }
 
@@ -299,6 +309,7 @@ fn run_spinal_cords(
 ) {
     let sk = &model.skeleton;
     let p = params.muscles();
+    let share = tick_share(params.motor_time_constant);
     let s = &mut *scratch;
     for (avatar, mut cord) in &mut cords {
         layers.activities(cord.posture, &mut s.posture);
@@ -379,8 +390,8 @@ fn run_spinal_cords(
             for (slot, &d) in seg.dofs.iter().enumerate() {
                 let target = s.targets[d].clamp(sk.dofs[d].min, sk.dofs[d].max);
                 let (f, e) = muscles::activations_for(&model.scales[d], &p, target, params.tone);
-                mn.flexor[slot] = motor_neuron(mn.flexor[slot], f, params.motor_time_constant);
-                mn.extensor[slot] = motor_neuron(mn.extensor[slot], e, params.motor_time_constant);
+                mn.flexor[slot] = toward(mn.flexor[slot], f, share);
+                mn.extensor[slot] = toward(mn.extensor[slot], e, share);
             }
         }
     }
