@@ -224,14 +224,20 @@ pub fn gather_angles(
     }
 }
 
-/// Muscles: motor-neuron activation → spring-damper drive, once per tick.
+/// Muscles: motor-neuron activation → spring-damper drive, once per tick — for the segments whose
+/// motor neurons changed since the last tick (or all, when the body or its parameters did): the drive
+/// is a function of them alone.
 pub fn update_muscle_drives(
     model: Res<BodyModel>,
     params: Res<Params>,
-    mut segments: Query<(&Segment, &MotorNeurons, &mut MuscleDrives)>,
+    mut segments: Query<(&Segment, Ref<MotorNeurons>, &mut MuscleDrives)>,
 ) {
     let p = params.muscles();
+    let all = model.is_changed() || params.is_changed();
     for (segment, mn, mut drives) in &mut segments {
+        if !all && !mn.is_changed() {
+            continue;
+        }
         let seg = &model.skeleton.segments[segment.index];
         for (slot, &d) in seg.dofs.iter().enumerate() {
             drives.0[slot] =

@@ -390,8 +390,18 @@ fn run_spinal_cords(
             for (slot, &d) in seg.dofs.iter().enumerate() {
                 let target = s.targets[d].clamp(sk.dofs[d].min, sk.dofs[d].max);
                 let (f, e) = muscles::activations_for(&model.scales[d], &p, target, params.tone);
-                mn.flexor[slot] = toward(mn.flexor[slot], f, share);
-                mn.extensor[slot] = toward(mn.extensor[slot], e, share);
+                let (f, e) = (
+                    toward(mn.flexor[slot], f, share),
+                    toward(mn.extensor[slot], e, share),
+                );
+                // written only when it changes (settled, a neuron stays the same bit for bit), so
+                // that the muscles see which drives to recompute
+                if f.to_bits() != mn.flexor[slot].to_bits()
+                    || e.to_bits() != mn.extensor[slot].to_bits()
+                {
+                    mn.flexor[slot] = f;
+                    mn.extensor[slot] = e;
+                }
             }
         }
     }
