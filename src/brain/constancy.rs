@@ -333,8 +333,13 @@ pub struct Sums {
 /// How much a noise estimate from `n` third differences is raised: the median's standard error is
 /// about `1.25 σ/√n`, so an estimate from the dozen samples the first judgement waits for is often 30 %
 /// low — and a bound 30 % low, tested at every split of every DOF, sees movements in noise (the false
-/// starts of a first repetition). The factor `1 + 1.5/√n − 1.5/√NOISE_TICKS` is about the estimate's
-/// upper 90 % bound while it is young and exactly 1 once the whole window ([`NOISE_TICKS`]) is seen.
+/// starts of a first repetition). The factor `1 + 1.5/√n − 1.5/√NOISE_TICKS` raises a young estimate
+/// and is exactly 1 once the whole window ([`NOISE_TICKS`]) is seen. It is short of the estimate's upper
+/// 90 % bound: consecutive third differences are correlated (they share three of four angles, and the
+/// eyes' filter smooths them), so the median of n of them varies 1.5–1.8 times as much as that of n
+/// independent ones — simulated, one estimate in ten from 12 samples is below 0.57–0.60 of the truth,
+/// from 60 below 0.78. Raising it to that bound (`3/√n`) was measured and not kept: over 72 generated
+/// scenes it met the bar on as many at 3 mm (one more, one fewer) and on one more at 10 mm.
 pub fn young_estimate(n: usize) -> f64 {
     let n = n.clamp(1, NOISE_TICKS) as f64;
     1.0 + 1.5 / n.sqrt() - 1.5 / (NOISE_TICKS as f64).sqrt()
