@@ -1042,11 +1042,10 @@ mod tests {
         (c, seen, motion)
     }
 
-    #[test]
-    fn motion_is_the_strongest_dof_motion() {
-        // whatever order the DOF are judged in, the strongest (the first of equals) and its dating
+    /// Steps and ramps of several sizes (two DOF alike), in three noises: `each` sees the state after
+    /// every tick, through the eyes' filter of smoothing 0.5.
+    fn steps_and_ramps(mut each: impl FnMut(&Constancy, &Filtered, f64, &mut Sums)) {
         let f = Filtered::new(0.5);
-        let mut moving = 0;
         for (seed, sigma) in [(3u64, 0.0), (5, 0.002), (7, 0.02)] {
             let mut c = Constancy::default();
             let mut noise = Noise(seed);
@@ -1062,23 +1061,32 @@ mod tests {
                 ];
                 let raw: Vec<f64> = truth.iter().map(|x| x + sigma * noise.next()).collect();
                 c.update(&raw, &f);
-                if !c.settled() {
-                    continue;
-                }
-                // every DOF with a range to judge, in DOF order
-                let mut best = (0.0, 0, 0);
-                for d in (0..raw.len())
-                    .filter(|&d| c.resolved(d, &f) && c.motion_bound(d, &f, 5.0, 1e-4) > 0.0)
-                {
-                    let (m, dated) = c.dof_motion(d, &f, 5.0, 1e-4, &mut sums);
-                    if m > best.0 {
-                        best = (m, d, dated);
-                    }
-                }
-                assert_eq!(c.motion(&f, 5.0, 1e-4), best, "at {t}");
-                moving += (best.0 > 1.0) as usize;
+                each(&c, &f, t, &mut sums);
             }
         }
+    }
+
+    #[test]
+    fn motion_is_the_strongest_dof_motion() {
+        // whatever order the DOF are judged in, the strongest (the first of equals) and its dating
+        let mut moving = 0;
+        steps_and_ramps(|c, f, t, sums| {
+            if !c.settled() {
+                return;
+            }
+            // every DOF with a range to judge, in DOF order
+            let mut best = (0.0, 0, 0);
+            for d in (0..c.jitter.len())
+                .filter(|&d| c.resolved(d, f) && c.motion_bound(d, f, 5.0, 1e-4) > 0.0)
+            {
+                let (m, dated) = c.dof_motion(d, f, 5.0, 1e-4, sums);
+                if m > best.0 {
+                    best = (m, d, dated);
+                }
+            }
+            assert_eq!(c.motion(f, 5.0, 1e-4), best, "at {t}");
+            moving += (best.0 > 1.0) as usize;
+        });
         assert!(moving > 100, "the scenarios move: {moving}");
     }
 
@@ -1147,29 +1155,14 @@ mod tests {
     #[test]
     fn moved_is_dof_motion_above_one() {
         // at every tick of steps and ramps of several sizes in several noises, for every DOF
-        let f = Filtered::new(0.5);
         let mut agreed_moving = 0;
-        for (seed, sigma) in [(3u64, 0.0), (5, 0.002), (7, 0.02)] {
-            let mut c = Constancy::default();
-            let mut noise = Noise(seed);
-            let mut sums = Sums::default();
-            for t in 0..400 {
-                let t = t as f64;
-                let truth = [
-                    0.2,
-                    if t >= 150.0 { 0.05 } else { 0.0 },
-                    (t - 200.0).max(0.0) * 1e-3,
-                    if t >= 250.0 { 0.4 } else { -0.1 },
-                ];
-                let raw: Vec<f64> = truth.iter().map(|x| x + sigma * noise.next()).collect();
-                c.update(&raw, &f);
-                for d in 0..raw.len() {
-                    let full = c.dof_motion(d, &f, 5.0, 1e-4, &mut sums).0 > 1.0;
-                    assert_eq!(c.moved(d, &f, 5.0, 1e-4, &mut sums), full, "DOF {d} at {t}");
-                    agreed_moving += full as usize;
-                }
+        steps_and_ramps(|c, f, t, sums| {
+            for d in 0..c.jitter.len() {
+                let full = c.dof_motion(d, f, 5.0, 1e-4, sums).0 > 1.0;
+                assert_eq!(c.moved(d, f, 5.0, 1e-4, sums), full, "DOF {d} at {t}");
+                agreed_moving += full as usize;
             }
-        }
+        });
         assert!(agreed_moving > 100, "the scenarios move: {agreed_moving}");
     }
 
