@@ -169,10 +169,13 @@ impl Extremes {
 
     /// The window's (least angle, greatest angle, least squared gain) from tick number `start` on.
     fn from(&self, start: usize) -> (f64, f64, f64) {
-        let first = |q: &VecDeque<(usize, f64)>, empty: f64| {
-            q.iter()
+        // (the front, unless a posture moved the window's start since the last push)
+        let first = |q: &VecDeque<(usize, f64)>, empty: f64| match q.front() {
+            Some(&(s, v)) if s >= start => v,
+            _ => q
+                .iter()
                 .find(|&&(s, _)| s >= start)
-                .map_or(empty, |&(_, v)| v)
+                .map_or(empty, |&(_, v)| v),
         };
         (
             first(&self.low, f64::INFINITY),
