@@ -206,17 +206,21 @@ pub fn spawn_avatar(world: &mut World, role: Role, placement: Placement) -> Enti
     root
 }
 
-/// Gather an avatar's joint angles (and velocities) in DOF order.
+/// Gather an avatar's joint angles in DOF order, in one pass over the segments (cheaper than looking
+/// each of its segment entities up).
 pub fn gather_angles(
     skeleton: &Skeleton,
-    avatar: &Avatar,
-    joints: &Query<&JointState>,
+    avatar: Entity,
+    joints: &Query<(&Segment, &JointState)>,
     angles: &mut Vec<f64>,
 ) {
     angles.clear();
     angles.resize(skeleton.dof_count(), 0.0);
-    for (s, seg) in skeleton.segments.iter().enumerate() {
-        if let Ok(j) = joints.get(avatar.segments[s]) {
+    for (segment, j) in joints {
+        if segment.avatar != avatar {
+            continue;
+        }
+        if let Some(seg) = skeleton.segments.get(segment.index) {
             for (slot, &d) in seg.dofs.iter().enumerate() {
                 angles[d] = j.angle[slot];
             }
@@ -259,21 +263,25 @@ struct DynamicsScratch {
 fn integrate_dynamics(
     model: Res<BodyModel>,
     params: Res<Params>,
-    mut avatars: Query<(&Avatar, Option<&PoseMemo>, &mut Stillness), Without<Kinematic>>,
-    mut segments: Query<(&mut JointState, &MuscleDrives)>,
+    mut avatars: Query<(Entity, &Avatar, Option<&PoseMemo>, &mut Stillness), Without<Kinematic>>,
+    mut segments: Query<(&Segment, &mut JointState, &MuscleDrives)>,
     mut scratch: Local<DynamicsScratch>,
 ) {
     let sk = &model.skeleton;
     let p = params.muscles();
     let h = TICK_SECONDS / SUBSTEPS as f64;
     let s = &mut *scratch;
-    for (avatar, memo, mut stillness) in &mut avatars {
+    for (entity, avatar, memo, mut stillness) in &mut avatars {
         let n = sk.dof_count();
         s.angles.resize(n, 0.0);
         s.velocities.resize(n, 0.0);
         s.drives.resize(n, Drive::default());
-        for (i, seg) in sk.segments.iter().enumerate() {
-            if let Ok((j, drives)) = segments.get(avatar.segments[i]) {
+        // one pass over the segments, cheaper than looking each of the avatar's up
+        for (segment, j, drives) in &segments {
+            if segment.avatar != entity {
+                continue;
+            }
+            if let Some(seg) = sk.segments.get(segment.index) {
                 for (slot, &d) in seg.dofs.iter().enumerate() {
                     s.angles[d] = j.angle[slot];
                     s.velocities[d] = j.velocity[slot];
@@ -301,8 +309,11 @@ fn integrate_dynamics(
             known,
         );
         stillness.after(&s.angles, &s.velocities, &s.drives, &p, &avatar.placement);
-        for (i, seg) in sk.segments.iter().enumerate() {
-            if let Ok((mut j, _)) = segments.get_mut(avatar.segments[i]) {
+        for (segment, mut j, _) in &mut segments {
+            if segment.avatar != entity {
+                continue;
+            }
+            if let Some(seg) = sk.segments.get(segment.index) {
                 for (slot, &d) in seg.dofs.iter().enumerate() {
                     j.angle[slot] = s.angles[d];
                     j.velocity[slot] = s.velocities[d];
@@ -420,16 +431,16 @@ impl PoseMemo {
 /// Kinematics: world pose of every segment from the joint angles.
 pub fn update_kinematics(
     model: Res<BodyModel>,
-    mut avatars: Query<(&Avatar, &mut PoseMemo)>,
-    joints: Query<&JointState>,
-    mut poses: Query<&mut SegmentPose>,
+    mut avatars: Query<(Entity, &Avatar, &mut PoseMemo)>,
+    joints: Query<(&Segment, &JointState)>,
+    mut poses: Query<(&Segment, &mut SegmentPose)>,
     mut angles: Local<Vec<f64>>,
 ) {
     let angles = &mut *angles;
     let sk = &model.skeleton;
-    for (avatar, mut memo) in &mut avatars {
+    for (entity, avatar, mut memo) in &mut avatars {
         let memo = &mut *memo;
-        gather_angles(sk, avatar, &joints, angles);
+        gather_angles(sk, entity, &joints, angles);
         // a body that did not move (a recording's imitatee between takes, an avatar at rest) keeps
         // its pose: the same angles, bit for bit, give the same pose, which its segments already hold
         // (whatever turns a joint from outside the tick writes the poses of the angles it sets)
@@ -443,15 +454,17 @@ pub fn update_kinematics(
             .get_or_insert_with(|| kinematics::forward(sk, &avatar.placement, angles));
         kinematics::forward_into(sk, &avatar.placement, angles, pose);
         memo.placement = Some(avatar.placement);
-        for (i, &e) in avatar.segments.iter().enumerate() {
-            if let Ok(mut p) = poses.get_mut(e) {
-                let new = SegmentPose {
-                    origin: pose.origin[i],
-                    rotation: pose.rotation[i],
-                };
-                if *p != new {
-                    *p = new;
-                }
+        for (segment, mut p) in &mut poses {
+            let i = segment.index;
+            if segment.avatar != entity || i >= pose.origin.len() {
+                continue;
+            }
+            let new = SegmentPose {
+                origin: pose.origin[i],
+                rotation: pose.rotation[i],
+            };
+            if *p != new {
+                *p = new;
             }
         }
     }
@@ -489,21 +502,34 @@ pub fn pose_avatars(world: &mut World) {
 }
 
 /// The world positions an observer sees on an avatar (joint centres, then markers), from its segment
-/// poses.
+/// poses, gathered in one pass over the segments into `found` (by skeleton index). A segment without a
+/// pose is seen at the origin.
 pub fn observed_points(
     skeleton: &Skeleton,
-    avatar: &Avatar,
-    poses: &Query<&SegmentPose>,
+    avatar: Entity,
+    poses: &Query<(&Segment, &SegmentPose)>,
+    found: &mut Vec<Option<SegmentPose>>,
     out: &mut Vec<Vector3<f64>>,
 ) {
-    out.clear();
-    for &e in &avatar.segments {
-        out.push(poses.get(e).map(|p| p.origin).unwrap_or_default());
+    found.clear();
+    found.resize(skeleton.segments.len(), None);
+    for (segment, p) in poses {
+        if segment.avatar == avatar
+            && let Some(slot) = found.get_mut(segment.index)
+        {
+            *slot = Some(*p);
+        }
     }
+    out.clear();
+    out.extend(
+        found
+            .iter()
+            .map(|p| p.map(|p| p.origin).unwrap_or_default()),
+    );
     for m in &skeleton.markers {
-        let p = poses.get(avatar.segments[m.segment]).ok();
         out.push(
-            p.map(|p| p.origin + p.rotation * m.local)
+            found[m.segment]
+                .map(|p| p.origin + p.rotation * m.local)
                 .unwrap_or_default(),
         );
     }

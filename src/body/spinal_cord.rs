@@ -296,14 +296,44 @@ struct SpinalScratch {
     posture: Vec<f64>,
     commands: Vec<f64>,
     targets: Vec<f64>,
+    settled: Vec<(Entity, Settled)>,
+}
+
+/// An avatar's motor neurons at rest: the last tick drove them to `targets` (bit for bit) under
+/// `key` and changed none of them (each leaky integrator has reached the value that one more tick
+/// toward its drive leaves the same, in floating point). The same targets under the same parameters
+/// then change none again, so the tick is skipped — unless something else wrote a neuron since.
+#[derive(Default)]
+struct Settled {
+    targets: Vec<u64>,
+    key: Option<SettledKey>,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+struct SettledKey {
+    muscles: muscles::MuscleParams,
+    tone: u64,
+    share: u64,
+}
+
+impl Settled {
+    fn holds(&self, key: SettledKey, targets: &[f64]) -> bool {
+        self.key == Some(key)
+            && self.targets.len() == targets.len()
+            && self
+                .targets
+                .iter()
+                .zip(targets)
+                .all(|(&a, b)| a == b.to_bits())
+    }
 }
 
 /// Primitive triggers → synergies and CPG; held posture (+ CPG) → motor-neuron drive → motor neurons.
 fn run_spinal_cords(
     model: Res<BodyModel>,
     params: Res<Params>,
-    mut cords: Query<(&Avatar, &mut SpinalCord)>,
-    mut motor: Query<&mut MotorNeurons>,
+    mut cords: Query<(Entity, &mut SpinalCord), With<Avatar>>,
+    mut motor: Query<(&super::Segment, &mut MotorNeurons)>,
     mut layers: Layers,
     mut scratch: Local<SpinalScratch>,
 ) {
@@ -311,6 +341,14 @@ fn run_spinal_cords(
     let p = params.muscles();
     let share = tick_share(params.motor_time_constant);
     let s = &mut *scratch;
+    let key = SettledKey {
+        muscles: p,
+        tone: params.tone.to_bits(),
+        share: share.to_bits(),
+    };
+    if model.is_changed() {
+        s.settled.clear();
+    }
     for (avatar, mut cord) in &mut cords {
         layers.activities(cord.posture, &mut s.posture);
         layers.inputs(cord.commands, &mut s.commands);
@@ -380,11 +418,28 @@ fn run_spinal_cords(
                 }
             }
         }
-        for (i, seg) in sk.segments.iter().enumerate() {
-            if seg.dofs.is_empty() {
+        let k = match s.settled.iter().position(|(e, _)| *e == avatar) {
+            Some(k) => k,
+            None => {
+                s.settled.push((avatar, Settled::default()));
+                s.settled.len() - 1
+            }
+        };
+        let settled = &mut s.settled[k].1;
+        // (a neuron written by anything else since this system last ran reads as changed)
+        if settled.holds(key, &s.targets)
+            && !motor
+                .iter_mut()
+                .any(|(segment, mn)| segment.avatar == avatar && mn.is_changed())
+        {
+            continue;
+        }
+        let mut wrote = false;
+        for (segment, mut mn) in &mut motor {
+            if segment.avatar != avatar {
                 continue;
             }
-            let Ok(mut mn) = motor.get_mut(avatar.segments[i]) else {
+            let Some(seg) = sk.segments.get(segment.index) else {
                 continue;
             };
             for (slot, &d) in seg.dofs.iter().enumerate() {
@@ -401,9 +456,15 @@ fn run_spinal_cords(
                 {
                     mn.flexor[slot] = f;
                     mn.extensor[slot] = e;
+                    wrote = true;
                 }
             }
         }
+        settled.key = (!wrote).then_some(key);
+        settled.targets.clear();
+        settled
+            .targets
+            .extend(s.targets.iter().map(|t| t.to_bits()));
     }
 }
 

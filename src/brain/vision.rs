@@ -12,7 +12,7 @@ use bevy::prelude::*;
 use nalgebra::Vector3;
 use rand_distr::{Distribution, Normal};
 
-use crate::body::{Avatar, Avatars, BodyModel, SegmentPose, observed_points};
+use crate::body::{Avatar, Avatars, BodyModel, Segment, SegmentPose, observed_points};
 use crate::params::Params;
 use crate::rng::SimRng;
 use crate::schedule::{TICK_SECONDS, TickSystems};
@@ -84,18 +84,25 @@ fn observe_imitatee(
     params: Res<Params>,
     avatars: Option<Res<Avatars>>,
     avatar_q: Query<&Avatar>,
-    poses: Query<&SegmentPose>,
+    poses: Query<(&Segment, &SegmentPose)>,
     mut vision: Query<&mut Vision>,
     mut rng: ResMut<SimRng>,
     mut raw: Local<Vec<Vector3<f64>>>,
+    mut found: Local<Vec<Option<SegmentPose>>>,
 ) {
     let (Some(avatars), Ok(mut vision)) = (avatars, vision.single_mut()) else {
         return;
     };
-    let Ok(imitatee) = avatar_q.get(avatars.imitatee) else {
+    if avatar_q.get(avatars.imitatee).is_err() {
         return;
-    };
-    observed_points(&model.skeleton, imitatee, &poses, &mut raw);
+    }
+    observed_points(
+        &model.skeleton,
+        avatars.imitatee,
+        &poses,
+        &mut found,
+        &mut raw,
+    );
     if params.observation_noise > 0.0 {
         let normal = Normal::new(0.0, params.observation_noise).expect("σ validated");
         for p in raw.iter_mut() {

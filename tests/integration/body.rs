@@ -325,3 +325,48 @@ fn a_body_at_rest_is_left_alone_until_something_moves_it() {
         angle(&app, Role::Imitator, SHOULDER).to_degrees()
     );
 }
+
+/// The imitator's flexor and extensor motor neurons of `dof`.
+fn neurons(app: &App, role: Role, dof: &str) -> (f64, f64) {
+    let (e, slot) = segment_of(app, role, dof);
+    let mn = app.world().get::<MotorNeurons>(e).unwrap();
+    (mn.flexor[slot], mn.extensor[slot])
+}
+
+/// A spinal cord whose motor neurons have settled on their drive is not run again while its targets
+/// stay the same; a neuron written from outside in between (a reset, the lab) still wakes it, and the
+/// cord drives that neuron back from where it was put, one tick's share of the way.
+#[test]
+fn a_settled_spinal_cord_still_drives_a_motor_neuron_written_from_outside() {
+    let scene =
+        mimesis::scene::Scene::load(&crate::common::repo().join("scenes/sequence1.ron")).unwrap();
+    let mut app = mimesis::experiment::run::build_app(&scene, "settled", &[]).unwrap();
+    mimesis::experiment::run::ensure_ready(&mut app);
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    // the imitator watches the first demonstration holding still: its cord settles
+    for _ in 0..200 {
+        app.update();
+    }
+    let before = neurons(&app, Role::Imitator, SHOULDER);
+    app.update();
+    assert_eq!(
+        neurons(&app, Role::Imitator, SHOULDER),
+        before,
+        "settled: a tick leaves the neuron as it was"
+    );
+    let (e, slot) = segment_of(&app, Role::Imitator, SHOULDER);
+    app.world_mut().get_mut::<MotorNeurons>(e).unwrap().flexor[slot] = before.0 + 0.3;
+    app.update();
+    let share = mimesis::body::spinal_cord::tick_share(
+        app.world().resource::<Params>().motor_time_constant,
+    );
+    let after = neurons(&app, Role::Imitator, SHOULDER);
+    let expected = before.0 + 0.3 * (1.0 - share);
+    assert!(
+        (after.0 - expected).abs() < 1e-9,
+        "the written flexor {} went to {}, not {expected}",
+        before.0 + 0.3,
+        after.0
+    );
+    assert_eq!(after.1, before.1, "the extensor left as it was");
+}
