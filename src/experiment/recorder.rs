@@ -197,10 +197,11 @@ pub fn gather_both(
         let Some(seg) = sk.segments.get(segment.index) else {
             continue;
         };
+        let (motor, angles) = (&mut motor[k], &mut angles[k]);
         for (slot, &d) in seg.dofs.iter().enumerate() {
-            motor[k][2 * d] = mn.flexor[slot];
-            motor[k][2 * d + 1] = mn.extensor[slot];
-            angles[k][d] = j.angle[slot];
+            motor[2 * d] = mn.flexor[slot];
+            motor[2 * d + 1] = mn.extensor[slot];
+            angles[d] = j.angle[slot];
         }
     }
 }
@@ -226,7 +227,14 @@ fn record(
     {
         let Frame { motor, angles, .. } = &mut *frame;
         let roles = [Role::Imitatee, Role::Imitator].map(|r| avatars.get(r));
-        let found = roles.map(|e| avatar_q.contains(e));
+        // the files and the lab's history take both avatars every tick; the measured windows only
+        // the one their phase watches (the other's frame is then not read)
+        let every = recorder.streams.is_some() || recorder.keep_history;
+        let wanted = [
+            every || drive.phase == Phase::Observe,
+            every || matches!(drive.phase, Phase::Reproduce | Phase::Recognize),
+        ];
+        let found = [0, 1].map(|k| wanted[k] && avatar_q.contains(roles[k]));
         gather_both(&model, roles, found, &segments, motor, angles);
     }
     let r = &mut *recorder;
