@@ -55,9 +55,11 @@ pub fn layer_names(skeleton: &crate::body::skeleton::Skeleton) -> Vec<String> {
 
 /// Run every trio of a layer: `cells` (two per DOF) → `layer` (three per DOF).
 pub fn run_layer(cells: &[f64], layer: &mut Vec<f64>) {
+    debug_assert!(cells.len() % 2 == 0, "two cells per DOF");
     layer.clear();
-    for pair in cells.chunks(2) {
-        layer.extend_from_slice(&reciprocal(pair[0], pair[1]));
+    layer.resize(cells.len() / 2 * 3, 0.0);
+    for (trio, pair) in layer.chunks_exact_mut(3).zip(cells.chunks_exact(2)) {
+        trio.copy_from_slice(&reciprocal(pair[0], pair[1]));
     }
 }
 
