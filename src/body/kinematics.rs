@@ -130,14 +130,17 @@ pub fn forward_into(skeleton: &Skeleton, placement: &Placement, angles: &[f64], 
         };
         let origin = parent_origin + parent_rot * seg.offset;
         let mut r = parent_rot;
-        let mut frames = [parent_rot; 3];
+        // (written in place: a whole `[Matrix3; 3]` assigned is a call to memcpy per segment)
+        let frames = &mut pose.joint_frames[s];
         for (slot, &d) in seg.dofs.iter().enumerate() {
             frames[slot] = r;
             turn(&mut r, &skeleton.dofs[d].axis, angles[d]);
         }
+        for frame in frames.iter_mut().skip(seg.dofs.len()) {
+            *frame = parent_rot;
+        }
         pose.origin[s] = origin;
         pose.rotation[s] = r;
-        pose.joint_frames[s] = frames;
     }
 }
 
