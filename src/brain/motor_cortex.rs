@@ -55,7 +55,7 @@ pub fn layer_names(skeleton: &crate::body::skeleton::Skeleton) -> Vec<String> {
 
 /// Run every trio of a layer: `cells` (two per DOF) → `layer` (three per DOF).
 pub fn run_layer(cells: &[f64], layer: &mut Vec<f64>) {
-    debug_assert!(cells.len() % 2 == 0, "two cells per DOF");
+    debug_assert!(cells.len().is_multiple_of(2), "two cells per DOF");
     layer.clear();
     layer.resize(cells.len() / 2 * 3, 0.0);
     for (trio, pair) in layer.chunks_exact_mut(3).zip(cells.chunks_exact(2)) {
