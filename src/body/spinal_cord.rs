@@ -28,6 +28,10 @@
 //!   inhibiting neurons with adaptation) that swings hips, knees and arms in antiphase on top of the held
 //!   posture until `stand` stops it (the tables and the oscillator: [`super::primitives`]).
 //!
+//! A cord whose motor neurons have settled on their drive (the last tick changed none, toward the same
+//! targets under the same parameters) is not run again until its targets or parameters change or
+//! something else writes one of its neurons: the tick would change nothing.
+//!
 //! The spinal cord lives with the body, not the brain: both avatars have one — the imitatee's motor
 //! program drives its own, the imitator's M1 drives its — so the demonstration and the imitator's brain
 //! command it from either side without reaching into each other.
