@@ -353,6 +353,8 @@ fn run_spinal_cords(
     if model.is_changed() {
         s.settled.clear();
     }
+    // (the avatars of a scene no longer loaded)
+    s.settled.retain(|(e, _)| cords.contains(*e));
     for (avatar, mut cord) in &mut cords {
         layers.activities(cord.posture, &mut s.posture);
         layers.inputs(cord.commands, &mut s.commands);
