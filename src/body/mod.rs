@@ -87,6 +87,20 @@ pub struct Segment {
     pub index: usize,
 }
 
+impl Segment {
+    /// The skeleton's DOF this segment's joint moves, in slot order, if it is one of `avatar`'s
+    /// (none otherwise): what a pass over every avatar's segments reads for one avatar.
+    pub fn dofs_of<'a>(&self, skeleton: &'a Skeleton, avatar: Entity) -> &'a [usize] {
+        if self.avatar != avatar {
+            return &[];
+        }
+        skeleton
+            .segments
+            .get(self.index)
+            .map_or(&[], |seg| &seg.dofs)
+    }
+}
+
 /// Angles (rad) and angular velocities (rad/s) of the segment's joint DOF, in rotation order (unused
 /// slots stay 0).
 #[derive(Component, Debug, Clone, Copy, Default, PartialEq)]
@@ -217,13 +231,8 @@ pub fn gather_angles(
     angles.clear();
     angles.resize(skeleton.dof_count(), 0.0);
     for (segment, j) in joints {
-        if segment.avatar != avatar {
-            continue;
-        }
-        if let Some(seg) = skeleton.segments.get(segment.index) {
-            for (slot, &d) in seg.dofs.iter().enumerate() {
-                angles[d] = j.angle[slot];
-            }
+        for (slot, &d) in segment.dofs_of(skeleton, avatar).iter().enumerate() {
+            angles[d] = j.angle[slot];
         }
     }
 }
@@ -278,15 +287,10 @@ fn integrate_dynamics(
         s.drives.resize(n, Drive::default());
         // one pass over the segments, cheaper than looking each of the avatar's up
         for (segment, j, drives) in &segments {
-            if segment.avatar != entity {
-                continue;
-            }
-            if let Some(seg) = sk.segments.get(segment.index) {
-                for (slot, &d) in seg.dofs.iter().enumerate() {
-                    s.angles[d] = j.angle[slot];
-                    s.velocities[d] = j.velocity[slot];
-                    s.drives[d] = drives.0[slot];
-                }
+            for (slot, &d) in segment.dofs_of(sk, entity).iter().enumerate() {
+                s.angles[d] = j.angle[slot];
+                s.velocities[d] = j.velocity[slot];
+                s.drives[d] = drives.0[slot];
             }
         }
         if stillness.holds(&s.angles, &s.velocities, &s.drives, &p, &avatar.placement) {
@@ -310,14 +314,9 @@ fn integrate_dynamics(
         );
         stillness.after(&s.angles, &s.velocities, &s.drives, &p, &avatar.placement);
         for (segment, mut j, _) in &mut segments {
-            if segment.avatar != entity {
-                continue;
-            }
-            if let Some(seg) = sk.segments.get(segment.index) {
-                for (slot, &d) in seg.dofs.iter().enumerate() {
-                    j.angle[slot] = s.angles[d];
-                    j.velocity[slot] = s.velocities[d];
-                }
+            for (slot, &d) in segment.dofs_of(sk, entity).iter().enumerate() {
+                j.angle[slot] = s.angles[d];
+                j.velocity[slot] = s.velocities[d];
             }
         }
     }

@@ -442,13 +442,7 @@ fn run_spinal_cords(
         }
         let mut wrote = false;
         for (segment, mut mn) in &mut motor {
-            if segment.avatar != avatar {
-                continue;
-            }
-            let Some(seg) = sk.segments.get(segment.index) else {
-                continue;
-            };
-            for (slot, &d) in seg.dofs.iter().enumerate() {
+            for (slot, &d) in segment.dofs_of(sk, avatar).iter().enumerate() {
                 let target = s.targets[d].clamp(sk.dofs[d].min, sk.dofs[d].max);
                 let (f, e) = muscles::activations_for(&model.scales[d], &p, target, params.tone);
                 let (f, e) = (
