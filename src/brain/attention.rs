@@ -38,6 +38,14 @@
 //! pause where the demonstration held still (sequence 1 with 3 mm of noise lost "arms up"). A movement
 //! that goes on through the posture is seen moving, so it is continued from the posture as before.
 //!
+//! A movement is dated no earlier than the last posture — except one of a joint that posture did not
+//! take, whose change point lies before it: that joint moved during the last segment unseen (a finger's
+//! few degrees in 3 mm of noise need more ticks to tell than the step took), and its segment starts at
+//! that change point, though after the last segment's start (so the cerebellum's units keep their
+//! order). Dated to the posture, such a move was an onset 0.4–0.6 s after the step, where the body was
+//! already still: over 72 generated scenes, 21 of the 35 misses at 3 mm (false starts 21 → 7; 37 → 51
+//! of 72 met the bar, 34 → 46 at 10 mm).
+//!
 //! Why straight segments in time: the imitator replays each segment as a straight move from one posture
 //! to the next, arriving when the cerebellum's learned delay says ([`super::cerebellum`]), so what it
 //! reproduces is the demonstration within the tolerance, at its speed — not only the postures where
@@ -152,8 +160,11 @@ pub fn step_gate(
         Gate::Following { since } => {
             let since = since + 1;
             if sight.departed {
-                // held at the posture, then moved: the segment starts where the movement did
-                let ago = if sight.held && sight.started_ago + MIN_SEGMENT_TICKS <= since {
+                // held at the posture, then moved: the segment starts where the movement did; so does
+                // a movement that started before the posture (of a joint the posture did not take)
+                let ago = if sight.started_ago > since
+                    || (sight.held && sight.started_ago + MIN_SEGMENT_TICKS <= since)
+                {
                     sight.started_ago.max(1)
                 } else {
                     since
@@ -190,6 +201,8 @@ pub struct Attention {
     pub moved: Vec<bool>,
     /// Ticks since the last posture (where the last segment ended), or since the trial started.
     pub since_posture: u32,
+    /// Ticks since the last onset's start (where the last segment started), or since the trial started.
+    pub since_onset: u32,
     /// Onsets since the trial started.
     pub onsets: u32,
     /// Some joint was seen to move on the last tick.
@@ -231,7 +244,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
     let a = &mut *attention;
     let c = &tc.constancy;
     let f = &tc.filtered;
-    let (motion, _dof, after) = if c.settled() {
+    let (motion, dof, after) = if c.settled() {
         c.motion(f, SIGMAS, params.attention_threshold * TICK_SECONDS)
     } else {
         (0.0, 0, 0)
@@ -248,9 +261,16 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
     }
     let sight = Sight {
         moving: motion > 1.0,
-        // a movement starts after the last one's posture
+        // a movement starts after the last one's posture — unless the joint that moves took no part in
+        // that posture: then it moved in the last segment unseen (a small move in noise, seen late)
+        // and is dated to its own start, though after the last segment's start
         started_ago: if motion > 1.0 {
-            (after as u32).min(a.since_posture)
+            let taken = a.moved.get(dof).copied().unwrap_or(true);
+            if taken {
+                (after as u32).min(a.since_posture)
+            } else {
+                (after as u32).min(a.since_posture.max(a.since_onset.saturating_sub(1)))
+            }
         } else {
             0
         },
@@ -271,12 +291,14 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
     };
     let (open, event) = step_gate(&mut a.gate, sight, window_ticks(&params));
     a.since_posture = a.since_posture.saturating_add(1);
+    a.since_onset = a.since_onset.saturating_add(1);
     a.open = open;
     a.event = event.map(|(e, _)| e);
     match event {
         Some((AttentionEvent::Onset, ago)) => {
             a.onsets += 1;
             a.started_ago = ago;
+            a.since_onset = ago;
         }
         Some((AttentionEvent::Posture, ago)) => {
             a.posture_ago = ago;
@@ -422,5 +444,32 @@ mod tests {
         p[40] = departing;
         let e = events(&run(&p, 30));
         assert_eq!(e[2], (40, Onset, 23));
+    }
+
+    #[test]
+    fn a_movement_under_way_before_the_posture_starts_its_segment_where_it_started() {
+        use AttentionEvent::*;
+        // a segment bends at tick 20 (3 back: the posture is at tick 17); at tick 30, while the gate
+        // follows, a joint the posture did not take is seen moving since tick 12 — before the
+        // posture, though not held after it
+        let mut p: Vec<Sight> = (0..60).map(|_| Sight::default()).collect();
+        for s in p.iter_mut().take(21).skip(5) {
+            *s = moving(1);
+        }
+        p[20].bend = Some(3);
+        p[30] = Sight {
+            departed: true,
+            ..moving(18)
+        };
+        let e = events(&run(&p, 30));
+        assert_eq!(e[1], (20, Posture, 3));
+        assert_eq!(e[2], (30, Onset, 18), "dated where it started");
+        // dated after the posture and not held: continued from the posture, as before
+        p[30] = Sight {
+            departed: true,
+            ..moving(5)
+        };
+        let e = events(&run(&p, 30));
+        assert_eq!(e[2], (30, Onset, 13));
     }
 }

@@ -343,19 +343,20 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails (measured: 15 of 24 at
-// 3 mm, 12 of 24 at 10 mm, and over 72 seeds 37 and 34, since a held posture's next move is dated
-// where it started; 13 and 11 before, and 11 and 6 before the noise was judged at the pose seen). The
-// floors hold at 72 seeds too (`MIMESIS_GENERATED=72`). The misses
-// are lost steps and timing (small moves seen late), false starts on fingertips whose tens of degrees
-// of noise per tick are far from Gaussian, and small moves dated early.
+// hold the measured rate as a floor, so a change that loses ground fails (measured: 17 of 24 at
+// 3 mm, 15 of 24 at 10 mm, and over 72 seeds 51 and 46, since a joint a posture did not take is dated
+// to its own start; 15 and 12 (37 and 34) before, 13 and 11 before a held posture's next move was
+// dated where it started, and 11 and 6 before the noise was judged at the pose seen). The floors hold
+// at 72 seeds too (`MIMESIS_GENERATED=72`). The misses are mostly replays out of order (a step
+// segmented differently from one repetition to the next), then false starts on fingertips whose tens
+// of degrees of noise per tick are far from Gaussian, and small moves dated early.
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 24, 12);
+    sweep(0.003, true, 6000, 24, 15);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 24, 11);
+    sweep(0.01, false, 7000, 24, 13);
 }
