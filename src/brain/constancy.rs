@@ -15,7 +15,15 @@
 //!   sideways — so each third difference is taken in units of the angle's **gain** at its tick
 //!   ([`super::angle_noise`]: how the points' noise propagates into it), the median is of those, and
 //!   the noise now is that scale times the present gain. A DOF noisier than [`UNRESOLVED_NOISE`] per
-//!   tick is not [`resolved`](Constancy::resolved): nothing is read from it;
+//!   tick is not [`resolved`](Constancy::resolved): nothing is read from it. In units of its gain
+//!   every joint's noise is the same one, the eyes', so while the window fills (the first
+//!   [`NOISE_TICKS`] ticks ever seen) no joint's estimate is taken below the median of all the joints'
+//!   (those with a gain): the median of some sixty estimates of a dozen samples each is far steadier
+//!   than any one, and a joint whose own young estimate came out low — one in three is 30 % low, the
+//!   false starts at a first repetition's start — is judged against it instead. Where the first-order
+//!   gains underrate a joint's noise (fingertips) its own estimate is the higher and stands; once the
+//!   window is full, each joint's own. Over 72 generated scenes: 51 → 52 met the bar at 3 mm, 46 → 49
+//!   at 10 mm;
 //! * **its movement** ([`Constancy::motion`]): every split of the ticks since its last posture into
 //!   *before* and *after* — the likelihood-ratio test of a change in its mean — in units of `sigmas`
 //!   standard deviations of that difference under noise alone, each side's noise from its own ticks'
@@ -519,12 +527,23 @@ impl Constancy {
             e.forget_before(start);
         }
         if self.ticks % NOISE_EVERY == 1 || self.ticks < NOISE_EVERY {
+            self.scratch.clear();
             for d in 0..n {
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                self.scale[d] = median_of_magnitude_bits(self.thirds.of(d), &mut self.bits)
-                    / 0.6745
-                    * young_estimate(self.thirds.len);
+                let own = median_of_magnitude_bits(self.thirds.of(d), &mut self.bits) / 0.6745;
+                self.scale[d] = own * young_estimate(self.thirds.len);
+                if gain(d) < super::angle_noise::MAX_GAIN {
+                    self.scratch.push(own);
+                }
+            }
+            // in units of their gains every joint's noise is the eyes' one noise: while the window
+            // fills, no joint's is taken below the median of them all (module doc: its noise)
+            if !gains.is_empty() && self.thirds.len < NOISE_TICKS {
+                let pooled = median(&mut self.scratch);
+                for s in &mut self.scale {
+                    *s = s.max(pooled);
+                }
             }
         }
         self.follow(gains, filtered);
@@ -996,6 +1015,55 @@ mod tests {
             let f = young_estimate(n);
             assert!(f <= last && f >= 1.0, "{n}: {f}");
             last = f;
+        }
+    }
+
+    #[test]
+    fn a_young_noise_estimate_is_no_lower_than_every_joints_median() {
+        // nine joints with noise 0.01 in units of their gains (gain 2: 0.02 rad a tick) and one whose
+        // first samples happen to be quiet; with the gains given, its young estimate is the pooled one
+        let f = Filtered::new(1.0);
+        let (mut pooled, mut alone) = (Constancy::default(), Constancy::default());
+        let mut noise = Noise(7);
+        let gains = vec![2.0; 10];
+        let young = NOISE_SAMPLES + SETTLE_TICKS + 8;
+        for t in 0..NOISE_TICKS + 40 {
+            let raw: Vec<f64> = (0..10)
+                .map(|d| {
+                    let sigma = if d == 0 && t < young { 0.002 } else { 0.02 };
+                    sigma * noise.next()
+                })
+                .collect();
+            pooled.update_with_gains(&raw, &gains, &f);
+            // the same angles with no gains: each joint on its own
+            alone.update(&raw, &f);
+            if t + 1 == young {
+                let mut others = pooled.scale[1..].to_vec();
+                let median_of_others = median(&mut others);
+                assert!(median_of_others > 0.005, "{median_of_others}");
+                // (the others' own estimates are raised by the young factor, the pooled median is not)
+                assert!(
+                    pooled.scale[0] >= 0.7 * median_of_others,
+                    "the quiet joint's young estimate {} is about the others' {}",
+                    pooled.scale[0],
+                    median_of_others
+                );
+                // alone, its own (low) estimate stands
+                let least_other = alone.scale[1..]
+                    .iter()
+                    .cloned()
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    alone.scale[0] < 0.5 * least_other,
+                    "{} vs {least_other}",
+                    alone.scale[0]
+                );
+            }
+        }
+        // the window full: each joint's own estimate again, the same with or without the pool
+        for d in 0..10 {
+            let ratio = pooled.scale[d] * 2.0 / alone.scale[d];
+            assert!((ratio - 1.0).abs() < 1e-9, "joint {d}: {ratio}");
         }
     }
 

@@ -344,8 +344,9 @@ fn generated_scenes_are_imitated_without_noise() {
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
 // hold the measured rate as a floor, so a change that loses ground fails (measured: 17 of 24 at
-// 3 mm, 15 of 24 at 10 mm, and over 72 seeds 51 and 46, since a joint a posture did not take is dated
-// to its own start; 15 and 12 (37 and 34) before, 13 and 11 before a held posture's next move was
+// 3 mm, 15 of 24 at 10 mm, and over 72 seeds 52 and 49, since a young noise estimate is floored at
+// the median of every joint's; 51 and 46 before, 15 and 12 (37 and 34) before a joint a posture did not
+// take was dated to its own start, 13 and 11 before a held posture's next move was
 // dated where it started, and 11 and 6 before the noise was judged at the pose seen). The floors hold
 // at 72 seeds too (`MIMESIS_GENERATED=72`). The misses are mostly replays out of order (a step
 // segmented differently from one repetition to the next), then false starts on fingertips whose tens
