@@ -22,8 +22,8 @@
 //!   than any one, and a joint whose own young estimate came out low — one in three is 30 % low, the
 //!   false starts at a first repetition's start — is judged against it instead. Where the first-order
 //!   gains underrate a joint's noise (fingertips) its own estimate is the higher and stands; once the
-//!   window is full, each joint's own. Over 72 generated scenes: 51 → 52 met the bar at 3 mm, 46 → 49
-//!   at 10 mm;
+//!   window is full, each joint's own, though no lower than [`POOLED_FLOOR`] of that median. Over 72
+//!   generated scenes: 51 → 54 met the bar at 3 mm, 46 → 50 at 10 mm;
 //! * **its movement** ([`Constancy::motion`]): every split of the ticks since its last posture into
 //!   *before* and *after* — the likelihood-ratio test of a change in its mean — in units of `sigmas`
 //!   standard deviations of that difference under noise alone, each side's noise from its own ticks'
@@ -356,6 +356,15 @@ pub fn young_estimate(n: usize) -> f64 {
     1.0 + 1.5 / n.sqrt() - 1.5 / (NOISE_TICKS as f64).sqrt()
 }
 
+/// Once the noise window is full, no joint's noise estimate (in units of its gain) is taken below this
+/// fraction of the median of every joint's: the gains are first-order and agree with Monte Carlo
+/// within about 20 %, so an estimate further below the joints' common noise is more likely a low
+/// draw of its window (the false starts of later repetitions) than a quieter joint. Measured over
+/// generated scenes (seeds 6000–6071 and 7000–7071, and 72 more of each not used to choose it): 1.0
+/// met the bar on 56 and 45 of the first, lost small moves at 10 mm; 0.7 changed nothing; 0.85 met
+/// it on 54 and 50 (52 and 49 without a floor), and on 62 and 41 of the others (58 and 41).
+pub const POOLED_FLOOR: f64 = 0.85;
+
 /// Per-DOF constancy state.
 #[derive(Clone, Debug, Default)]
 pub struct Constancy {
@@ -537,10 +546,16 @@ impl Constancy {
                     self.scratch.push(own);
                 }
             }
-            // in units of their gains every joint's noise is the eyes' one noise: while the window
-            // fills, no joint's is taken below the median of them all (module doc: its noise)
-            if !gains.is_empty() && self.thirds.len < NOISE_TICKS {
-                let pooled = median(&mut self.scratch);
+            // in units of their gains every joint's noise is the eyes' one noise: no joint's is taken
+            // below the median of them all while the window fills, nor far below it after (module
+            // doc: its noise)
+            if !gains.is_empty() {
+                let k = if self.thirds.len < NOISE_TICKS {
+                    1.0
+                } else {
+                    POOLED_FLOOR
+                };
+                let pooled = k * median(&mut self.scratch);
                 for s in &mut self.scale {
                     *s = s.max(pooled);
                 }
@@ -1060,9 +1075,13 @@ mod tests {
                 );
             }
         }
-        // the window full: each joint's own estimate again, the same with or without the pool
-        for d in 0..10 {
-            let ratio = pooled.scale[d] * 2.0 / alone.scale[d];
+        // the window full: each joint's own estimate again (the same with or without the pool, in
+        // units of the gain), unless far below the others'
+        let mut own: Vec<f64> = alone.scale.iter().map(|s| s / 2.0).collect();
+        let floor = POOLED_FLOOR * median(&mut own.clone());
+        for (d, own) in own.iter_mut().enumerate() {
+            *own = own.max(floor);
+            let ratio = pooled.scale[d] / *own;
             assert!((ratio - 1.0).abs() < 1e-9, "joint {d}: {ratio}");
         }
     }
