@@ -19,7 +19,7 @@
 //!   every joint's noise is the same one, the eyes', so while the window fills (the first
 //!   [`NOISE_TICKS`] ticks ever seen) no joint's estimate is taken below the median of all the joints'
 //!   (those with a gain): the median of some sixty estimates of a dozen samples each is far steadier
-//!   than any one, and a joint whose own young estimate came out low — one in three is 30 % low, the
+//!   than any one, and a joint whose own young estimate came out low — often 30 % low, the
 //!   false starts at a first repetition's start — is judged against it instead. Where the first-order
 //!   gains underrate a joint's noise (fingertips) its own estimate is the higher and stands; once the
 //!   window is full, each joint's own, though no lower than [`POOLED_FLOOR`] of that median. Over 72
