@@ -536,6 +536,7 @@ impl Constancy {
             e.forget_before(start);
         }
         if self.ticks % NOISE_EVERY == 1 || self.ticks < NOISE_EVERY {
+            // (the scratch's squared gains are pushed by now: it holds the joints' own estimates)
             self.scratch.clear();
             for d in 0..n {
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
