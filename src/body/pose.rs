@@ -98,6 +98,197 @@ pub fn decompose(r: &Matrix3<f64>, axes: [&Vector3<f64>; 3]) -> [f64; 3] {
     [a * si, b * sj, c * sk]
 }
 
+/// How a joint's angles are fitted to a rotation it cannot take exactly ([`fit_within_limits`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LimitedFit<'a> {
+    /// The joint's three signed principal axes, in order.
+    pub axes: [&'a Vector3<f64>; 3],
+    /// Each angle's range (rad).
+    pub limits: [(f64, f64); 3],
+    /// The bone's direction in the joint's own frame at rest.
+    pub bone: Vector3<f64>,
+}
+
+/// Weight of the whole rotation against the bone's direction (‖R − T‖²_F ≈ 2θ² for a small turn θ):
+/// the bone's direction first, then its twist — whether the twist was seen (a second direction) or is
+/// the shortest swing's. Lower, the twist is spent on the bone's last degrees: at 0.05 the feet of the
+/// CMU clips rolled 17° in a tick (their twist is the shortest swing's) and cmu_turn lost its order;
+/// at 0.02 they rolled through the whole inversion range.
+const ROTATION_WEIGHT: f64 = 0.25;
+/// Weight of staying near the previous frame's angles (per rad²): breaks the ties near a gimbal lock
+/// and along the bounds, where different angles give almost the same bone.
+const CONTINUITY_WEIGHT: f64 = 1e-2;
+/// How much better (in the fit's cost) a fit found afresh must be than the one followed from the
+/// previous frame to be taken instead: a bone about 2.5° nearer its direction.
+const SWITCH_MARGIN: f64 = 2e-3;
+
+/// The angles inside their ranges whose rotation comes closest to `target`, and whether the exact
+/// decomposition had to be left (some angle fell outside its range).
+///
+/// When [`decompose`] gives angles inside every range they are returned as they are. Otherwise
+/// clamping each angle alone can throw the bone far from where it points (near a gimbal lock a
+/// clamped twist swings the whole arm), so the angles are fitted instead, minimising
+/// `|R(q)·b − T·b|² + λ‖R(q) − T‖²_F + μ|q − q_prev|²` over the box of the ranges (`b` the bone at rest,
+/// `T` the target; λ = [`ROTATION_WEIGHT`]; μ = [`CONTINUITY_WEIGHT`] when the previous frame's angles
+/// are given) by a damped, projected Gauss–Newton descent from the clamped decomposition, its other
+/// branch and the best of a coarse grid over the ranges — and from the previous angles, whose fit is
+/// kept unless one of the others is better by [`SWITCH_MARGIN`].
+pub fn fit_within_limits(
+    target: &Matrix3<f64>,
+    fit: &LimitedFit,
+    previous: Option<[f64; 3]>,
+) -> ([f64; 3], bool) {
+    let e = decompose(target, fit.axes);
+    let inside = |q: &[f64; 3]| (0..3).all(|k| q[k] >= fit.limits[k].0 && q[k] <= fit.limits[k].1);
+    if inside(&e) {
+        return (e, false);
+    }
+    let clamp = |q: [f64; 3]| [0, 1, 2].map(|k| q[k].clamp(fit.limits[k].0, fit.limits[k].1));
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    };
+    // the same rotation with the middle angle past ±90°
+    let other = [
+        wrap(e[0] + std::f64::consts::PI),
+        wrap(std::f64::consts::PI - e[1]),
+        wrap(e[2] + std::f64::consts::PI),
+    ];
+    let lambda = ROTATION_WEIGHT;
+    let want = target * fit.bone;
+    let rot = |k: usize, a: f64| super::kinematics::axis_rotation(fit.axes[k], a);
+    // the residuals `[R·b − T·b, √λ (R − T), √μ (q − q_prev)]` and their Jacobian, with
+    // ∂R/∂q_k = R_1 ⋯ [a_k]× R_k ⋯ R_3
+    let residuals = |q: &[f64; 3], jac: Option<&mut [[f64; 3]; 15]>| -> [f64; 15] {
+        let (r1, r2, r3) = (rot(0, q[0]), rot(1, q[1]), rot(2, q[2]));
+        let r = r1 * r2 * r3;
+        let s = lambda.sqrt();
+        let mut out = [0.0; 15];
+        out[..3].copy_from_slice((r * fit.bone - want).as_slice());
+        for (o, (a, b)) in out[3..12].iter_mut().zip(r.iter().zip(target.iter())) {
+            *o = s * (a - b);
+        }
+        let c = CONTINUITY_WEIGHT.sqrt();
+        if let Some(p) = previous {
+            for k in 0..3 {
+                out[12 + k] = c * (q[k] - p[k]);
+            }
+        }
+        if let Some(jac) = jac {
+            let dr = [
+                fit.axes[0].cross_matrix() * r,
+                r1 * fit.axes[1].cross_matrix() * r2 * r3,
+                r1 * r2 * fit.axes[2].cross_matrix() * r3,
+            ];
+            for (k, d) in dr.iter().enumerate() {
+                let db = d * fit.bone;
+                for i in 0..3 {
+                    jac[i][k] = db[i];
+                }
+                for (i, x) in d.iter().enumerate() {
+                    jac[3 + i][k] = s * x;
+                }
+                for i in 0..3 {
+                    jac[12 + i][k] = if previous.is_some() && i == k { c } else { 0.0 };
+                }
+            }
+        }
+        out
+    };
+    let cost = |r: &[f64; 15]| r.iter().map(|x| x * x).sum::<f64>();
+    // projected Gauss–Newton, damped: an angle held at a bound the gradient pushes it past is left out
+    // of the step
+    let descend = |start: [f64; 3]| -> ([f64; 3], f64) {
+        let mut q = clamp(start);
+        let mut jac = [[0.0; 3]; 15];
+        let mut res = residuals(&q, Some(&mut jac));
+        let mut c = cost(&res);
+        let mut damping = 1e-6;
+        for _ in 0..40 {
+            let mut jtj = Matrix3::zeros();
+            let mut jtr = Vector3::zeros();
+            for (row, r) in jac.iter().zip(&res) {
+                for a in 0..3 {
+                    jtr[a] += row[a] * r;
+                    for b in 0..3 {
+                        jtj[(a, b)] += row[a] * row[b];
+                    }
+                }
+            }
+            for k in 0..3 {
+                let (lo, hi) = fit.limits[k];
+                if (q[k] <= lo && jtr[k] > 0.0) || (q[k] >= hi && jtr[k] < 0.0) {
+                    for m in 0..3 {
+                        jtj[(k, m)] = 0.0;
+                        jtj[(m, k)] = 0.0;
+                    }
+                    jtj[(k, k)] = 1.0;
+                    jtr[k] = 0.0;
+                }
+            }
+            let mut moved = false;
+            while damping < 1e6 {
+                let step = (jtj + Matrix3::identity() * damping)
+                    .lu()
+                    .solve(&(-jtr))
+                    .unwrap_or_else(Vector3::zeros);
+                let next = clamp([q[0] + step[0], q[1] + step[1], q[2] + step[2]]);
+                let rn = residuals(&next, None);
+                let cn = cost(&rn);
+                if cn < c {
+                    moved = c - cn > 1e-14 && step.amax() > 1e-9;
+                    q = next;
+                    c = cn;
+                    damping = (damping * 0.1).max(1e-9);
+                    break;
+                }
+                damping *= 10.0;
+            }
+            if !moved {
+                break;
+            }
+            res = residuals(&q, Some(&mut jac));
+        }
+        (q, c)
+    };
+    // the fit followed from the previous frame's angles, unless one from the decomposition is clearly
+    // better (a hysteresis: near-equal fits elsewhere would make the joint flick between them)
+    let fresh = [e, other, coarse_best(fit, |q| cost(&residuals(q, None)))]
+        .map(descend)
+        .into_iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((clamp(e), f64::INFINITY));
+    let best = match previous.map(descend) {
+        Some(followed) if followed.1 <= fresh.1 + SWITCH_MARGIN => followed.0,
+        _ => fresh.0,
+    };
+    (best, true)
+}
+
+/// Steps of the coarse grid a limited fit also starts from (per range): the cost has other minima at
+/// the bounds, which a descent from the decomposition alone can miss.
+const COARSE_STEPS: usize = 6;
+
+/// The best of a coarse grid over the ranges (the bounds included).
+fn coarse_best(fit: &LimitedFit, cost: impl Fn(&[f64; 3]) -> f64) -> [f64; 3] {
+    let at = |k: usize, i: usize| {
+        let (lo, hi) = fit.limits[k];
+        lo + (hi - lo) * i as f64 / COARSE_STEPS as f64
+    };
+    let mut best = ([0.0; 3], f64::INFINITY);
+    for i in 0..=COARSE_STEPS {
+        for j in 0..=COARSE_STEPS {
+            for k in 0..=COARSE_STEPS {
+                let q = [at(0, i), at(1, j), at(2, k)];
+                let c = cost(&q);
+                if c < best.1 {
+                    best = (q, c);
+                }
+            }
+        }
+    }
+    best.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,6 +389,169 @@ mod tests {
         // so a held angle's cells never saturate: hold_angle and cells agree on every DOF
         for d in &Skeleton::humanoid().dofs {
             assert!(d.min >= -CELL_SCALE && d.max <= CELL_SCALE, "{}", d.name);
+        }
+    }
+
+    /// The left shoulder's axes, ranges and bone (flexion, rotation, abduction).
+    fn shoulder(s: &Skeleton) -> ([Vector3<f64>; 3], [(f64, f64); 3]) {
+        let seg = &s.segments[s.segment_index("left_shoulder").unwrap()];
+        let dof = |k: usize| &s.dofs[seg.dofs[k]];
+        (
+            [0, 1, 2].map(|k| dof(k).axis),
+            [0, 1, 2].map(|k| (dof(k).min, dof(k).max)),
+        )
+    }
+
+    fn rotation(axes: &[Vector3<f64>; 3], q: [f64; 3]) -> Matrix3<f64> {
+        kinematics::axis_rotation(&axes[0], q[0])
+            * kinematics::axis_rotation(&axes[1], q[1])
+            * kinematics::axis_rotation(&axes[2], q[2])
+    }
+
+    /// The fit's own cost (without continuity) of angles `q` for target `t`.
+    fn fit_cost(axes: &[Vector3<f64>; 3], q: [f64; 3], t: &Matrix3<f64>) -> f64 {
+        let r = rotation(axes, q);
+        let bone = -Vector3::y();
+        (r * bone - t * bone).norm_squared() + ROTATION_WEIGHT * (r - t).norm_squared()
+    }
+
+    #[test]
+    fn a_rotation_within_the_ranges_is_decomposed_as_it_is() {
+        let s = Skeleton::humanoid();
+        let (axes, limits) = shoulder(&s);
+        let fit = LimitedFit {
+            axes: [&axes[0], &axes[1], &axes[2]],
+            limits,
+            bone: -Vector3::y(),
+        };
+        for q in [[0.3, -0.4, 1.2], [2.5, 1.0, 0.1], [-0.8, 0.0, -0.5]] {
+            let (got, limited) = fit_within_limits(&rotation(&axes, q), &fit, Some([0.0; 3]));
+            assert!(!limited);
+            assert!(
+                (0..3).all(|k| (got[k] - q[k]).abs() < 1e-9),
+                "{got:?} vs {q:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_arm_past_its_range_points_nearer_than_its_clamped_angles() {
+        // the arm across the chest, past abduction's −30°: each angle clamped alone throws the bone off
+        // its direction; the fit finds the best the ranges allow, as a fine grid over them does
+        let s = Skeleton::humanoid();
+        let (axes, limits) = shoulder(&s);
+        let bone = -Vector3::y();
+        // a fixed spread of cases (no generator needed)
+        let mut draw = 0.0f64;
+        let mut range = |lo: f64, hi: f64| {
+            draw += 1.0;
+            lo + (hi - lo) * ((draw * 12.9898).sin() * 43758.5453).rem_euclid(1.0)
+        };
+        for case in 0..24 {
+            let fit = LimitedFit {
+                axes: [&axes[0], &axes[1], &axes[2]],
+                limits,
+                bone,
+            };
+            let q = [range(-1.0, 2.5), range(-1.4, 1.4), range(-1.6, -0.6)];
+            let t = rotation(&axes, q);
+            let (got, limited) = fit_within_limits(&t, &fit, None);
+            assert!(limited, "abduction {:.0}° is past −30°", q[2].to_degrees());
+            for k in 0..3 {
+                assert!(got[k] >= limits[k].0 && got[k] <= limits[k].1, "{got:?}");
+            }
+            let e = decompose(&t, fit.axes);
+            let clamped = [0, 1, 2].map(|k| e[k].clamp(limits[k].0, limits[k].1));
+            let cost = fit_cost(&axes, got, &t);
+            assert!(
+                cost <= fit_cost(&axes, clamped, &t) + 1e-12,
+                "case {case}: no better than clamping"
+            );
+            // a 5° grid over the ranges, refined around its best by 1°
+            let grid = |centre: Option<[f64; 3]>, step: f64| {
+                let axis = |k: usize| -> Vec<f64> {
+                    let (lo, hi) = match centre {
+                        Some(c) => (
+                            (c[k] - 5.0 * step).max(limits[k].0),
+                            (c[k] + 5.0 * step).min(limits[k].1),
+                        ),
+                        None => limits[k],
+                    };
+                    let n = ((hi - lo) / step).ceil() as usize;
+                    (0..=n).map(|i| (lo + i as f64 * step).min(hi)).collect()
+                };
+                let (a, b, c) = (axis(0), axis(1), axis(2));
+                let mut best = ([0.0; 3], f64::INFINITY);
+                for &x in &a {
+                    for &y in &b {
+                        for &z in &c {
+                            let v = fit_cost(&axes, [x, y, z], &t);
+                            if v < best.1 {
+                                best = ([x, y, z], v);
+                            }
+                        }
+                    }
+                }
+                best
+            };
+            let coarse = grid(None, 5f64.to_radians());
+            let fine = grid(Some(coarse.0), 1f64.to_radians());
+            assert!(
+                cost <= fine.1 + 1e-4,
+                "case {case}: the fit's cost {cost:.5} is above a grid's {:.5} ({got:?} vs {:?})",
+                fine.1,
+                fine.0
+            );
+        }
+    }
+
+    #[test]
+    fn a_fit_followed_from_frame_to_frame_moves_smoothly() {
+        // the arm swept past its ranges, in 201 steps of a few degrees: the angles clamped alone, and the
+        // best fit of each frame taken afresh, swing through most of a range in one step (the nearest
+        // reachable rotation has two far-apart candidates); the fit followed from the last frame does not
+        let s = Skeleton::humanoid();
+        let (axes, limits) = shoulder(&s);
+        let largest_step = |a: [f64; 3], b: [f64; 3], follow: bool, clamp: bool| {
+            let fit = LimitedFit {
+                axes: [&axes[0], &axes[1], &axes[2]],
+                limits,
+                bone: -Vector3::y(),
+            };
+            let mut previous: Option<[f64; 3]> = None;
+            let mut largest = 0.0f64;
+            for i in 0..=200 {
+                let u = i as f64 / 200.0;
+                let t = rotation(
+                    &axes,
+                    [0, 1, 2].map(|k| (a[k] + (b[k] - a[k]) * u).to_radians()),
+                );
+                let got = if clamp {
+                    let e = decompose(&t, fit.axes);
+                    [0, 1, 2].map(|k| e[k].clamp(limits[k].0, limits[k].1))
+                } else {
+                    fit_within_limits(&t, &fit, previous.filter(|_| follow)).0
+                };
+                if let Some(p) = previous {
+                    largest =
+                        largest.max((0..3).map(|k| (got[k] - p[k]).abs()).fold(0.0, f64::max));
+                }
+                previous = Some(got);
+            }
+            largest.to_degrees()
+        };
+        for (a, b) in [
+            ([156.4, -1.8, 120.2], [69.6, 105.0, 42.1]),
+            ([-2.1, 31.5, -62.8], [70.9, 114.0, 157.8]),
+        ] {
+            let followed = largest_step(a, b, true, false);
+            let afresh = largest_step(a, b, false, false);
+            let clamped = largest_step(a, b, false, true);
+            assert!(followed < 8.0, "followed: a step of {followed:.1}°");
+            assert!(
+                afresh > 90.0 && clamped > 90.0,
+                "{afresh:.1}° and {clamped:.1}°"
+            );
         }
     }
 }

@@ -18,9 +18,18 @@
 //!    so that its bone points where the recording's does (its rest direction onto the observed one),
 //!    twisted so that a second direction matches when the recording shows one (the forearm for the upper
 //!    arm, the shank for the thigh, the shoulders for the trunk, the nose for the head); otherwise it
-//!    swings without twisting. The angles are clamped to the joint ranges. Only directions are used, so
-//!    the recording is scaled to the avatar's size by construction. Joints the recording lacks stay at
-//!    rest, and with the twists the recording cannot show they are excluded from the measures.
+//!    swings without twisting. Only directions are used, so the recording is scaled to the avatar's size
+//!    by construction. Joints the recording lacks stay at rest, and with the twists the recording cannot
+//!    show they are excluded from the measures.
+//! 4. **Within the joints' ranges.** A rotation a 3-DOF joint can take is decomposed exactly. One it
+//!    cannot (an arm crossing the chest past the shoulder's −30° of adduction, a foot turned past the
+//!    ankle's range) is fitted: the angles within the ranges that point the bone nearest its direction,
+//!    then keep its twist ([`crate::body::pose::fit_within_limits`]), each such frame from the one
+//!    before, so that the fit moves smoothly where two far-apart ones are about as near. Clamping each
+//!    angle alone, as before, threw the bone off where it points: near the shoulder's gimbal lock the
+//!    dance's (DeepMimic `dance_a`) left arm swung through 200° of flexion in two ticks while the
+//!    recorded arm crossed the chest, its trajectory was 10° off and its order 0.75; fitted, 2.5° and
+//!    1.0.
 
 use std::collections::BTreeMap;
 
@@ -29,7 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use super::recording::Recording;
 use crate::body::kinematics::axis_rotation;
-use crate::body::pose::decompose;
+use crate::body::pose::{LimitedFit, fit_within_limits};
 use crate::body::skeleton::Skeleton;
 
 /// The plane a 2D track was seen in.
@@ -642,11 +651,13 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             }
         }
     }
-    // each frame alone: the frames are split over the cores
-    let angles = crate::par::map(r.frames.len(), 256, |f| {
+    // a frame's angles, and whether some joint could not take its rotation within its ranges (then
+    // the fit depends on the previous frame's angles, when given)
+    let solve = |f: usize, previous: Option<&[f64]>| -> (Vec<f64>, bool) {
         let mut q = vec![0.0; n];
+        let mut limited = false;
         let Some((origin, basis)) = frame_basis(r, m, f, plane) else {
-            return q;
+            return (q, limited);
         };
         let side_view = r.planar && matches!(plane, Plane::Sagittal | Plane::SagittalFacingLeft);
         let at = |name: &str| -> Option<Vector3<f64>> {
@@ -717,17 +728,36 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
                 &skeleton.dofs[seg.dofs[1]].axis,
                 &skeleton.dofs[seg.dofs[2]].axis,
             ];
-            let e = decompose(&rel, axes);
+            let dof = |k: usize| &skeleton.dofs[seg.dofs[k]];
+            let fit = LimitedFit {
+                axes,
+                limits: [0, 1, 2].map(|k| (dof(k).min, dof(k).max)),
+                bone: rest,
+            };
+            let before = previous.map(|p| [0, 1, 2].map(|k| p[seg.dofs[k]]));
+            let (e, left) = fit_within_limits(&rel, &fit, before);
+            limited |= left;
             let mut r_rel = Matrix3::identity();
             for (k, &d) in seg.dofs.iter().enumerate().take(3) {
-                let a = e[k].clamp(skeleton.dofs[d].min, skeleton.dofs[d].max);
-                q[d] = a;
-                r_rel *= axis_rotation(&skeleton.dofs[d].axis, a);
+                q[d] = e[k];
+                r_rel *= axis_rotation(&skeleton.dofs[d].axis, e[k]);
             }
             world[s] = parent * r_rel;
         }
-        q
-    });
+        (q, limited)
+    };
+    // each frame alone, the frames split over the cores; then, in order, the frames where some joint
+    // was fitted within its ranges again, each from the one before (near a limit and a gimbal lock
+    // several angles give almost the same bone: the one nearest the last frame's keeps the motion smooth)
+    let solved = crate::par::map(r.frames.len(), 256, |f| solve(f, None));
+    let mut angles: Vec<Vec<f64>> = Vec::with_capacity(solved.len());
+    for (f, (q, limited)) in solved.into_iter().enumerate() {
+        let q = match angles.last() {
+            Some(last) if limited => solve(f, Some(last.as_slice())).0,
+            _ => q,
+        };
+        angles.push(q);
+    }
     Retargeted {
         angles,
         mapped,
@@ -981,6 +1011,52 @@ mod tests {
         // the fingers are not in the recording: at rest, unmapped
         let f = s.dof_index("left_index_2.flexion").unwrap();
         assert!(!t.mapped[f] && t.angles[0][f] == 0.0);
+    }
+
+    #[test]
+    fn an_arm_past_its_range_is_retargeted_where_it_points_nearest() {
+        // the left arm across the chest, adducted 60° where the avatar's shoulder stops at −30°: clamping
+        // each angle alone lifted the arm away; the angles are fitted within the ranges instead
+        let s = Skeleton::humanoid();
+        let mut q = vec![0.0; 65];
+        for (name, deg) in [
+            ("left_shoulder.flexion", 70.0),
+            ("left_shoulder.abduction", -60.0),
+            ("left_shoulder.rotation", 40.0),
+            ("left_elbow.flexion", 60.0),
+        ] {
+            q[s.dof_index(name).unwrap()] = f64::to_radians(deg);
+        }
+        let r = from_avatar(&q);
+        let m = map(&r, &BTreeMap::new()).unwrap();
+        let t = retarget(&r, &m, &s, Plane::Frontal);
+        let names = s.observed_point_names();
+        let point = |n: &str| names.iter().position(|x| x == n).unwrap();
+        let arm = |angles: &[f64]| {
+            let p = forward(&s, &Placement::at_x(3.0), angles).observed_points(&s);
+            (p[point("left_elbow")] - p[point("left_shoulder")]).normalize()
+        };
+        let recorded = arm(&q);
+        let mut clamped = q.clone();
+        for (d, a) in clamped.iter_mut().enumerate() {
+            *a = a.clamp(s.dofs[d].min, s.dofs[d].max);
+        }
+        let miss = |angles: &[f64]| arm(angles).angle(&recorded).to_degrees();
+        for (d, a) in t.angles[0].iter().enumerate() {
+            assert!(
+                *a >= s.dofs[d].min && *a <= s.dofs[d].max,
+                "{}",
+                s.dofs[d].name
+            );
+        }
+        // (no angles within the ranges point it nearer than 11.6°; the fit gives up a little of that to
+        // keep the arm's twist)
+        assert!(
+            miss(&t.angles[0]) < miss(&clamped) - 5.0,
+            "the retargeted arm is {:.1}° off, the clamped one {:.1}°",
+            miss(&t.angles[0]),
+            miss(&clamped)
+        );
     }
 
     /// A recording with these joint names (positions do not matter to the mapping).

@@ -708,13 +708,8 @@ fn sequence_two_from_a_real_person_is_learned_and_reproduced() {
 
 /// Every real recording Mimesis ships — the scenes' and the corpus's (`scenes/corpus/`: different
 /// people, sources, skeletons and movements, none tuned for) — is imitated to every criterion for
-/// recordings, with the default parameters; except the clips of [`HARD_CLIPS`], which are measured
-/// and reported (README) but not yet imitated to the bar.
-///
-/// `dance_a`: its arms pass overhead, where the shoulder's three angles are nearly singular (a
-/// 220° flexion range): the angles the imitator recovers from positions differ from the recorded
-/// ones (the DMP fitted to what it perceived is 6.9° off), and its trajectory RMSE is 10° (≤ 8°).
-const HARD_CLIPS: &[&str] = &["dance_a"];
+/// recordings, with the default parameters. (`dance_a`, whose arms cross the chest past the shoulder's
+/// range, failed until its angles were fitted within the ranges instead of clamped one by one.)
 #[test]
 fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
     let mut scenes: Vec<PathBuf> = ["sequence2", "punch", "walk", "jumps"]
@@ -749,7 +744,7 @@ fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
         if m["all_criteria_met"] == true && scene.parent().is_some_and(|p| p.ends_with("corpus")) {
             corpus_met += 1;
         }
-        if m["all_criteria_met"] != true && !HARD_CLIPS.contains(&name.as_str()) {
+        if m["all_criteria_met"] != true {
             let missed: Vec<String> = m["criteria"]
                 .as_array()
                 .unwrap()
@@ -762,7 +757,7 @@ fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert!(
-        corpus_met >= 8,
+        corpus_met >= 9,
         "{corpus_met} corpus clips meet every criterion"
     );
 }
