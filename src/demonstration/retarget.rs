@@ -18,7 +18,11 @@
 //!    so that its bone points where the recording's does (its rest direction onto the observed one),
 //!    twisted so that a second direction matches when the recording shows one (the forearm for the upper
 //!    arm, the shank for the thigh, the shoulders for the trunk, the nose for the head); otherwise it
-//!    swings without twisting. Only directions are used, so the recording is scaled to the avatar's size
+//!    swings without twisting. A forearm or shank shows the twist only as far as the elbow or knee is
+//!    bent: under 8° nothing of it, over 22° all of it, and in between the swing turns smoothly into the
+//!    twist (`TWIST_SHOWN`). A threshold (it was 15°) made the twist jump where a limb crossed it: an
+//!    arm held sideways, its flexion then a twist about the bone, swung by up to 90° in a tick, in most
+//!    clips (dance, cartwheel, jumps, walk), and the demonstration jerked. Only directions are used, so the recording is scaled to the avatar's size
 //!    by construction. Joints the recording lacks stay at rest, and with the twists the recording cannot
 //!    show they are excluded from the measures.
 //! 4. **Within the joints' ranges.** A rotation a 3-DOF joint can take is decomposed exactly. One it
@@ -33,7 +37,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::recording::Recording;
@@ -621,6 +625,22 @@ fn arc(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
         })
 }
 
+/// How far across the bone a second direction must be (the sine of their angle) to show nothing of
+/// the twist, and to show all of it: an elbow bent by 8° and by 22°.
+const TWIST_SHOWN: (f64, f64) = (0.139, 0.375);
+
+/// The rotation a fraction `w` of the way from `a` to `b` (spherical interpolation).
+fn turn_towards(a: &Matrix3<f64>, b: &Matrix3<f64>, w: f64) -> Matrix3<f64> {
+    if w <= 0.0 {
+        return *a;
+    }
+    if w >= 1.0 {
+        return *b;
+    }
+    let q = |m: &Matrix3<f64>| UnitQuaternion::from_matrix(m);
+    q(a).slerp(&q(b), w).to_rotation_matrix().into_inner()
+}
+
 /// An orthonormal frame from a primary direction and a secondary one (its component across the first).
 fn frame(u: &Vector3<f64>, v: &Vector3<f64>) -> Option<Matrix3<f64>> {
     let u = u.normalize();
@@ -711,16 +731,21 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             let twist = rule
                 .twist
                 .and_then(|(a, b, rest2)| Some((at(b)? - at(a)?, Vector3::from(rest2))));
+            let swing = arc(&(parent * rest), &bone) * parent;
             let target = match twist
-                .and_then(|(v, rest2)| Some((frame(&bone, &v)?, frame(&rest, &rest2)?)))
+                .and_then(|(v, rest2)| Some((v, frame(&bone, &v)?, frame(&rest, &rest2)?)))
             {
-                // the second direction must be clearly across the bone (an elbow bent by 15° or more)
-                Some((a, a0))
-                    if twist.is_some_and(|(v, _)| v.normalize().cross(&bone).norm() > 0.26) =>
-                {
-                    a * a0.transpose()
+                // the twist the second direction shows, as far as it is across the bone: an elbow
+                // bent under 8° shows none, over 22° all of it, and between the swing turns into it
+                // (a threshold made the twist, and an arm held sideways its flexion, jump by 90° in a
+                // tick where the elbow crossed it)
+                Some((v, a, a0)) => {
+                    let across = v.normalize().cross(&bone).norm();
+                    let w = ((across - TWIST_SHOWN.0) / (TWIST_SHOWN.1 - TWIST_SHOWN.0))
+                        .clamp(0.0, 1.0);
+                    turn_towards(&swing, &(a * a0.transpose()), w * w * (3.0 - 2.0 * w))
                 }
-                _ => arc(&(parent * rest), &bone) * parent,
+                None => swing,
             };
             let rel = parent.transpose() * target;
             let axes = [
@@ -1056,6 +1081,54 @@ mod tests {
             "the retargeted arm is {:.1}° off, the clamped one {:.1}°",
             miss(&t.angles[0]),
             miss(&clamped)
+        );
+    }
+
+    #[test]
+    fn an_arm_straightening_loses_its_twist_smoothly() {
+        // the arm held out sideways and forward, its elbow straightening from 40° to 0° in 2° steps: a
+        // straight elbow shows no twist, so the shoulder's angles must become the shortest swing's —
+        // over the frames where the bend fades (22° to 8°), not in one (a threshold at 15° swung the
+        // flexion by 74° in a frame)
+        let s = Skeleton::humanoid();
+        let mut r: Option<Recording> = None;
+        for i in 0..=20 {
+            let mut q = vec![0.0; 65];
+            for (name, deg) in [
+                ("left_shoulder.abduction", 90.0),
+                ("left_shoulder.rotation", 60.0),
+                ("left_elbow.flexion", 40.0 - 2.0 * i as f64),
+            ] {
+                q[s.dof_index(name).unwrap()] = f64::to_radians(deg);
+            }
+            let frame = from_avatar(&q);
+            match &mut r {
+                None => r = Some(frame),
+                Some(r) => {
+                    r.frames.extend(frame.frames);
+                    r.root_rotation.as_mut().unwrap().push(Matrix3::identity());
+                }
+            }
+        }
+        let r = r.unwrap();
+        let m = map(&r, &BTreeMap::new()).unwrap();
+        let t = retarget(&r, &m, &s, Plane::Frontal);
+        let shoulder: Vec<usize> = ["flexion", "rotation", "abduction"]
+            .iter()
+            .map(|d| s.dof_index(&format!("left_shoulder.{d}")).unwrap())
+            .collect();
+        let rotation = |f: usize| t.angles[f][shoulder[1]].to_degrees();
+        assert!((rotation(0) - 60.0).abs() < 1.0, "bent: the twist is seen");
+        // straight, the arm takes the shortest swing's angles: another twist, tens of degrees away
+        let moved = |d: usize| (t.angles[20][d] - t.angles[0][d]).abs().to_degrees();
+        assert!(shoulder.iter().any(|&d| moved(d) > 40.0));
+        let largest = (1..t.angles.len())
+            .flat_map(|f| shoulder.iter().map(move |&d| (f, d)))
+            .map(|(f, d)| (t.angles[f][d] - t.angles[f - 1][d]).abs().to_degrees())
+            .fold(0.0, f64::max);
+        assert!(
+            largest < 20.0,
+            "a shoulder angle moved {largest:.1}° in a frame"
         );
     }
 
