@@ -109,6 +109,25 @@ pub struct LimitedFit<'a> {
     pub bone: Vector3<f64>,
 }
 
+impl LimitedFit<'_> {
+    /// Every angle inside its range.
+    fn inside(&self, q: &[f64; 3]) -> bool {
+        (0..3).all(|k| q[k] >= self.limits[k].0 && q[k] <= self.limits[k].1)
+    }
+
+    /// The angles clamped to their ranges one by one.
+    fn clamp(&self, q: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|k| q[k].clamp(self.limits[k].0, self.limits[k].1))
+    }
+
+    /// The decomposition of `target` clamped to the ranges, and whether it had to be (a cheap look at
+    /// whether [`fit_within_limits`] would fit).
+    pub fn clamped(&self, target: &Matrix3<f64>) -> ([f64; 3], bool) {
+        let e = decompose(target, self.axes);
+        (self.clamp(e), !self.inside(&e))
+    }
+}
+
 /// Weight of the whole rotation against the bone's direction (‖R − T‖²_F ≈ 2θ² for a small turn θ):
 /// the bone's direction first, then its twist — whether the twist was seen (a second direction) or is
 /// the shortest swing's. Lower, the twist is spent on the bone's last degrees: at 0.05 the feet of the
@@ -139,11 +158,10 @@ pub fn fit_within_limits(
     previous: Option<[f64; 3]>,
 ) -> ([f64; 3], bool) {
     let e = decompose(target, fit.axes);
-    let inside = |q: &[f64; 3]| (0..3).all(|k| q[k] >= fit.limits[k].0 && q[k] <= fit.limits[k].1);
-    if inside(&e) {
+    if fit.inside(&e) {
         return (e, false);
     }
-    let clamp = |q: [f64; 3]| [0, 1, 2].map(|k| q[k].clamp(fit.limits[k].0, fit.limits[k].1));
+    let clamp = |q: [f64; 3]| fit.clamp(q);
     let wrap = |a: f64| {
         (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
     };

@@ -671,9 +671,9 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
             }
         }
     }
-    // a frame's angles, and whether some joint could not take its rotation within its ranges (then
-    // the fit depends on the previous frame's angles, when given)
-    let solve = |f: usize, previous: Option<&[f64]>| -> (Vec<f64>, bool) {
+    // a frame's angles, and whether some joint could not take its rotation within its ranges: then
+    // its angles are fitted (from the previous frame's, when given), or only clamped when not `fitted`
+    let solve = |f: usize, fitted: bool, previous: Option<&[f64]>| -> (Vec<f64>, bool) {
         let mut q = vec![0.0; n];
         let mut limited = false;
         let Some((origin, basis)) = frame_basis(r, m, f, plane) else {
@@ -760,7 +760,11 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
                 bone: rest,
             };
             let before = previous.map(|p| [0, 1, 2].map(|k| p[seg.dofs[k]]));
-            let (e, left) = fit_within_limits(&rel, &fit, before);
+            let (e, left) = if fitted {
+                fit_within_limits(&rel, &fit, before)
+            } else {
+                fit.clamped(&rel)
+            };
             limited |= left;
             let mut r_rel = Matrix3::identity();
             for (k, &d) in seg.dofs.iter().enumerate().take(3) {
@@ -771,15 +775,17 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
         }
         (q, limited)
     };
-    // each frame alone, the frames split over the cores; then, in order, the frames where some joint
-    // was fitted within its ranges again, each from the one before (near a limit and a gimbal lock
-    // several angles give almost the same bone: the one nearest the last frame's keeps the motion smooth)
-    let solved = crate::par::map(r.frames.len(), 256, |f| solve(f, None));
+    // each frame alone, the frames split over the cores, each joint's angles decomposed or, past its
+    // ranges, only clamped; then, in order, the frames where some joint was past them again, fitted
+    // within the ranges from the frame before (near a limit and a gimbal lock several angles give almost
+    // the same bone: the one nearest the last frame's keeps the motion smooth)
+    let solved = crate::par::map(r.frames.len(), 256, |f| solve(f, false, None));
     let mut angles: Vec<Vec<f64>> = Vec::with_capacity(solved.len());
     for (f, (q, limited)) in solved.into_iter().enumerate() {
-        let q = match angles.last() {
-            Some(last) if limited => solve(f, Some(last.as_slice())).0,
-            _ => q,
+        let q = if limited {
+            solve(f, true, angles.last().map(Vec::as_slice)).0
+        } else {
+            q
         };
         angles.push(q);
     }
