@@ -58,8 +58,15 @@ use super::temporal_cortex::TemporalCortex;
 use crate::params::Params;
 use crate::schedule::TICK_SECONDS;
 
-/// Consecutive ticks of movement that open the gate.
-pub const CONFIRM_TICKS: u32 = 2;
+/// Consecutive ticks of movement that open the gate (60 ms). The onset is dated to the movement's change
+/// point whatever the wait, so with clean input it only delays the gate; in noise a move must persist,
+/// and the change point has more ticks after the change to be placed by. A distal phalanx (about 20°
+/// of noise a tick at 3 mm) was often seen 2–7 ticks after it started, on a lucky fluctuation, when
+/// the split had too few ticks after the change and put it 20–50 ticks early, a different tick in each
+/// repetition. Two ticks, as before: 54 of 72 generated scenes met the bar at 3 mm and 50 at 10 mm;
+/// four 56 and 51; six 57 and 51; ten 56 and 49; on 72 other seeds of each, six gives 62 and 45 where
+/// two gave 62 and 41.
+pub const CONFIRM_TICKS: u32 = 6;
 /// The shortest segment (ticks): a bend is looked for no nearer to the segment's ends.
 pub const MIN_SEGMENT_TICKS: u32 = 4;
 /// A joint's change must exceed this many standard deviations of its noise to count as movement: the
@@ -353,7 +360,9 @@ mod tests {
     #[test]
     fn a_segment_ends_where_the_movement_bends_or_after_the_window() {
         use AttentionEvent::*;
-        // moving from tick 5, seen at once; the segment bends 3 ticks back at tick 20
+        // moving from tick 5, seen at once (dated a tick back); the gate opens once the movement has
+        // lasted CONFIRM_TICKS, dated to its start; the segment bends 3 ticks back at tick 20
+        let c = CONFIRM_TICKS;
         let mut p: Vec<Sight> = (0..80)
             .map(|t| {
                 if (5..25).contains(&t) {
@@ -366,7 +375,7 @@ mod tests {
         p[20].bend = Some(3);
         let out = run(&p, 30);
         let e = events(&out);
-        assert_eq!(e[0], (6, Onset, 1));
+        assert_eq!(e[0], (4 + c as usize, Onset, (c - 1).max(1)));
         assert_eq!(e[1], (20, Posture, 3));
         // nothing departs from that posture: the gate follows for a window, then closes
         assert_eq!(e.len(), 2);
@@ -374,9 +383,10 @@ mod tests {
             out[20 + 26].0 && !out[20 + 27].0,
             "closed a window after the bend"
         );
-        // a bend too near the segment's start is not one
+        // a bend too near the segment's start is not one (a tick after the gate opens, the segment is
+        // CONFIRM_TICKS old)
         let mut q: Vec<Sight> = (0..20).map(|_| moving(0)).collect();
-        q[3].bend = Some(1);
+        q[c as usize].bend = Some(c.saturating_sub(3).max(1));
         assert_eq!(events(&run(&q, 30)).len(), 1);
     }
 
@@ -389,7 +399,8 @@ mod tests {
         }
         // a straight movement is cut at the window, then continued from the cut
         let e = events(&run(&p, 30));
-        assert_eq!(e[0], (1, Onset, 1));
+        let c = CONFIRM_TICKS;
+        assert_eq!(e[0], (c as usize - 1, Onset, c - 1));
         assert_eq!(e[1], (30, Posture, 0));
         assert_eq!(e[2], (40, Onset, 10));
         assert_eq!(e[3], (40 + 30 - 10, Posture, 0));
@@ -409,11 +420,14 @@ mod tests {
 
     #[test]
     fn a_movement_seen_late_is_dated_to_its_start() {
-        let p: Vec<Sight> = (0..10)
+        let p: Vec<Sight> = (0..20)
             .map(|t| if t >= 5 { moving(22) } else { Sight::default() })
             .collect();
         let e = events(&run(&p, 30));
-        assert_eq!(e[0], (6, AttentionEvent::Onset, 22));
+        assert_eq!(
+            e[0],
+            (4 + CONFIRM_TICKS as usize, AttentionEvent::Onset, 22)
+        );
     }
     #[test]
     fn a_posture_held_then_left_starts_the_next_segment_where_the_movement_did() {

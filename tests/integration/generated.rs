@@ -343,8 +343,9 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails (measured: 19 of 24 at
-// 3 mm, 15 of 24 at 10 mm, and over 72 seeds 54 and 50, since each joint's noise estimate is floored
+// hold the measured rate as a floor, so a change that loses ground fails (measured: 20 of 24 at
+// 3 mm, 15 of 24 at 10 mm, and over 72 seeds 57 and 51, since a movement must last 6 ticks to open
+// the gate; 54 and 50 before, since each joint's noise estimate is floored
 // at the median of every joint's (0.85 of it once the window is full); 51 and 46 before, 15 and 12 (37 and 34) before a joint a posture did not
 // take was dated to its own start, 13 and 11 before a held posture's next move was
 // dated where it started, and 11 and 6 before the noise was judged at the pose seen). The floors hold
@@ -354,7 +355,7 @@ fn generated_scenes_are_imitated_without_noise() {
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 24, 17);
+    sweep(0.003, true, 6000, 24, 18);
 }
 
 #[test]

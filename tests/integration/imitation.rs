@@ -198,10 +198,16 @@ fn adaptive_windows_keep_the_sequence_a_narrow_epsilon_loses() {
     // window of ε = 0.02 is narrower than a tick, so a delay learned from onsets dated a tick or two
     // apart in different repetitions can fall between ticks and the replay stops; a wide ε = 0.2 keeps
     // the sequence but fires each step early. Adaptive windows, with the same narrow ε, keep it on time.
+    // The repetitions' onsets differ by a tick or two under 1 mm of observation noise (without noise
+    // they are dated alike since a movement must last 6 ticks to open the gate).
     let scene = load("sequence1.ron");
-    let (narrow, _) = run_scene(&scene, &["epsilon=0.02".into()]);
-    let (wide, _) = run_scene(&scene, &["epsilon=0.2".into()]);
-    let (adaptive, _) = run_scene(&scene, &["epsilon=0.02".into(), "epsilon_mode=1".into()]);
+    let noise = || "observation_noise=0.001".to_string();
+    let (narrow, _) = run_scene(&scene, &["epsilon=0.02".into(), noise()]);
+    let (wide, _) = run_scene(&scene, &["epsilon=0.2".into(), noise()]);
+    let (adaptive, _) = run_scene(
+        &scene,
+        &["epsilon=0.02".into(), "epsilon_mode=1".into(), noise()],
+    );
     assert!(
         narrow.steps_reproduced < 5,
         "narrow fixed window: {narrow:?}"
