@@ -637,8 +637,17 @@ fn turn_towards(a: &Matrix3<f64>, b: &Matrix3<f64>, w: f64) -> Matrix3<f64> {
     if w >= 1.0 {
         return *b;
     }
-    let q = |m: &Matrix3<f64>| UnitQuaternion::from_matrix(m);
-    q(a).slerp(&q(b), w).to_rotation_matrix().into_inner()
+    // closed form (Shepperd's method), not nalgebra's iterative `from_matrix`: both are rotations
+    // already, and a recording's bad frame must not make an iteration run forever
+    let q = |m: &Matrix3<f64>| {
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*m))
+    };
+    let r = q(a).slerp(&q(b), w).to_rotation_matrix().into_inner();
+    if r.iter().all(|x| x.is_finite()) {
+        r
+    } else {
+        *a
+    }
 }
 
 /// An orthonormal frame from a primary direction and a secondary one (its component across the first).
@@ -1136,6 +1145,16 @@ mod tests {
             largest < 20.0,
             "a shoulder angle moved {largest:.1}° in a frame"
         );
+    }
+
+    #[test]
+    fn a_twist_blended_with_a_broken_rotation_keeps_the_swing() {
+        // a bad frame (a NaN position) makes a broken target: the blend returns the swing, at once
+        let swing = axis_rotation(&Vector3::z(), 0.4);
+        let broken = Matrix3::from_element(f64::NAN);
+        assert_eq!(turn_towards(&swing, &broken, 0.5), swing);
+        let half = turn_towards(&Matrix3::identity(), &swing, 0.5);
+        assert!((half - axis_rotation(&Vector3::z(), 0.2)).norm() < 1e-12);
     }
 
     /// A recording with these joint names (positions do not matter to the mapping).
