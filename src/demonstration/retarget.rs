@@ -22,9 +22,9 @@
 //!    bent: under 8° nothing of it, over 22° all of it, and in between the swing turns smoothly into the
 //!    twist (`TWIST_SHOWN`). A threshold (it was 15°) made the twist jump where a limb crossed it: an
 //!    arm held sideways, its flexion then a twist about the bone, swung by up to 90° in a tick, in most
-//!    clips (dance, cartwheel, jumps, walk), and the demonstration jerked. Only directions are used, so the recording is scaled to the avatar's size
-//!    by construction. Joints the recording lacks stay at rest, and with the twists the recording cannot
-//!    show they are excluded from the measures.
+//!    clips (dance, cartwheel, jumps, walk), and the demonstration jerked. Only directions are used, so
+//!    the recording is scaled to the avatar's size by construction. Joints the recording lacks stay at
+//!    rest, and with the twists the recording cannot show they are excluded from the measures.
 //! 4. **Within the joints' ranges.** A rotation a 3-DOF joint can take is decomposed exactly. One it
 //!    cannot (an arm crossing the chest past the shoulder's −30° of adduction, a foot turned past the
 //!    ankle's range) is fitted: the angles within the ranges that point the bone nearest its direction,
@@ -33,7 +33,7 @@
 //!    angle alone, as before, threw the bone off where it points: near the shoulder's gimbal lock the
 //!    dance's (DeepMimic `dance_a`) left arm swung through 200° of flexion in two ticks while the
 //!    recorded arm crossed the chest, its trajectory was 10° off and its order 0.75; fitted, 2.5° and
-//!    1.0.
+//!    1.0 (2.1° with the twist faded in, item 3).
 
 use std::collections::BTreeMap;
 
