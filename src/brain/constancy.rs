@@ -89,11 +89,14 @@ impl Columns {
 }
 
 /// Every DOF's last [`NOISE_TICKS`] absolute third differences (in units of their gain), as bit
-/// patterns: DOF-major, written round robin. They are ≥ 0, so their bits order as their values, and a
-/// median needs no order among them: the slots held are read as they lie.
+/// patterns: DOF-major, written round robin, and beside them the same values kept sorted, so that a
+/// median is a lookup. They are ≥ 0, so their bits order as their values; each new value replaces the
+/// oldest in the sorted run by a binary search and a shift of the values between the two (a few dozen
+/// on average), where selecting a median afresh from 200 cost some five thousand instructions per DOF.
 #[derive(Clone, Debug, Default)]
 struct Thirds {
     bits: Vec<u64>,
+    sorted: Vec<u64>,
     next: usize,
     len: usize,
 }
@@ -102,13 +105,34 @@ impl Thirds {
     fn new(dofs: usize) -> Thirds {
         Thirds {
             bits: vec![0; dofs * NOISE_TICKS],
+            sorted: vec![0; dofs * NOISE_TICKS],
             ..Default::default()
         }
     }
 
-    /// DOF `d`'s value of the row being written.
+    /// DOF `d`'s value of the row being written (it replaces the oldest once [`NOISE_TICKS`] are held).
     fn set(&mut self, d: usize, value: f64) {
-        self.bits[d * NOISE_TICKS + self.next] = value.to_bits();
+        let new = value.to_bits();
+        let slot = &mut self.bits[d * NOISE_TICKS + self.next];
+        let old = std::mem::replace(slot, new);
+        let len = self.len;
+        let sorted = &mut self.sorted[d * NOISE_TICKS..][..NOISE_TICKS];
+        if len < NOISE_TICKS {
+            let j = sorted[..len].partition_point(|&x| x < new);
+            sorted.copy_within(j..len, j + 1);
+            sorted[j] = new;
+            return;
+        }
+        // the old value's place, and the new one's among the values with the old still in
+        let i = sorted.partition_point(|&x| x < old);
+        let j = sorted.partition_point(|&x| x < new);
+        if j <= i {
+            sorted.copy_within(j..i, j + 1);
+            sorted[j] = new;
+        } else {
+            sorted.copy_within(i + 1..j, i);
+            sorted[j - 1] = new;
+        }
     }
 
     /// The row written: the oldest is forgotten once [`NOISE_TICKS`] are held.
@@ -120,6 +144,17 @@ impl Thirds {
     /// DOF `d`'s values held, in no order.
     fn of(&self, d: usize) -> &[u64] {
         &self.bits[d * NOISE_TICKS..][..self.len]
+    }
+
+    /// [`median_of_magnitude_bits`] of DOF `d`'s values held: the same value.
+    fn median(&self, d: usize, scratch: &mut Vec<u64>) -> f64 {
+        let sorted = &self.sorted[d * NOISE_TICKS..][..self.len];
+        match sorted.last() {
+            None => 0.0,
+            // a value with a sign bit (never made here) orders last as bits: the general median
+            Some(&b) if b >> 63 != 0 => median_of_magnitude_bits(self.of(d), scratch),
+            Some(_) => f64::from_bits(sorted[self.len / 2]),
+        }
     }
 }
 
@@ -541,7 +576,7 @@ impl Constancy {
             for d in 0..n {
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                let own = median_of_magnitude_bits(self.thirds.of(d), &mut self.bits) / 0.6745;
+                let own = self.thirds.median(d, &mut self.bits) / 0.6745;
                 self.scale[d] = own * young_estimate(self.thirds.len);
                 if gain(d) < super::angle_noise::MAX_GAIN {
                     self.scratch.push(own);
@@ -1018,6 +1053,28 @@ mod tests {
             bits.rotate_left(turn);
             let got = median_of_magnitude_bits(&bits, &mut Vec::new());
             prop_assert_eq!(got.to_bits(), expected.to_bits());
+        }
+
+        #[test]
+        fn the_sorted_window_gives_the_median_of_the_values_held(
+            stream in proptest::collection::vec(prop_oneof![
+                0.0..1e-3f64, 0.0..10.0f64, Just(0.0), Just(1.0), Just(f64::INFINITY), Just(f64::NAN)
+            ], 1..(3 * NOISE_TICKS)),
+            negative_at in proptest::option::of(0..(3 * NOISE_TICKS)),
+        ) {
+            // two DOF, the second fed the values reversed, so each DOF's run is its own
+            let mut thirds = Thirds::new(2);
+            let mut scratch = Vec::new();
+            for (t, &v) in stream.iter().enumerate() {
+                let v = if negative_at == Some(t) { -v - 1.0 } else { v };
+                thirds.set(0, v);
+                thirds.set(1, stream[stream.len() - 1 - t]);
+                thirds.advance();
+                for d in 0..2 {
+                    let expected = median_of_magnitude_bits(thirds.of(d), &mut scratch);
+                    prop_assert_eq!(thirds.median(d, &mut scratch).to_bits(), expected.to_bits());
+                }
+            }
         }
     }
 
