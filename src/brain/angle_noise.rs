@@ -65,13 +65,6 @@ enum Recovery {
 /// A linear map from the points' noise to a 3-vector: one 3×3 block per observed point it depends on.
 type Blocks = Vec<(usize, Matrix3<f64>)>;
 
-fn add(blocks: &mut Blocks, point: usize, m: Matrix3<f64>) {
-    match blocks.iter_mut().find(|(k, _)| *k == point) {
-        Some((_, b)) => *b += m,
-        None => blocks.push((point, m)),
-    }
-}
-
 /// The pose-independent part of the propagation, and its scratch.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct NoiseGeometry {
@@ -81,6 +74,7 @@ pub struct NoiseGeometry {
     /// Scratch: a hinge angle's map (one row per point), a joint's relative rotation error.
     angle: Vec<(usize, Vector3<f64>)>,
     relative: Blocks,
+    slots: Slots,
     /// The gains last computed, and ticks since.
     gains: Vec<f64>,
     age: u32,
@@ -183,19 +177,24 @@ impl NoiseGeometry {
         gains.clear();
         gains.resize(skeleton.dof_count(), MAX_GAIN);
         let n = skeleton.segments.len();
-        self.rotation_error.resize(n, Vec::new());
-        let mut parent_error = Blocks::new();
+        let NoiseGeometry {
+            segments,
+            rotation_error,
+            angle,
+            relative,
+            slots,
+            ..
+        } = self;
+        rotation_error.resize(n, Vec::new());
+        let none = Blocks::new();
         for (s, seg) in skeleton.segments.iter().enumerate() {
             // the joint centre is observed point `s`
             let origin = s;
             let parent_rot = seg.parent.map_or(Matrix3::identity(), |p| rotations[p]);
-            parent_error.clear();
-            if let Some(p) = seg.parent {
-                parent_error.extend_from_slice(&self.rotation_error[p]);
-            }
-            let mut error = std::mem::take(&mut self.rotation_error[s]);
+            let mut error = std::mem::take(&mut rotation_error[s]);
             error.clear();
-            match &self.segments[s] {
+            let parent_error = seg.parent.map_or(&none, |p| &rotation_error[p]);
+            match &segments[s] {
                 Recovery::Hinge {
                     axis,
                     points,
@@ -205,30 +204,28 @@ impl NoiseGeometry {
                     let r = rotations[s];
                     // δq = Σ cᵢ·(eᵢ − e₀) − a·ω_p, cᵢ = a × (R uᵢ) / S; its own points are
                     // neither its joint centre nor its parent's points, which may include the centre
-                    let angle = &mut self.angle;
                     angle.clear();
                     let mut total = Vector3::<f64>::zeros();
                     let across = across.max(1e-12);
                     for (k, l) in points {
                         let c = a.cross(&(r * (l - axis * axis.dot(l)))) / across;
-                        angle.push((*k, c));
+                        slots.push(angle, *k, c);
                         total += c;
                     }
-                    angle.push((origin, -total));
-                    for (k, b) in &parent_error {
-                        let c = -(b.transpose() * a);
-                        match angle.iter_mut().find(|(j, _)| j == k) {
-                            Some((_, v)) => *v += c,
-                            None => angle.push((*k, c)),
-                        }
+                    slots.push(angle, origin, -total);
+                    for (k, b) in parent_error {
+                        slots.add(angle, *k, -(b.transpose() * a));
                     }
+                    slots.forget(angle);
                     let var: f64 = angle.iter().map(|(_, c)| c.norm_squared()).sum();
                     gains[seg.dofs[0]] = var.sqrt().min(MAX_GAIN);
                     // ω = ω_p + a δq
-                    error.extend_from_slice(&parent_error);
+                    error.extend_from_slice(parent_error);
+                    slots.note(&error);
                     for (k, c) in angle.iter() {
-                        add(&mut error, *k, a * c.transpose());
+                        slots.add(&mut error, *k, a * c.transpose());
                     }
+                    slots.forget(&error);
                 }
                 Recovery::Fit {
                     points,
@@ -239,10 +236,11 @@ impl NoiseGeometry {
                     let mut sum = Vector3::<f64>::zeros();
                     for (k, l) in points {
                         let m = r * l;
-                        add(&mut error, *k, w * m.cross_matrix());
+                        slots.add(&mut error, *k, w * m.cross_matrix());
                         sum += m;
                     }
-                    add(&mut error, origin, -(w * sum.cross_matrix()));
+                    slots.add(&mut error, origin, -(w * sum.cross_matrix()));
+                    slots.forget(&error);
                     if seg.dofs.len() == 3 {
                         let axis = |k: usize| skeleton.dofs[seg.dofs[k]].axis;
                         let r1 = axis_rotation(&axis(0), angles[seg.dofs[0]]);
@@ -251,11 +249,12 @@ impl NoiseGeometry {
                         if let Some(inv) = j.try_inverse() {
                             // δq = J⁻¹ R_pᵀ (ω − ω_p)
                             let to_angles = inv * parent_rot.transpose();
-                            let relative = &mut self.relative;
                             relative.clone_from(&error);
-                            for (k, b) in &parent_error {
-                                add(relative, *k, -b);
+                            slots.note(relative);
+                            for (k, b) in parent_error {
+                                slots.add(relative, *k, -b);
                             }
+                            slots.forget(relative);
                             let mut var = Vector3::<f64>::zeros();
                             for (_, b) in relative.iter() {
                                 let q = to_angles * b;
@@ -269,9 +268,65 @@ impl NoiseGeometry {
                         }
                     }
                 }
-                Recovery::Parent => error.extend_from_slice(&parent_error),
+                Recovery::Parent => error.extend_from_slice(parent_error),
             }
-            self.rotation_error[s] = error;
+            rotation_error[s] = error;
+        }
+    }
+}
+
+/// Where each point's entry is in the list being built: a sum into a list of per-point terms
+/// finds its entry at once, where a search along the list made a deep segment's propagation
+/// quadratic in its points. Entries are noted as they are pushed and forgotten when the list is done.
+#[derive(Clone, Debug, PartialEq, Default)]
+struct Slots {
+    at: Vec<usize>,
+}
+
+impl Slots {
+    const NONE: usize = usize::MAX;
+
+    fn slot(&mut self, point: usize) -> &mut usize {
+        if point >= self.at.len() {
+            self.at.resize(point + 1, Self::NONE);
+        }
+        &mut self.at[point]
+    }
+
+    /// `list[point] += m`, or a new entry for it.
+    fn add<M: std::ops::AddAssign + Copy>(
+        &mut self,
+        list: &mut Vec<(usize, M)>,
+        point: usize,
+        m: M,
+    ) {
+        let len = list.len();
+        let slot = self.slot(point);
+        if *slot == Self::NONE {
+            *slot = len;
+            list.push((point, m));
+        } else {
+            list[*slot].1 += m;
+        }
+    }
+
+    /// A new entry for `point`, which has none.
+    fn push<M>(&mut self, list: &mut Vec<(usize, M)>, point: usize, m: M) {
+        *self.slot(point) = list.len();
+        list.push((point, m));
+    }
+
+    /// Note the entries of a list built elsewhere.
+    fn note<M>(&mut self, list: &[(usize, M)]) {
+        for (i, (k, _)) in list.iter().enumerate() {
+            *self.slot(*k) = i;
+        }
+    }
+
+    /// Forget the list's entries.
+    fn forget<M>(&mut self, list: &[(usize, M)]) {
+        for (k, _) in list {
+            self.at[*k] = Self::NONE;
         }
     }
 }

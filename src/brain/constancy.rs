@@ -42,8 +42,6 @@
 //!   value for a DOF that did not move meanwhile, and at the joint's neutral angle (0) when it is within
 //!   its noise of it.
 
-use std::collections::VecDeque;
-
 /// The last [`HISTORY`] angles of every DOF, one column per DOF, each column written twice (at `p`
 /// and `p + HISTORY`) so that any run of recent angles is one contiguous slice, oldest first: the
 /// per-tick tests read columns, and a row per tick would be a pointer per angle.
@@ -158,21 +156,74 @@ impl Thirds {
     }
 }
 
+/// A double-ended queue of (tick number, value) for [`Extremes`]: a vector and the index of its front,
+/// compacted once the popped front is as long as the rest — contiguous, with no wrap-around to
+/// test at every access as a ring's.
+#[derive(Clone, Debug, Default)]
+struct Monotone {
+    items: Vec<(usize, f64)>,
+    head: usize,
+}
+
+impl Monotone {
+    #[inline]
+    fn front(&self) -> Option<&(usize, f64)> {
+        self.items.get(self.head)
+    }
+
+    #[inline]
+    fn back(&self) -> Option<&(usize, f64)> {
+        self.items[self.head..].last()
+    }
+
+    #[inline]
+    fn back_mut(&mut self) -> Option<&mut (usize, f64)> {
+        self.items[self.head..].last_mut()
+    }
+
+    #[inline]
+    fn pop_front(&mut self) {
+        if self.head < self.items.len() {
+            self.head += 1;
+        }
+    }
+
+    #[inline]
+    fn pop_back(&mut self) {
+        if self.head < self.items.len() {
+            self.items.pop();
+        }
+    }
+
+    #[inline]
+    fn push_back(&mut self, item: (usize, f64)) {
+        if self.head >= 64 && 2 * self.head >= self.items.len() {
+            self.items.drain(..self.head);
+            self.head = 0;
+        }
+        self.items.push(item);
+    }
+
+    fn iter(&self) -> std::slice::Iter<'_, (usize, f64)> {
+        self.items[self.head..].iter()
+    }
+}
+
 /// The least and greatest of a DOF's angles, and the least of its squared gains, over the ticks its
 /// movement is judged over (those since its last posture): monotone queues of (tick number, value),
 /// so that [`Constancy::motion`]'s bound costs a lookup per DOF instead of a pass over its window.
 /// Each queue's front, once entries older than the window are skipped, is the window's extreme.
 #[derive(Clone, Debug, Default)]
 struct Extremes {
-    low: VecDeque<(usize, f64)>,
-    high: VecDeque<(usize, f64)>,
-    quietest: VecDeque<(usize, f64)>,
+    low: Monotone,
+    high: Monotone,
+    quietest: Monotone,
 }
 
 impl Extremes {
     fn push(&mut self, seq: usize, angle: f64, gain2: f64) {
         // NaN is skipped, as `f64::min` and `max` skip it
-        fn push_least(q: &mut VecDeque<(usize, f64)>, seq: usize, v: f64) {
+        fn push_least(q: &mut Monotone, seq: usize, v: f64) {
             if v.is_nan() {
                 return;
             }
@@ -213,7 +264,7 @@ impl Extremes {
     /// The window's (least angle, greatest angle, least squared gain) from tick number `start` on.
     fn from(&self, start: usize) -> (f64, f64, f64) {
         // (the front, unless a posture moved the window's start since the last push)
-        let first = |q: &VecDeque<(usize, f64)>, empty: f64| match q.front() {
+        let first = |q: &Monotone, empty: f64| match q.front() {
             Some(&(s, v)) if s >= start => v,
             _ => q
                 .iter()
