@@ -55,19 +55,24 @@ struct Columns {
     len: usize,
 }
 
+/// The distance between two columns: two histories and a cache line more, because at exactly two
+/// histories (4 KiB) every column's slot of the same tick maps to the same set of the L1 cache, and
+/// the 65 writes of a tick evicted one another.
+const COLUMN_STRIDE: usize = 2 * HISTORY + 8;
+
 impl Columns {
     fn push(&mut self, row: &[f64]) {
         if self.dofs != row.len() {
             *self = Columns {
-                data: vec![0.0; row.len() * 2 * HISTORY],
+                data: vec![0.0; row.len() * COLUMN_STRIDE],
                 dofs: row.len(),
                 ..Default::default()
             };
         }
         let p = self.next;
         for (d, &v) in row.iter().enumerate() {
-            self.data[d * 2 * HISTORY + p] = v;
-            self.data[d * 2 * HISTORY + p + HISTORY] = v;
+            self.data[d * COLUMN_STRIDE + p] = v;
+            self.data[d * COLUMN_STRIDE + p + HISTORY] = v;
         }
         self.next = (p + 1) % HISTORY;
         self.len = (self.len + 1).min(HISTORY);
@@ -82,19 +87,16 @@ impl Columns {
     fn column(&self, d: usize) -> &[f64] {
         // the newest is at `next − 1 (+ HISTORY)`
         let end = self.next + HISTORY;
-        &self.data[d * 2 * HISTORY..][end - self.len..end]
+        &self.data[d * COLUMN_STRIDE..][end - self.len..end]
     }
 }
 
 /// Every DOF's last [`NOISE_TICKS`] absolute third differences (in units of their gain), as bit
-/// patterns: DOF-major, written round robin, and beside them the same values kept sorted, so that a
-/// median is a lookup. They are ≥ 0, so their bits order as their values; each new value replaces the
-/// oldest in the sorted run by a binary search and a shift of the values between the two (a few dozen
-/// on average), where selecting a median afresh from 200 cost some five thousand instructions per DOF.
+/// patterns: DOF-major, written round robin. They are ≥ 0, so their bits order as their values, and a
+/// median needs no order among them: the slots held are read as they lie.
 #[derive(Clone, Debug, Default)]
 struct Thirds {
     bits: Vec<u64>,
-    sorted: Vec<u64>,
     next: usize,
     len: usize,
 }
@@ -103,34 +105,13 @@ impl Thirds {
     fn new(dofs: usize) -> Thirds {
         Thirds {
             bits: vec![0; dofs * NOISE_TICKS],
-            sorted: vec![0; dofs * NOISE_TICKS],
             ..Default::default()
         }
     }
 
-    /// DOF `d`'s value of the row being written (it replaces the oldest once [`NOISE_TICKS`] are held).
+    /// DOF `d`'s value of the row being written.
     fn set(&mut self, d: usize, value: f64) {
-        let new = value.to_bits();
-        let slot = &mut self.bits[d * NOISE_TICKS + self.next];
-        let old = std::mem::replace(slot, new);
-        let len = self.len;
-        let sorted = &mut self.sorted[d * NOISE_TICKS..][..NOISE_TICKS];
-        if len < NOISE_TICKS {
-            let j = sorted[..len].partition_point(|&x| x < new);
-            sorted.copy_within(j..len, j + 1);
-            sorted[j] = new;
-            return;
-        }
-        // the old value's place, and the new one's among the values with the old still in
-        let i = sorted.partition_point(|&x| x < old);
-        let j = sorted.partition_point(|&x| x < new);
-        if j <= i {
-            sorted.copy_within(j..i, j + 1);
-            sorted[j] = new;
-        } else {
-            sorted.copy_within(i + 1..j, i);
-            sorted[j - 1] = new;
-        }
+        self.bits[d * NOISE_TICKS + self.next] = value.to_bits();
     }
 
     /// The row written: the oldest is forgotten once [`NOISE_TICKS`] are held.
@@ -142,17 +123,6 @@ impl Thirds {
     /// DOF `d`'s values held, in no order.
     fn of(&self, d: usize) -> &[u64] {
         &self.bits[d * NOISE_TICKS..][..self.len]
-    }
-
-    /// [`median_of_magnitude_bits`] of DOF `d`'s values held: the same value.
-    fn median(&self, d: usize, scratch: &mut Vec<u64>) -> f64 {
-        let sorted = &self.sorted[d * NOISE_TICKS..][..self.len];
-        match sorted.last() {
-            None => 0.0,
-            // a value with a sign bit (never made here) orders last as bits: the general median
-            Some(&b) if b >> 63 != 0 => median_of_magnitude_bits(self.of(d), scratch),
-            Some(_) => f64::from_bits(sorted[self.len / 2]),
-        }
     }
 }
 
@@ -627,7 +597,7 @@ impl Constancy {
             for d in 0..n {
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                let own = self.thirds.median(d, &mut self.bits) / 0.6745;
+                let own = median_of_magnitude_bits(self.thirds.of(d), &mut self.bits) / 0.6745;
                 self.scale[d] = own * young_estimate(self.thirds.len);
                 if gain(d) < super::angle_noise::MAX_GAIN {
                     self.scratch.push(own);
@@ -1104,28 +1074,6 @@ mod tests {
             bits.rotate_left(turn);
             let got = median_of_magnitude_bits(&bits, &mut Vec::new());
             prop_assert_eq!(got.to_bits(), expected.to_bits());
-        }
-
-        #[test]
-        fn the_sorted_window_gives_the_median_of_the_values_held(
-            stream in proptest::collection::vec(prop_oneof![
-                0.0..1e-3f64, 0.0..10.0f64, Just(0.0), Just(1.0), Just(f64::INFINITY), Just(f64::NAN)
-            ], 1..(3 * NOISE_TICKS)),
-            negative_at in proptest::option::of(0..(3 * NOISE_TICKS)),
-        ) {
-            // two DOF, the second fed the values reversed, so each DOF's run is its own
-            let mut thirds = Thirds::new(2);
-            let mut scratch = Vec::new();
-            for (t, &v) in stream.iter().enumerate() {
-                let v = if negative_at == Some(t) { -v - 1.0 } else { v };
-                thirds.set(0, v);
-                thirds.set(1, stream[stream.len() - 1 - t]);
-                thirds.advance();
-                for d in 0..2 {
-                    let expected = median_of_magnitude_bits(thirds.of(d), &mut scratch);
-                    prop_assert_eq!(thirds.median(d, &mut scratch).to_bits(), expected.to_bits());
-                }
-            }
         }
     }
 
