@@ -257,8 +257,13 @@ pub const NOISE_EVERY: usize = 20;
 pub const HISTORY: usize = 256;
 /// Angles seen since a reset before motion is judged.
 pub const SETTLE_TICKS: usize = 4;
-/// A joint noisier than this per tick (rad, 11.5°) is not attended ([`Constancy::resolved`]).
-pub const UNRESOLVED_NOISE: f64 = 0.2;
+/// A joint noisier than this per tick (rad, 17°) is not attended ([`Constancy::resolved`]): a distal
+/// phalanx at 3 mm of noise has 11–13° a tick and must be attended (the bar asks for fingers up to
+/// 3 mm), at 5 mm about 20°, at 10 mm about 40°, its errors far from Gaussian. At 11.5° (0.2, before)
+/// a fingertip's estimate crossed the line from one repetition to the next, so its step was seen in
+/// one of three and lost: over 72 generated scenes 57 → 60 met the bar at 3 mm and 51 → 60 at 10 mm
+/// (wrists and ankles near the line), on 72 others 62 → 62 and 45 → 56; 0.4 changed nothing more.
+pub const UNRESOLVED_NOISE: f64 = 0.3;
 /// Third differences the first noise estimate needs.
 pub const NOISE_SAMPLES: usize = 12;
 /// The mean a DOF is seen through is taken over enough ticks for its noise to fall to this (rad, 1°).

@@ -7,6 +7,7 @@
 //!
 //! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure);
 //! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing;
+//! `MIMESIS_GENERATED_WATCH=<dof>` prints that DOF's movement test at every observed tick;
 //! `MIMESIS_GENERATED_SEEDS=a,b` runs only those seeds of a sweep (with `MIMESIS_GENERATED` large
 //! enough to reach them), asserting nothing.
 
@@ -202,6 +203,11 @@ fn run(scene: &Scene, noise: f64) -> Watched {
             }
         }
         was_closed = closed;
+        if let Ok(name) = std::env::var("MIMESIS_GENERATED_WATCH")
+            && observing
+        {
+            watch(world, &name, repetition, tick, closed);
+        }
         let q = imitatee_angles(world, &sk);
         if observing && let Some(before) = &last {
             let fastest = (0..q.len())
@@ -236,6 +242,36 @@ fn print_onset(world: &mut bevy::prelude::World, repetition: u32, start: u64) {
         Skeleton::humanoid().dofs[d].name,
         c.jitter[d].to_degrees(),
         c.seen[d].to_degrees()
+    );
+}
+
+/// For `MIMESIS_GENERATED_WATCH=<dof>`: every observed tick, that DOF's movement test (its strength
+/// against the bound and dated start), what is seen of it, its noise per tick and whether it is
+/// attended at all, beside the strongest DOF's.
+fn watch(world: &mut bevy::prelude::World, name: &str, repetition: u32, tick: u64, closed: bool) {
+    use mimesis::brain::attention::SIGMAS;
+    use mimesis::brain::temporal_cortex::TemporalCortex;
+    use mimesis::params::Params;
+    use mimesis::schedule::TICK_SECONDS;
+    let floor = world.resource::<Params>().attention_threshold * TICK_SECONDS;
+    let sk = Skeleton::humanoid();
+    let Some(d) = sk.dof_index(name) else {
+        panic!("MIMESIS_GENERATED_WATCH: no DOF {name}")
+    };
+    let mut q = world.query::<&TemporalCortex>();
+    let Ok(tc) = q.single(world) else { return };
+    let (c, f) = (&tc.constancy, &tc.filtered);
+    let (strength, after) = c.dof_motion(d, f, SIGMAS, floor, &mut Default::default());
+    let (best, best_dof, _) = c.motion(f, SIGMAS, floor);
+    println!(
+        "  repetition {repetition}, tick {tick}: {name} {strength:.3} of the bound, started {after} \
+         ticks ago, seen at {:.1}° (recovered {:.1}°), noise {:.2}° a tick, attended {}; gate \
+         closed {closed}; strongest {} at {best:.3}",
+        c.seen[d].to_degrees(),
+        tc.perceived[d].to_degrees(),
+        (f.mean[1] * c.jitter[d]).to_degrees(),
+        c.resolved(d, f),
+        sk.dofs[best_dof].name,
     );
 }
 
@@ -343,9 +379,9 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails (measured: 20 of 24 at
-// 3 mm, 15 of 24 at 10 mm, and over 72 seeds 57 and 51, since a movement must last 6 ticks to open
-// the gate; 54 and 50 before, since each joint's noise estimate is floored
+// hold the measured rate as a floor, so a change that loses ground fails (measured: 21 of 24 at
+// 3 mm, 18 of 24 at 10 mm, and over 72 seeds 60 and 60, since a joint is attended up to 17° of noise
+// a tick; 57 and 51 before, since a movement must last 6 ticks to open the gate; 54 and 50 before, since each joint's noise estimate is floored
 // at the median of every joint's (0.85 of it once the window is full); 51 and 46 before, 15 and 12 (37 and 34) before a joint a posture did not
 // take was dated to its own start, 13 and 11 before a held posture's next move was
 // dated where it started, and 11 and 6 before the noise was judged at the pose seen). The floors hold
@@ -355,10 +391,10 @@ fn generated_scenes_are_imitated_without_noise() {
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 24, 18);
+    sweep(0.003, true, 6000, 24, 19);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 24, 13);
+    sweep(0.01, false, 7000, 24, 16);
 }
