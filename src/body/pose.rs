@@ -176,21 +176,26 @@ pub fn fit_within_limits(
     let rot = |k: usize, a: f64| super::kinematics::axis_rotation(fit.axes[k], a);
     // the residuals `[R·b − T·b, √λ (R − T), √μ (q − q_prev)]` and their Jacobian, with
     // ∂R/∂q_k = R_1 ⋯ [a_k]× R_k ⋯ R_3
-    let residuals = |q: &[f64; 3], jac: Option<&mut [[f64; 3]; 15]>| -> [f64; 15] {
-        let (r1, r2, r3) = (rot(0, q[0]), rot(1, q[1]), rot(2, q[2]));
-        let r = r1 * r2 * r3;
-        let s = lambda.sqrt();
+    let s = lambda.sqrt();
+    let c = CONTINUITY_WEIGHT.sqrt();
+    // (the residuals of the angles `q` whose rotation is `r`)
+    let residuals_of = |r: &Matrix3<f64>, q: &[f64; 3]| -> [f64; 15] {
         let mut out = [0.0; 15];
         out[..3].copy_from_slice((r * fit.bone - want).as_slice());
         for (o, (a, b)) in out[3..12].iter_mut().zip(r.iter().zip(target.iter())) {
             *o = s * (a - b);
         }
-        let c = CONTINUITY_WEIGHT.sqrt();
         if let Some(p) = previous {
             for k in 0..3 {
                 out[12 + k] = c * (q[k] - p[k]);
             }
         }
+        out
+    };
+    let residuals = |q: &[f64; 3], jac: Option<&mut [[f64; 3]; 15]>| -> [f64; 15] {
+        let (r1, r2, r3) = (rot(0, q[0]), rot(1, q[1]), rot(2, q[2]));
+        let r = r1 * r2 * r3;
+        let out = residuals_of(&r, q);
         if let Some(jac) = jac {
             let dr = [
                 fit.axes[0].cross_matrix() * r,
@@ -270,7 +275,7 @@ pub fn fit_within_limits(
     };
     // the fit followed from the previous frame's angles, unless one from the decomposition is clearly
     // better (a hysteresis: near-equal fits elsewhere would make the joint flick between them)
-    let fresh = [e, other, coarse_best(fit, |q| cost(&residuals(q, None)))]
+    let fresh = [e, other, coarse_best(fit, |r, q| cost(&residuals_of(r, q)))]
         .map(descend)
         .into_iter()
         .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -286,18 +291,25 @@ pub fn fit_within_limits(
 /// the bounds, which a descent from the decomposition alone can miss.
 const COARSE_STEPS: usize = 6;
 
-/// The best of a coarse grid over the ranges (the bounds included).
-fn coarse_best(fit: &LimitedFit, cost: impl Fn(&[f64; 3]) -> f64) -> [f64; 3] {
+/// The best of a coarse grid over the ranges (the bounds included). `cost` takes the angles' rotation
+/// `R₁R₂R₃` beside them: each axis's rotations at its grid's angles, and each pair of the first two,
+/// are computed once (the same products, in the same order, as for any other angles).
+fn coarse_best(fit: &LimitedFit, cost: impl Fn(&Matrix3<f64>, &[f64; 3]) -> f64) -> [f64; 3] {
     let at = |k: usize, i: usize| {
         let (lo, hi) = fit.limits[k];
         lo + (hi - lo) * i as f64 / COARSE_STEPS as f64
     };
+    let turns = |k: usize| -> [Matrix3<f64>; COARSE_STEPS + 1] {
+        std::array::from_fn(|i| super::kinematics::axis_rotation(fit.axes[k], at(k, i)))
+    };
+    let (first, second, third) = (turns(0), turns(1), turns(2));
     let mut best = ([0.0; 3], f64::INFINITY);
-    for i in 0..=COARSE_STEPS {
-        for j in 0..=COARSE_STEPS {
-            for k in 0..=COARSE_STEPS {
+    for (i, r1) in first.iter().enumerate() {
+        for (j, r2) in second.iter().enumerate() {
+            let r12 = r1 * r2;
+            for (k, r3) in third.iter().enumerate() {
                 let q = [at(0, i), at(1, j), at(2, k)];
-                let c = cost(&q);
+                let c = cost(&(r12 * r3), &q);
                 if c < best.1 {
                     best = (q, c);
                 }
