@@ -31,7 +31,10 @@
 //! segment is replayed at its demonstrated speed, and the postures arrive on time rather than a fixed
 //! lag after each onset. A unit whose learned successors are all slips (a step segmented differently in
 //! different repetitions forks the chain) is **bridged** to the chain's next unit, which fires at its
-//! moment ([`bridge`]): the replay does not stop there.
+//! moment ([`bridge`]): the replay does not stop there. And a replayed chain only moves **forward**
+//! ([`forward_only`]): no unit fires from the current one unless its moment is later, because two units
+//! of one step, cut a tick differently in different repetitions, can learn links both ways and then
+//! fired each other for the rest of the replay.
 //!
 //! # Choices, and the traps they solve
 //! * **Winner-take-all** ("inhibition by the next step"), with links used in one direction per phase: a
@@ -359,6 +362,27 @@ pub fn competition(
     keep
 }
 
+/// A replayed chain only moves forward in the repetition: no unit fires from the `current` one unless
+/// its moment is later (the unit `pulsed` by its input — the chain's first, a bridge — always may).
+/// Two units of one step, cut a tick differently in different repetitions, can learn links both ways;
+/// followed both ways they held each other for the rest of the replay (a generated scene at 10 mm
+/// replayed 1 of its 7 steps).
+pub fn forward_only(
+    activity: &mut [f64],
+    current: Option<usize>,
+    pulsed: Option<usize>,
+    moment: &[f64],
+) {
+    let Some(now) = current.and_then(|c| moment.get(c).copied()) else {
+        return;
+    };
+    for (u, y) in activity.iter_mut().enumerate() {
+        if Some(u) != current && Some(u) != pulsed && moment.get(u).is_some_and(|&m| m <= now) {
+            *y = 0.0;
+        }
+    }
+}
+
 /// Pulses the unit of each onset while watching (and the first unit when the drive starts a replay);
 /// after the DRAMA step, the firing unit inhibits the others; at each posture PM learns, the cerebellum's
 /// projection with PM learns it too.
@@ -551,6 +575,7 @@ fn cerebellum_competition(
                 *v = 0.0;
             }
         }
+        forward_only(&mut y, cb.current, cb.onset_unit, &cb.moment);
     }
     let before = cb.current;
     cb.current = competition(
@@ -616,7 +641,18 @@ mod tests {
     }
 
     fn replay(net: &mut Network, ticks: usize) -> Vec<usize> {
+        replay_forward(net, ticks, None).0
+    }
+
+    /// [`replay`], with the units' moments to keep the chain going forward (None: not), and the units
+    /// fired in order.
+    fn replay_forward(
+        net: &mut Network,
+        ticks: usize,
+        moment: Option<&[f64]>,
+    ) -> (Vec<usize>, Vec<usize>) {
         net.reset_activity();
+        let mut units = Vec::new();
         let n = net.units();
         let mut fired = Vec::new();
         let mut current = None;
@@ -628,20 +664,51 @@ mod tests {
             let prev = net.activity().to_vec();
             net.step(&x, false);
             let mut y = net.activity().to_vec();
-            let kept = competition(
-                &mut y,
-                &prev,
-                if t == 0 { Some(0) } else { None },
-                current,
-                true,
-            );
+            let pulsed = if t == 0 { Some(0) } else { None };
+            if let Some(moment) = moment {
+                forward_only(&mut y, current, pulsed, moment);
+            }
+            let kept = competition(&mut y, &prev, pulsed, current, true);
             if kept != current || t == 0 {
                 fired.push(t);
+                units.extend(kept);
             }
             current = kept;
             net.set_activity(&y);
         }
-        fired
+        (fired, units)
+    }
+
+    #[test]
+    fn two_units_linked_both_ways_do_not_hold_the_replay() {
+        // units by moment: 0 at 55, 1 at 70, 2 at 68 (step 0's approach cut a tick differently in one
+        // repetition), 3 at 335; 1 and 2 learned links both ways, 4 ticks apart
+        let p = DramaParams {
+            decay: 0.94,
+            floor: 1e-13,
+            ..Default::default()
+        };
+        let mut net = Network::new(4, p);
+        let tau = |ticks: i32| 0.94f64.powi(ticks);
+        for (from, to, ticks, weight) in [
+            (0, 1, 14, 2.0),
+            (0, 2, 13, 1.0),
+            (1, 2, 4, 1.0),
+            (2, 1, 4, 1.0),
+            (1, 3, 265, 2.0),
+            (2, 3, 267, 1.0),
+        ] {
+            net.connections.set(from, to, tau(ticks), weight);
+        }
+        let moment = [55.0, 70.0, 68.0, 335.0];
+        // followed both ways, 1 and 2 fire each other for as long as the replay lasts
+        let (_, units) = replay_forward(&mut net, 600, None);
+        assert!(!units.contains(&3), "{units:?}");
+        assert!(units.len() > 20, "{units:?}");
+        // forward only, the chain goes on to its next step and ends there
+        let (_, units) = replay_forward(&mut net, 600, Some(&moment));
+        assert_eq!(units.last(), Some(&3), "{units:?}");
+        assert!(units.len() <= 4, "{units:?}");
     }
 
     #[test]

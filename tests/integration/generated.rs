@@ -380,8 +380,8 @@ fn generated_scenes_are_imitated_without_noise() {
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
 // hold the measured rate as a floor, so a change that loses ground fails (measured: 21 of 24 at
-// 3 mm, 18 of 24 at 10 mm, and over 72 seeds 60 and 60, since a joint is attended up to 17° of noise
-// a tick; 57 and 51 before, since a movement must last 6 ticks to open the gate; 54 and 50 before, since each joint's noise estimate is floored
+// 3 mm, 19 of 24 at 10 mm, and over 72 seeds 60 and 61, since a replayed chain only moves forward;
+// 60 and 60 before, since a joint is attended up to 17° of noise a tick; 57 and 51 before, since a movement must last 6 ticks to open the gate; 54 and 50 before, since each joint's noise estimate is floored
 // at the median of every joint's (0.85 of it once the window is full); 51 and 46 before, 15 and 12 (37 and 34) before a joint a posture did not
 // take was dated to its own start, 13 and 11 before a held posture's next move was
 // dated where it started, and 11 and 6 before the noise was judged at the pose seen). The floors hold
@@ -396,5 +396,5 @@ fn generated_scenes_are_imitated_with_3_mm_of_noise() {
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 24, 16);
+    sweep(0.01, false, 7000, 24, 17);
 }
