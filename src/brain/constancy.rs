@@ -381,17 +381,115 @@ pub fn median_of_magnitudes(v: &[f64], bits: &mut Vec<u64>) -> f64 {
 
 /// [`median_of_magnitudes`] of the values whose bit patterns are `v` (in any order).
 pub fn median_of_magnitude_bits(v: &[u64], scratch: &mut Vec<u64>) -> f64 {
-    if v.iter().any(|&b| b >> 63 != 0) {
+    median_of_magnitude_bits_near(v, None, scratch)
+}
+
+/// [`median_of_magnitude_bits`], found from a `guess` near it (the last median of a window that has
+/// since changed by a tenth): the same value, whatever the guess.
+pub fn median_of_magnitude_bits_near(v: &[u64], guess: Option<u64>, scratch: &mut Vec<u64>) -> f64 {
+    let signed = || {
         let mut values: Vec<f64> = v.iter().map(|&b| f64::from_bits(b)).collect();
-        return median(&mut values);
-    }
+        median(&mut values)
+    };
     if v.is_empty() {
-        return 0.0;
+        return if v.iter().any(|&b| b >> 63 != 0) {
+            signed()
+        } else {
+            0.0
+        };
+    }
+    let k = v.len() / 2;
+    let Some(guess) = guess else {
+        if v.iter().any(|&b| b >> 63 != 0) {
+            return signed();
+        }
+        scratch.clear();
+        scratch.extend_from_slice(v);
+        return f64::from_bits(*scratch.select_nth_unstable(k).1);
+    };
+    // one pass counts the values below and equal to the guess (and sees any sign)
+    let (mut below, mut equal, mut any) = (0usize, 0usize, 0u64);
+    for &b in v {
+        below += usize::from(b < guess);
+        equal += usize::from(b == guess);
+        any |= b;
+    }
+    if any >> 63 != 0 {
+        return signed();
+    }
+    f64::from_bits(kth_from_counts(v, k, guess, below, equal, scratch))
+}
+
+/// How near the guess the `k`-th value must lie for [`kth_near`] to keep it in a short sorted buffer.
+const NEAR: usize = 16;
+
+/// The `k`-th smallest (from 0) of `v`, from a guess near it. One pass counts the values below and equal
+/// to the guess: if the `k`-th is the guess, that is it; otherwise it is the `j`-th nearest to the guess
+/// on the side it lies, kept in a sorted buffer of `j` while the side is read once more — a few hundred
+/// comparisons where a selection moves every value several times. A `j` beyond [`NEAR`] is selected.
+pub fn kth_near(v: &[u64], k: usize, guess: u64, scratch: &mut Vec<u64>) -> u64 {
+    let (mut below, mut equal) = (0usize, 0usize);
+    for &b in v {
+        below += usize::from(b < guess);
+        equal += usize::from(b == guess);
+    }
+    kth_from_counts(v, k, guess, below, equal, scratch)
+}
+
+/// [`kth_near`] once the values below and equal to the guess are counted.
+fn kth_from_counts(
+    v: &[u64],
+    k: usize,
+    guess: u64,
+    below: usize,
+    equal: usize,
+    scratch: &mut Vec<u64>,
+) -> u64 {
+    if below <= k && k < below + equal {
+        return guess;
     }
     scratch.clear();
-    scratch.extend_from_slice(v);
-    let k = scratch.len() / 2;
-    f64::from_bits(*scratch.select_nth_unstable(k).1)
+    if k < below {
+        let j = below - k;
+        if j <= NEAR {
+            return nearest(v, j, |b| b < guess, |a, b| a > b);
+        }
+        scratch.extend(v.iter().copied().filter(|&b| b < guess));
+        *scratch.select_nth_unstable(k).1
+    } else {
+        let j = k - below - equal + 1;
+        if j <= NEAR {
+            return nearest(v, j, |b| b > guess, |a, b| a < b);
+        }
+        scratch.extend(v.iter().copied().filter(|&b| b > guess));
+        *scratch.select_nth_unstable(j - 1).1
+    }
+}
+
+/// The `j`-th nearest (from 1, at most [`NEAR`]) of the values on one `side` of a guess, where
+/// `nearer(a, b)`: `a` is nearer the guess than `b`. There are at least `j` of them.
+#[inline]
+fn nearest(
+    v: &[u64],
+    j: usize,
+    side: impl Fn(u64) -> bool,
+    nearer: impl Fn(u64, u64) -> bool,
+) -> u64 {
+    let mut buf = [0u64; NEAR];
+    let mut held = 0;
+    for &b in v {
+        if !side(b) || (held == j && !nearer(b, buf[j - 1])) {
+            continue;
+        }
+        let mut i = held.min(j - 1);
+        while i > 0 && nearer(b, buf[i - 1]) {
+            buf[i] = buf[i - 1];
+            i -= 1;
+        }
+        buf[i] = b;
+        held = (held + 1).min(j);
+    }
+    buf[j - 1]
 }
 
 /// Running sums for the movement test ([`Constancy::dof_motion`]), kept between calls for their
@@ -457,6 +555,8 @@ pub struct Constancy {
     ticks: usize,
     scratch: Vec<f64>,
     bits: Vec<u64>,
+    /// Each DOF's last median third difference (bits): where the next one is looked for.
+    medians: Vec<u64>,
     /// The last row of angles and of squared gains pushed, and how many pushes in a row have been
     /// bit for bit the same as the one before: see [`Constancy::steady`].
     last_raw: Vec<f64>,
@@ -602,7 +702,11 @@ impl Constancy {
             for d in 0..n {
                 // the median of |x| of a Gaussian is 0.6745 σ; from few samples the estimate is
                 // raised to a conservative one (see `young_estimate`)
-                let own = median_of_magnitude_bits(self.thirds.of(d), &mut self.bits) / 0.6745;
+                let last = self.medians.get(d).copied();
+                let median = median_of_magnitude_bits_near(self.thirds.of(d), last, &mut self.bits);
+                self.medians.resize(n, 0);
+                self.medians[d] = median.to_bits();
+                let own = median / 0.6745;
                 self.scale[d] = own * young_estimate(self.thirds.len);
                 if gain(d) < super::angle_noise::MAX_GAIN {
                     self.scratch.push(own);
@@ -1079,6 +1183,23 @@ mod tests {
             bits.rotate_left(turn);
             let got = median_of_magnitude_bits(&bits, &mut Vec::new());
             prop_assert_eq!(got.to_bits(), expected.to_bits());
+            // from any guess: a value held, the median itself, or none of them
+            for guess in [expected.to_bits(), 0, u64::MAX >> 1, bits.first().copied().unwrap_or(7)] {
+                let near = median_of_magnitude_bits_near(&bits, Some(guess), &mut Vec::new());
+                prop_assert_eq!(near.to_bits(), expected.to_bits());
+            }
+        }
+
+        #[test]
+        fn the_kth_value_is_found_from_any_guess(
+            v in proptest::collection::vec(0u64..40, 1..250),
+            k in 0usize..250,
+            guess in 0u64..45,
+        ) {
+            let k = k % v.len();
+            let mut sorted = v.clone();
+            sorted.sort_unstable();
+            prop_assert_eq!(kth_near(&v, k, guess, &mut Vec::new()), sorted[k]);
         }
     }
 
