@@ -392,11 +392,7 @@ pub fn median_of_magnitude_bits_near(v: &[u64], guess: Option<u64>, scratch: &mu
         median(&mut values)
     };
     if v.is_empty() {
-        return if v.iter().any(|&b| b >> 63 != 0) {
-            signed()
-        } else {
-            0.0
-        };
+        return 0.0;
     }
     let k = v.len() / 2;
     let Some(guess) = guess else {
