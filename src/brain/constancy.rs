@@ -403,13 +403,7 @@ pub fn median_of_magnitude_bits_near(v: &[u64], guess: Option<u64>, scratch: &mu
         scratch.extend_from_slice(v);
         return f64::from_bits(*scratch.select_nth_unstable(k).1);
     };
-    // one pass counts the values below and equal to the guess (and sees any sign)
-    let (mut below, mut equal, mut any) = (0usize, 0usize, 0u64);
-    for &b in v {
-        below += usize::from(b < guess);
-        equal += usize::from(b == guess);
-        any |= b;
-    }
+    let (below, equal, any) = count_around(v, guess);
     if any >> 63 != 0 {
         return signed();
     }
@@ -424,12 +418,20 @@ const NEAR: usize = 16;
 /// on the side it lies, kept in a sorted buffer of `j` while the side is read once more — a few hundred
 /// comparisons where a selection moves every value several times. A `j` beyond [`NEAR`] is selected.
 pub fn kth_near(v: &[u64], k: usize, guess: u64, scratch: &mut Vec<u64>) -> u64 {
-    let (mut below, mut equal) = (0usize, 0usize);
+    let (below, equal, _) = count_around(v, guess);
+    kth_from_counts(v, k, guess, below, equal, scratch)
+}
+
+/// One pass over `v`: how many values lie below the guess, how many equal it, and every value's bits
+/// or-ed together (whose top bit tells whether any has a sign).
+fn count_around(v: &[u64], guess: u64) -> (usize, usize, u64) {
+    let (mut below, mut equal, mut any) = (0usize, 0usize, 0u64);
     for &b in v {
         below += usize::from(b < guess);
         equal += usize::from(b == guess);
+        any |= b;
     }
-    kth_from_counts(v, k, guess, below, equal, scratch)
+    (below, equal, any)
 }
 
 /// [`kth_near`] once the values below and equal to the guess are counted.
