@@ -827,6 +827,8 @@ impl Constancy {
         }
         let fill = |out: &mut Vec<f64>, column: &[f64]| {
             out.clear();
+            // (at once: grown a push at a time, a fresh `Sums` reallocated a dozen times per DOF)
+            out.reserve(len + 1);
             out.push(0.0);
             let mut sum = 0.0;
             for &v in column[h - len..].iter().rev() {

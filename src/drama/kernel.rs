@@ -114,15 +114,30 @@ pub const ADAPTIVE_MAX: f64 = 0.3;
 /// gets the narrowest window.
 #[inline]
 pub fn window(link: &Link, params: &DramaParams) -> f64 {
+    window_above(link, params, narrowest_window(params))
+}
+
+/// The narrowest adaptive window, `d^−1.5 − 1` (ε where the decay gives no tick, and in fixed mode), at
+/// most ε_max: the same for every link, so a retrieval step takes it once ([`window_above`]).
+#[inline]
+pub fn narrowest_window(params: &DramaParams) -> f64 {
     if !params.adaptive {
         return params.epsilon;
     }
-    let least = if params.decay > 0.0 && params.decay < 1.0 {
+    if params.decay > 0.0 && params.decay < 1.0 {
         params.decay.powf(-ADAPTIVE_MIN_TICKS) - 1.0
     } else {
         params.epsilon
     }
-    .min(ADAPTIVE_MAX);
+    .min(ADAPTIVE_MAX)
+}
+
+/// [`window`] given its [`narrowest_window`] `least`.
+#[inline]
+pub fn window_above(link: &Link, params: &DramaParams, least: f64) -> f64 {
+    if !params.adaptive {
+        return params.epsilon;
+    }
     let n = link.weight / params.increment;
     if n < 1.5 || link.tau <= 0.0 {
         return least;
@@ -317,8 +332,19 @@ pub fn retrieval_sum(links: &[Link], previous: &[f64], params: &DramaParams) -> 
     let mut matched = [0.0f64; STACK];
     let mut count = 0usize;
     let mut max_weight = f64::NEG_INFINITY;
+    // (a silent source matches no window, so its link's window is not worked out; the narrowest
+    // window, a power, once per step and only if some source is active)
+    let mut least = None;
+    let mut matches = |link: &Link| {
+        let y = previous[link.from];
+        if !(y > 0.0 && link.weight > 0.0) {
+            return false;
+        }
+        let least = *least.get_or_insert_with(|| narrowest_window(params));
+        temporal_match(link, y, window_above(link, params, least))
+    };
     for link in links {
-        if temporal_match(link, previous[link.from], window(link, params)) {
+        if matches(link) {
             if count < STACK {
                 matched[count] = link.weight;
             }
@@ -335,7 +361,7 @@ pub fn retrieval_sum(links: &[Link], previous: &[f64], params: &DramaParams) -> 
     } else {
         links
             .iter()
-            .filter(|l| l.weight >= delta && temporal_match(l, previous[l.from], window(l, params)))
+            .filter(|l| l.weight >= delta && matches(l))
             .count() as f64
     }
 }
