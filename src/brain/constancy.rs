@@ -498,6 +498,26 @@ pub struct Sums {
     gain2: Vec<f64>,
 }
 
+/// The maximum-likelihood split of a step in the mean of the `len` ticks whose sums `sums` holds
+/// ([`Constancy::split_sums`]): the number of ticks after it, which dates a movement's start.
+/// `|Δmean|·√(n₁n₂/n)`, compared squared.
+fn likeliest_split(sums: &Sums, len: usize) -> usize {
+    if len < 2 {
+        return 0;
+    }
+    let total = sums.angle[len];
+    let mut likeliest = (f64::NEG_INFINITY, 1);
+    for (after, &recent) in sums.angle.iter().enumerate().take(len).skip(1) {
+        let before = len - after;
+        let change = recent / after as f64 - (total - recent) / before as f64;
+        let score2 = change * change * (after * before) as f64 / len as f64;
+        if score2 > likeliest.0 {
+            likeliest = (score2, after);
+        }
+    }
+    likeliest.1
+}
+
 /// How much a noise estimate from `n` third differences is raised: the median's standard error is
 /// about `1.25 σ/√n`, so an estimate from the dozen samples the first judgement waits for is often 30 %
 /// low — and a bound 30 % low, tested at every split of every DOF, sees movements in noise (the false
@@ -812,10 +832,9 @@ impl Constancy {
         if best.0 == 0.0 {
             return (0.0, 0, 0);
         }
-        let dated = self
-            .dof_motion(best.1, filtered, sigmas, floor, &mut sums)
-            .1;
-        (best.0, best.1, dated)
+        // (its strength is known: only the dating is worked out)
+        let len = self.split_sums(best.1, &mut sums);
+        (best.0, best.1, likeliest_split(&sums, len))
     }
 
     /// The ticks DOF `d`'s movement is judged over, and their sums newest first (`sums.angle[k]`:
@@ -950,19 +969,7 @@ impl Constancy {
         if len < 2 {
             return (0.0, 0);
         }
-        // (`sums` as `strength` left them) the maximum-likelihood split of a step in the mean dates
-        // the movement's start: |Δmean|·√(n₁n₂/n), compared squared
-        let total = sums.angle[len];
-        let mut likeliest = (f64::NEG_INFINITY, 1);
-        for (after, &recent) in sums.angle.iter().enumerate().take(len).skip(1) {
-            let before = len - after;
-            let change = recent / after as f64 - (total - recent) / before as f64;
-            let score2 = change * change * (after * before) as f64 / len as f64;
-            if score2 > likeliest.0 {
-                likeliest = (score2, after);
-            }
-        }
-        (strength, likeliest.1)
+        (strength, likeliest_split(sums, len))
     }
 
     /// DOF `d`'s smoothed angle `ago` ticks back: the mean of its [`span`](Constancy::span) angles
