@@ -118,7 +118,7 @@ pub fn window(link: &Link, params: &DramaParams) -> f64 {
 }
 
 /// The narrowest adaptive window, `d^−1.5 − 1` (ε where the decay gives no tick, and in fixed mode), at
-/// most ε_max: the same for every link, so a retrieval step takes it once ([`window_above`]).
+/// most ε_max: the same for every link, so a unit's retrieval sum takes it once ([`window_above`]).
 #[inline]
 pub fn narrowest_window(params: &DramaParams) -> f64 {
     if !params.adaptive {
@@ -333,7 +333,7 @@ pub fn retrieval_sum(links: &[Link], previous: &[f64], params: &DramaParams) -> 
     let mut count = 0usize;
     let mut max_weight = f64::NEG_INFINITY;
     // (a silent source matches no window, so its link's window is not worked out; the narrowest
-    // window, a power, once per step and only if some source is active)
+    // window, a power, once per unit and only if one of its sources is active)
     let mut least = None;
     let mut matches = |link: &Link| {
         let y = previous[link.from];
