@@ -26,7 +26,10 @@
 //!   grasping and releasing with each hand — synergies that set the held posture of their joints — and
 //!   open-loop **walking**, a half-centre central pattern generator (a Matsuoka oscillator: two mutually
 //!   inhibiting neurons with adaptation) that swings hips, knees and arms in antiphase on top of the held
-//!   posture until `stand` stops it (the tables and the oscillator: [`super::primitives`]).
+//!   posture until `stand` stops it (the tables and the oscillator: [`super::primitives`]). While M1
+//!   commands a learned posture with its arrival, a synergy moves no joint: that posture holds the whole
+//!   body (a replay that reaches a recognised reach again, with the arm already there, would otherwise be
+//!   yanked to the synergy's angles for a tick, and the approach back read as a fast movement).
 //!
 //! A cord whose motor neurons have settled on their drive (the last tick changed none, toward the same
 //! targets under the same parameters) is not run again until its targets or parameters change or
@@ -376,6 +379,11 @@ fn run_spinal_cords(
                 name => {
                     if name == "stand" {
                         cord.walking = false;
+                    }
+                    // a learned posture commanded with its arrival holds the whole body itself: the
+                    // synergy's angles would yank the held angles off the approach for a tick
+                    if cord.goal.len() == s.posture.len() {
+                        continue;
                     }
                     for (dof, deg) in synergy(name) {
                         if let Some(d) = sk.dof_index(&dof) {

@@ -370,3 +370,54 @@ fn a_settled_spinal_cord_still_drives_a_motor_neuron_written_from_outside() {
     );
     assert_eq!(after.1, before.1, "the extensor left as it was");
 }
+
+/// A primitive triggered while a learned posture is commanded (a replay reaching a recognised reach
+/// again, when the arm is already there) does not move the held angles: the goal holds the whole body.
+/// Before, the reach's synergy set the shoulder to its own 90° for the tick and the approach back to the
+/// goal read as a fast movement, whose velocity lead dipped the motor drive (the replayed arm sagged
+/// 5–11° and came back within 0.3 s, which a measure could count as an extra step).
+#[test]
+fn a_primitive_triggered_on_a_commanded_posture_does_not_kick_the_arm() {
+    use bevy::ecs::system::RunSystemOnce;
+    use mimesis::body::spinal_cord::{SpinalCord, SpinalCordPlugin, spawn_spinal_cords};
+    let mut app = body_app();
+    app.add_plugins(SpinalCordPlugin)
+        .init_resource::<mimesis::plan::Drive>();
+    spawn_spinal_cords(app.world_mut());
+    let model = app.world().resource::<BodyModel>().clone();
+    let sk = &model.skeleton;
+    let mut angles = vec![0.0; sk.dof_count()];
+    angles[sk.dof_index("right_shoulder.flexion").unwrap()] = 85f64.to_radians();
+    angles[sk.dof_index("right_shoulder.abduction").unwrap()] = 28f64.to_radians();
+    let mut goal = Vec::new();
+    mimesis::body::pose::cells(sk, &angles, &mut goal);
+    let imitator = app.world().resource::<Avatars>().get(Role::Imitator);
+    let trigger = mimesis::body::primitives::primitive_index("reach_outward_right").unwrap();
+    let mut step = |app: &mut App, reach: bool| {
+        let mut cord = app.world_mut().get_mut::<SpinalCord>(imitator).unwrap();
+        cord.move_to(&goal, 0.0);
+        let commands = cord.commands;
+        if reach {
+            app.world_mut()
+                .run_system_once(move |mut layers: mimesis::neural::Layers| {
+                    let mut x = vec![0.0; mimesis::body::primitives::PRIMITIVES.len()];
+                    x[trigger] = 1.0;
+                    layers.set_inputs(commands, &x);
+                })
+                .unwrap();
+        }
+        app.update();
+        neurons(app, Role::Imitator, "right_shoulder.flexion")
+    };
+    // held at the goal until the motor neurons have settled on it
+    let mut held = (0.0, 0.0);
+    for _ in 0..300 {
+        held = step(&mut app, false);
+    }
+    assert_eq!(step(&mut app, false), held, "settled on the goal");
+    let kicked = step(&mut app, true);
+    assert!(
+        (kicked.0 - held.0).abs() < 1e-9 && (kicked.1 - held.1).abs() < 1e-9,
+        "the reach's trigger moved the shoulder's drive from {held:?} to {kicked:?}"
+    );
+}
