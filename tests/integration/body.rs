@@ -393,7 +393,7 @@ fn a_primitive_triggered_on_a_commanded_posture_does_not_kick_the_arm() {
     mimesis::body::pose::cells(sk, &angles, &mut goal);
     let imitator = app.world().resource::<Avatars>().get(Role::Imitator);
     let trigger = mimesis::body::primitives::primitive_index("reach_outward_right").unwrap();
-    let mut step = |app: &mut App, reach: bool| {
+    let step = |app: &mut App, reach: bool| {
         let mut cord = app.world_mut().get_mut::<SpinalCord>(imitator).unwrap();
         cord.move_to(&goal, 0.0);
         let commands = cord.commands;
