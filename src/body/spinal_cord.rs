@@ -365,6 +365,8 @@ fn run_spinal_cords(
             continue;
         }
         let mut changed = false;
+        // a learned posture is commanded, due in `cord.arrival` ticks
+        let approaching = cord.goal.len() == s.posture.len();
         for (k, &x) in s.commands.iter().enumerate() {
             if x <= 0.0 {
                 continue;
@@ -382,7 +384,7 @@ fn run_spinal_cords(
                     }
                     // a learned posture commanded with its arrival holds the whole body itself: the
                     // synergy's angles would yank the held angles off the approach for a tick
-                    if cord.goal.len() == s.posture.len() {
+                    if approaching {
                         continue;
                     }
                     for (dof, deg) in synergy(name) {
@@ -412,7 +414,7 @@ fn run_spinal_cords(
         s.targets.extend(sk.dofs.iter().enumerate().map(|(d, dof)| {
             super::pose::angle_of_cells(dof, s.posture[2 * d], s.posture[2 * d + 1])
         }));
-        if cord.goal.len() == s.posture.len() {
+        if approaching {
             for (d, dof) in sk.dofs.iter().enumerate() {
                 let goal = super::pose::angle_of_cells(dof, cord.goal[2 * d], cord.goal[2 * d + 1]);
                 let held = approach(s.targets[d], goal, cord.arrival);
