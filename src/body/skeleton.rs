@@ -34,6 +34,17 @@
 //! separates neck rotation from head rotation). With them every one of the 65 DOF is observable at every
 //! pose inside the joint ranges (tested numerically); without them humeral and femoral rotation would be
 //! unobservable with a straight elbow or knee, and neck rotation would be inseparable from head rotation.
+//!
+//! Observable is not the same as well seen through noise. An epicondyle sits 3.5–5 cm off its bone, so
+//! through 10 mm of noise a humerus's rotation is some 24° uncertain a tick, and an ankle seen by a toe
+//! and a heel alone (both on the foot's midline) tells its inversion poorly. So, as clinical marker sets
+//! do (a wand on the upper arm and thigh, a marker on the fifth metatarsal), each side also carries an
+//! **arm wand** 8 cm out from the humerus halfway down (`*_arm_wand`), a **thigh wand** 10 cm
+//! out from the femur halfway down (`*_thigh_wand`) and a marker on the **foot's lateral edge**
+//! (`*_foot_lateral`). They come after every other site, so the earlier sites keep their indices. Measured
+//! over 216 generated scenes each (`tests/integration/generated.rs`, `MIMESIS_GENERATED=216`): with
+//! 10 mm of noise 171 → 206 met every criterion; with 3 mm, where the noise of the limbs was not what
+//! failed, 179 → 178 with the other sites' noise drawn as before (5 seeds lost, 4 gained).
 
 use nalgebra::Vector3;
 
@@ -424,6 +435,13 @@ impl Skeleton {
             b.marker(&n("toe"), &n("ankle"), v(0.0, -0.065, 0.152 * h - 0.05));
             b.marker(&n("heel"), &n("ankle"), v(0.0, -0.065, -0.05));
             b.marker(&n("knee_lateral"), &n("hip"), v(0.05 * sx, -0.245 * h, 0.0));
+        }
+        // Wands, after every other site so that the earlier ones keep their indices.
+        for (side, sx) in [("left", 1.0), ("right", -1.0)] {
+            let n = |part: &str| format!("{side}_{part}");
+            b.marker(&n("arm_wand"), &n("shoulder"), v(0.08 * sx, -0.1 * h, 0.0));
+            b.marker(&n("thigh_wand"), &n("hip"), v(0.1 * sx, -0.13 * h, 0.0));
+            b.marker(&n("foot_lateral"), &n("ankle"), v(0.045 * sx, -0.055, 0.07));
         }
         b.s
     }

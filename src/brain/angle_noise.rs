@@ -2,9 +2,10 @@
 //!
 //! The temporal cortex recovers angles from point positions ([`super::temporal_cortex::recover_angles`]);
 //! isotropic noise of σ per coordinate on those points becomes noise in each angle of σ times a **gain**
-//! that depends on the pose: measured at 3 mm, a shoulder's flexion is 0.8° noisy with the arm down and
-//! 6.4° with it abducted 60° (its axes near alignment), an ankle's rotation 5° with the knee straight
-//! and 1° with it bent. Constancy judges each joint against its noise ([`super::constancy`]); with a
+//! that depends on the pose: measured at 3 mm, a shoulder's flexion is 0.7° noisy with the arm down and
+//! 2.4° with it abducted 60° (its axes near alignment; 0.8° and 6.2° before the arm's wand marker), an
+//! ankle's rotation 2.3° with the knee straight and 1° with it bent 90° (5° and 1° before the foot's
+//! lateral marker), a wrist's pronation 4.1° with the elbow straight and 3.2° bent. Constancy judges each joint against its noise ([`super::constancy`]); with a
 //! noise estimate that averages over the last two seconds, a joint whose noise just fell looks as if it
 //! moved (its noisier past differs from its quieter present by more than the present noise explains).
 //! So the noise is estimated in units of these gains and scaled to the pose at every tick.
@@ -452,7 +453,7 @@ mod tests {
             q[abduction] = abducted.to_radians();
             predicted_and_measured(&q, 0.0005, 1)[flexion].0
         };
-        // the measured 0.8° → 6.4° at 3 mm (module doc): several times noisier
-        assert!(gain_at(60.0) > 4.0 * gain_at(0.0));
+        // the measured 0.7° → 2.4° at 3 mm (module doc): several times noisier
+        assert!(gain_at(60.0) > 2.5 * gain_at(0.0));
     }
 }

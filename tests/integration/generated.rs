@@ -275,6 +275,23 @@ fn watch(world: &mut bevy::prelude::World, name: &str, repetition: u32, tick: u6
     );
 }
 
+/// For each scripted step, in how many observed repetitions attention saw a movement start at it
+/// (as [`miss`] matches starts to steps: at most 0.1 s early or 0.4 s late).
+fn seen_per_step(w: &Watched, at: &[u64]) -> Vec<usize> {
+    at.iter()
+        .map(|&a| {
+            let mut reps: Vec<u32> = w
+                .starts
+                .iter()
+                .filter(|&&(_, t)| t + 10 >= a && t <= a + 40)
+                .map(|&(r, _)| r)
+                .collect();
+            reps.dedup();
+            reps.len()
+        })
+        .collect()
+}
+
 /// Why a run misses the bar (None: it meets it). `at`: the script's step times (ticks).
 fn miss(w: &Watched, floor: f64, at: &[u64]) -> Option<String> {
     let (m, sk) = (&w.metrics, Skeleton::humanoid());
@@ -321,7 +338,8 @@ fn miss(w: &Watched, floor: f64, at: &[u64]) -> Option<String> {
     None
 }
 
-/// Run `default_count` seeds (or `MIMESIS_GENERATED`); at least `least` of every 24 must meet the bar.
+/// Run `default_count` seeds (or `MIMESIS_GENERATED`); at least `least` of every `default_count` must
+/// meet the bar.
 fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, least: usize) {
     let count = std::env::var("MIMESIS_GENERATED")
         .ok()
@@ -355,7 +373,8 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
         let floor = mimesis::params::Params::default().attention_threshold * 0.01;
         if let Some(why) = miss(&watched, floor, &at) {
             println!(
-                "noise {noise}: seed {seed}: {why}\n  {}",
+                "noise {noise}: seed {seed}: {why}\n  repetitions in which attention saw each step start: {:?}\n  {}",
+                seen_per_step(&watched, &at),
                 ron::to_string(&scene.demonstration).unwrap()
             );
             failures.push(seed);
@@ -368,8 +387,8 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
     let met = count as usize - failures.len();
     println!("noise {noise}: {met} of {count} met the bar");
     assert!(
-        met * 24 >= least * count as usize,
-        "noise {noise}: {met} of {count} met the bar (at least {least} of 24 must); failed seeds {failures:?}"
+        met * default_count as usize >= least * count as usize,
+        "noise {noise}: {met} of {count} met the bar (at least {least} of {default_count} must); failed seeds {failures:?}"
     );
 }
 
@@ -379,22 +398,24 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails (measured: 21 of 24 at
-// 3 mm, 19 of 24 at 10 mm, and over 72 seeds 60 and 61, since a replayed chain only moves forward;
-// 60 and 60 before, since a joint is attended up to 17° of noise a tick; 57 and 51 before, since a movement must last 6 ticks to open the gate; 54 and 50 before, since each joint's noise estimate is floored
-// at the median of every joint's (0.85 of it once the window is full); 51 and 46 before, 15 and 12 (37 and 34) before a joint a posture did not
-// take was dated to its own start, 13 and 11 before a held posture's next move was
-// dated where it started, and 11 and 6 before the noise was judged at the pose seen). The floors hold
-// at 72 seeds too (`MIMESIS_GENERATED=72`). The misses are mostly replays out of order (a step
-// segmented differently from one repetition to the next), then false starts on fingertips whose tens
-// of degrees of noise per tick are far from Gaussian, and small moves dated early.
+// hold the measured rate as a floor, so a change that loses ground fails. They run 72 seeds, not 24:
+// which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges widely
+// (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets a real
+// loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 58 at 3 mm,
+// 70 at 10 mm (over 216 seeds 172 and 206, since the wand markers; 179 and 171 before, with 60 and
+// 61 of the first 72; 60 and 60 before a replayed chain only moved forward; 57 and 51 before a joint
+// was attended up to 17° of noise a tick; 54 and 50 before a movement had to last 6 ticks to open the
+// gate; 51 and 46 before each joint's noise estimate was floored at the median of every joint's; 37
+// and 34 before a joint a posture did not take was dated to its own start). The floors leave 2 seeds
+// of slack. The misses are mostly a small step of a distal phalanx at the limit of its noise (lost,
+// or its start dated early), then replays out of order.
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 24, 19);
+    sweep(0.003, true, 6000, 72, 56);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 24, 17);
+    sweep(0.01, false, 7000, 72, 68);
 }
