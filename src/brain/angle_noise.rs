@@ -5,10 +5,11 @@
 //! that depends on the pose: measured at 3 mm, a shoulder's flexion is 0.7° noisy with the arm down and
 //! 2.4° with it abducted 60° (its axes near alignment; 0.8° and 6.2° before the arm's wand marker), an
 //! ankle's rotation 2.3° with the knee straight and 1° with it bent 90° (5° and 1° before the foot's
-//! lateral marker), a wrist's pronation 4.1° with the elbow straight and 3.2° bent. Constancy judges each joint against its noise ([`super::constancy`]); with a
-//! noise estimate that averages over the last two seconds, a joint whose noise just fell looks as if it
-//! moved (its noisier past differs from its quieter present by more than the present noise explains).
-//! So the noise is estimated in units of these gains and scaled to the pose at every tick.
+//! lateral marker), a wrist's pronation 4.1° with the elbow straight and 3.2° bent. Constancy judges
+//! each joint against its noise ([`super::constancy`]); with a noise estimate that averages over the
+//! last two seconds, a joint whose noise just fell looks as if it moved (its noisier past differs from
+//! its quieter present by more than the present noise explains). So the noise is estimated in units of
+//! these gains and scaled to the pose at every tick.
 //!
 //! First-order propagation, per segment from the root down, of its world rotation error `ω` as a
 //! linear function of the points' noise `eₖ` (the joint centre's `e₀` shared by all its vectors),
