@@ -23,7 +23,8 @@
 //!
 //! # Replay
 //! The drive starts a replay; the earliest **consolidated** unit (seen in at least 1/θ of the
-//! repetitions the most-seen one was: noise seen once is not replayed) fires at its learned moment in
+//! repetitions the most-seen one was: noise seen once is not replayed — unless apart from the others
+//! in time and leading to a posture of its own, see below) fires at its learned moment in
 //! the repetition, eq. 2 fires each next unit when the current one's activity enters `τ(1 ± ε)`, and
 //! while a unit is active PM is told which posture it leads to ([`next_posture`]: its strongest
 //! `unit → node` link) and **when** — the ticks until that link's window opens from the unit's activity
@@ -50,6 +51,16 @@
 //!   1e-13 the longest learnable interval is `ln(floor/(1−ε))/|ln d|` ≈ 480 ticks ≈ 4.8 s ("several
 //!   seconds"), while eq. 2 fires a link at most `ln(1+ε)/|ln d|` ≈ 1.5 ticks early (under 3 % of a
 //!   0.5 s interval). A slower decay would learn longer intervals and replay them less precisely.
+//! * **A step seen once.** A small move in heavy noise (a phalanx's 15–25° at 3 mm, 10° of noise a
+//!   tick) is often seen in one repetition of three; in the others the next step's posture takes its
+//!   joint in. Seen once, it was not replayed, and the scene lost a step. It is now, when its moment
+//!   is [`APART_TICKS`] or more from every unit seen often enough and no other unit leads to its
+//!   posture ([`Cerebellum::consolidated`]): noise returns to the posture held, and a step cut in two
+//!   in one repetition only lies within its step's time (without the second condition such halves
+//!   competed with the chain the other repetitions learned: 3 mm 172 → 180 of 216 generated scenes,
+//!   but 10 mm 206 → 202). With both, over generated scenes 6000–6215 and 7000–7215: 3 mm 172 → 181
+//!   (none lost), 10 mm 206 → 209 (none lost); on 216 held-out seeds of each (6216–6431,
+//!   7216–7431) 185 → 195 and 198 → 199, none lost; every shipped scene and corpus clip unchanged.
 //! * **Capacity.** At most [`CAPACITY`] units; onsets past it are counted in `refused`, never stored.
 //! * At the start of each demonstrated repetition the drive resets the activities (a new trial), so one
 //!   repetition's last step does not learn a link to the next one's first.
@@ -79,6 +90,10 @@ impl crate::params::Params {
 
 /// An onset within this many ticks of a unit's learned onset, in another repetition, is that unit's.
 pub const SAME_MOMENT_TICKS: f64 = 15.0;
+
+/// A unit seen in one repetition only is replayed when it started this far (ticks) from every
+/// replayed unit and leads to a posture of its own ([`Cerebellum::consolidated`]).
+pub const APART_TICKS: f64 = 30.0;
 
 /// The cerebellum's state beyond its DRAMA network, on the network entity.
 #[derive(Component, Debug, Clone, Default)]
@@ -202,6 +217,11 @@ impl Cerebellum {
     /// A unit is part of the learned sequence when its movement was seen in at least 1/θ of the
     /// repetitions its most-seen unit was (θ: the network's, as eq. 2's B asks of confidences): a
     /// movement seen in one repetition of three — noise, or a slip of attention — is not replayed.
+    /// Or when it was seen at least once, **apart** in time from every unit so consolidated (no
+    /// moment within [`APART_TICKS`]) and leading to a posture **no other unit leads to**: a small
+    /// step seen in one repetition only (a finger's 15° in 3 mm of noise), which the others took into
+    /// the next step's posture. Noise is neither: it returns to the posture held, and a slip of
+    /// attention (a step cut in two in one repetition) lies within its step's time.
     /// (Within the unit's skill: each skill is consolidated over its own repetitions.)
     pub fn consolidated(&self, unit: usize, theta: f64) -> bool {
         let most = self.most_seen(self.skill_of.get(unit).copied());
@@ -210,9 +230,42 @@ impl Cerebellum {
 
     /// [`Cerebellum::consolidated`] given the sightings of the unit's skill's most-seen unit.
     fn seen_enough(&self, unit: usize, most: f64, theta: f64) -> bool {
-        self.seen
-            .get(unit)
-            .is_some_and(|&s| s as f64 >= most / theta)
+        self.seen.get(unit).is_some_and(|&s| {
+            s as f64 >= most / theta
+                || (s >= 1 && self.apart(unit, most, theta) && self.leads_alone(unit))
+        })
+    }
+
+    /// No unit of `unit`'s skill seen often enough started within [`APART_TICKS`] of it.
+    fn apart(&self, unit: usize, most: f64, theta: f64) -> bool {
+        let skill = self.skill_of.get(unit).copied();
+        let at = self.moment.get(unit).copied().unwrap_or(f64::NAN);
+        !(0..self.seen.len()).any(|u| {
+            u != unit
+                && self.skill_of.get(u).copied() == skill
+                && self.seen[u] as f64 >= most / theta
+                && self
+                    .moment
+                    .get(u)
+                    .is_some_and(|&m| (m - at).abs() < APART_TICKS)
+        })
+    }
+
+    /// No other unit of `unit`'s skill leads to the posture `unit` leads to (its strongest
+    /// `unit → node` link): a step seen in one repetition and missed in the others, where the next
+    /// posture took its joint in — not noise, whose posture is the one held before it.
+    fn leads_alone(&self, unit: usize) -> bool {
+        let up = &self.pm.up;
+        let Some((node, _)) = (0..up.units())
+            .filter_map(|n| up.get(unit, n).map(|l| (n, l.weight)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            return false;
+        };
+        let skill = self.skill_of.get(unit).copied();
+        !up.incoming(node)
+            .iter()
+            .any(|l| l.from != unit && self.skill_of.get(l.from).copied() == skill)
     }
 
     /// The sightings of a skill's most-seen unit (`skill` None: the units no skill claims).
@@ -677,6 +730,42 @@ mod tests {
             net.set_activity(&y);
         }
         (fired, units)
+    }
+
+    #[test]
+    fn a_step_seen_once_is_replayed_only_apart_and_to_a_posture_of_its_own() {
+        // units by moment; seen in 3, 1, 1, 3, 1, 1 and 0 repetitions; each unit's posture (PM node)
+        let moment = [50.0, 300.0, 320.0, 600.0, 610.0, 450.0, 800.0];
+        let seen = [3, 1, 1, 3, 1, 1, 0];
+        let node = [0, 1, 2, 3, 4, 0, 5];
+        let mut pm = Projection::new(moment.len(), 6);
+        for (u, &n) in node.iter().enumerate() {
+            pm.up.set(u, n, 0.5, 1.0);
+        }
+        let cb = Cerebellum {
+            pm,
+            moment: moment.to_vec(),
+            seen: seen.to_vec(),
+            ..Default::default()
+        };
+        let replayed: Vec<bool> = (0..moment.len()).map(|u| cb.consolidated(u, 2.0)).collect();
+        // 0 and 3: seen every time. 1 and 2: seen once, 250 ticks from either, postures their own.
+        // 4: seen once 10 ticks after 3 (its step cut in two). 5: seen once, back at 0's posture
+        // (noise). 6: never seen.
+        assert_eq!(
+            replayed,
+            [true, true, true, true, false, false, false],
+            "{replayed:?}"
+        );
+        // the same unit 1 sharing its posture with 3 is not replayed either
+        let mut shared = cb.clone();
+        shared.pm.up.set(1, 1, 0.5, 0.0);
+        shared.pm.up.set(1, 3, 0.5, 1.0);
+        assert!(!shared.consolidated(1, 2.0));
+        // nor, with its own posture, 20 ticks from unit 0
+        let mut near = cb.clone();
+        near.moment[1] = 70.0;
+        assert!(!near.consolidated(1, 2.0));
     }
 
     #[test]

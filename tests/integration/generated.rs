@@ -401,8 +401,9 @@ fn generated_scenes_are_imitated_without_noise() {
 // hold the measured rate as a floor, so a change that loses ground fails. They run 72 seeds, not 24:
 // which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges widely
 // (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets a real
-// loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 58 at 3 mm,
-// 70 at 10 mm (over 216 seeds 172 and 206, since the wand markers; 179 and 171 before, with 60 and
+// loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 61 at 3 mm,
+// 71 at 10 mm (over 216 seeds 181 and 209, since a step seen in one repetition only is replayed when
+// apart and to a posture of its own; 58 and 70, 172 and 206, since the wand markers; 179 and 171 before, with 60 and
 // 61 of the first 72; 60 and 60 before a replayed chain only moved forward; 57 and 51 before a joint
 // was attended up to 17° of noise a tick; 54 and 50 before a movement had to last 6 ticks to open the
 // gate; 51 and 46 before each joint's noise estimate was floored at the median of every joint's; 37
@@ -412,10 +413,10 @@ fn generated_scenes_are_imitated_without_noise() {
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 72, 56);
+    sweep(0.003, true, 6000, 72, 59);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 72, 68);
+    sweep(0.01, false, 7000, 72, 69);
 }
