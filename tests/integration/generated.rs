@@ -398,18 +398,19 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
-// hold the measured rate as a floor, so a change that loses ground fails. They run 72 seeds, not 24:
-// which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges widely
-// (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets a real
-// loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 61 at 3 mm,
-// 71 at 10 mm (over 216 seeds 181 and 209, since a step seen in one repetition only is replayed when
-// apart and to a posture of its own; 58 and 70, 172 and 206, since the wand markers; 179 and 171 before, with 60 and
-// 61 of the first 72; 60 and 60 before a replayed chain only moved forward; 57 and 51 before a joint
-// was attended up to 17° of noise a tick; 54 and 50 before a movement had to last 6 ticks to open the
-// gate; 51 and 46 before each joint's noise estimate was floored at the median of every joint's; 37
-// and 34 before a joint a posture did not take was dated to its own start). The floors leave 2 seeds
-// of slack. The misses are mostly a small step of a distal phalanx at the limit of its noise (lost,
-// or its start dated early), then replays out of order.
+// hold the measured rate as a floor, so a change that loses ground fails. They run 72 seeds, not
+// 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
+// widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
+// a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 61
+// at 3 mm, 71 at 10 mm (over 216 seeds 181 and 209, since a step seen in one repetition only is
+// replayed when apart and to a posture of its own; 58 and 70, 172 and 206, since the wand markers;
+// 179 and 171 before, with 60 and 61 of the first 72; 60 and 60 before a replayed chain only moved
+// forward; 57 and 51 before a joint was attended up to 17° of noise a tick; 54 and 50 before a
+// movement had to last 6 ticks to open the gate; 51 and 46 before each joint's noise estimate was
+// floored at the median of every joint's; 37 and 34 before a joint a posture did not take was dated
+// to its own start). The floors leave 2 seeds of slack. The misses are mostly a small step of a
+// distal phalanx at the limit of its noise (lost, or its start dated early), then replays out of
+// order.
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
