@@ -46,6 +46,17 @@
 //! already still: over 72 generated scenes, 21 of the 35 misses at 3 mm (false starts 21 → 7; 37 → 51
 //! of 72 met the bar, 34 → 46 at 10 mm).
 //!
+//! No segment outlasts `attention_window`, not even one **seen late**: a small move in noise (a
+//! phalanx's 15° at 3 mm) is seen tens of ticks after it started and dated back to its start, so the
+//! gate can open on a segment already older than the window; it is cut at once, a window after its
+//! start, not where the angles are read centred (near now). Cut near now, the segment ran from the
+//! move's start to when it was seen — up to 70 ticks for a move that took 30 — and the replay ramped
+//! the finger over all of it, into the next step (seed 6119: no quiet before its wrist step, so that
+//! step was not reproduced). Over generated scenes 6000–6215 and 7000–7215: 3 mm 182 → 189 (none
+//! lost), 10 mm 209 → 208 (seed 7119 lost: a waist move dated 26 ticks early in one repetition now
+//! ends mid-move, at a posture of its own, and is replayed); on 216 held-out seeds of each 196 → 196
+//! and 199 → 201; every shipped scene and corpus clip unchanged.
+//!
 //! Why straight segments in time: the imitator replays each segment as a straight move from one posture
 //! to the next, arriving when the cerebellum's learned delay says ([`super::cerebellum`]), so what it
 //! reproduces is the demonstration within the tolerance, at its speed — not only the postures where
@@ -156,7 +167,13 @@ pub fn step_gate(
                 *gate = Gate::Following { since: b };
                 (true, Some((AttentionEvent::Posture, b)))
             } else if age >= window {
-                let ago = sight.cut_ago.min(age.saturating_sub(MIN_SEGMENT_TICKS));
+                // no segment outlasts the window, not even one seen late (a small move in noise,
+                // dated back past the window when the gate opened): cut at the window, not at the
+                // sight — replayed, a finger's quick 15° is not a ramp over the seconds it took to see
+                let ago = sight
+                    .cut_ago
+                    .min(age.saturating_sub(MIN_SEGMENT_TICKS))
+                    .max(age - window);
                 *gate = Gate::Following { since: ago };
                 (true, Some((AttentionEvent::Posture, ago)))
             } else {
@@ -404,6 +421,39 @@ mod tests {
         assert_eq!(e[1], (30, Posture, 0));
         assert_eq!(e[2], (40, Onset, 10));
         assert_eq!(e[3], (40 + 30 - 10, Posture, 0));
+    }
+
+    #[test]
+    fn a_movement_seen_late_is_cut_a_window_after_its_start() {
+        use AttentionEvent::*;
+        // a small move in noise, seen from tick 60 on and dated to tick 10: the gate opens with a
+        // segment 50 ticks old, longer than the 30-tick window, and cuts it at once — at the window,
+        // 30 ticks after the start (20 ticks back), though the angles could be read centred nearer now
+        let c = CONFIRM_TICKS as usize;
+        let p: Vec<Sight> = (0..100)
+            .map(|t| {
+                if t >= 60 {
+                    Sight {
+                        cut_ago: 3,
+                        ..moving((t - 10) as u32)
+                    }
+                } else {
+                    Sight::default()
+                }
+            })
+            .collect();
+        let e = events(&run(&p, 30));
+        let opened = 60 + c - 1;
+        assert_eq!(e[0], (opened, Onset, (opened - 10) as u32));
+        assert_eq!(e[1], (opened + 1, Posture, (opened + 1 - 10 - 30) as u32));
+        // one that grew to the window in the open gate is cut where the angles are read centred
+        let q: Vec<Sight> = (0..60)
+            .map(|_| Sight {
+                cut_ago: 3,
+                ..moving(0)
+            })
+            .collect();
+        assert_eq!(events(&run(&q, 30))[1], (30, Posture, 3));
     }
 
     #[test]

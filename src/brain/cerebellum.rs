@@ -61,6 +61,11 @@
 //!   but 10 mm 206 → 202). With both, over generated scenes 6000–6215 and 7000–7215: 3 mm 172 → 181
 //!   (none lost), 10 mm 206 → 209 (none lost); on 216 held-out seeds of each (6216–6431,
 //!   7216–7431) 185 → 195 and 198 → 199, none lost; every shipped scene and corpus clip unchanged.
+//!   One step can also be dated more than [`SAME_MOMENT_TICKS`] apart in two repetitions (a finger's
+//!   start in 3 mm of noise, 32 ticks apart): two units seen once each, leading to one posture, so
+//!   neither led to a posture of its own. The first of them now does — the one with the earliest
+//!   moment, as long as no unit seen often enough leads there too — and is replayed; the other is
+//!   not: 3 mm 181 → 182 and held-out 195 → 196, 10 mm unchanged, none lost.
 //! * **Capacity.** At most [`CAPACITY`] units; onsets past it are counted in `refused`, never stored.
 //! * At the start of each demonstrated repetition the drive resets the activities (a new trial), so one
 //!   repetition's last step does not learn a link to the next one's first.
@@ -193,14 +198,12 @@ impl Cerebellum {
         })
     }
 
-    /// A skill's units in the order of their moments: its cerebellar chain.
+    /// A skill's consolidated units in the order of their moments: its cerebellar chain, what a
+    /// replay of it goes through.
     pub fn chain(&self, skill: usize, theta: f64) -> Vec<usize> {
         let most = self.most_seen(Some(skill)) as f64;
         let mut units: Vec<usize> = (0..self.moment.len())
-            .filter(|&u| {
-                self.skill_of.get(u) == Some(&skill)
-                    && self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta)
-            })
+            .filter(|&u| self.skill_of.get(u) == Some(&skill) && self.seen_enough(u, most, theta))
             .collect();
         units.sort_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]));
         units
@@ -232,7 +235,7 @@ impl Cerebellum {
     fn seen_enough(&self, unit: usize, most: f64, theta: f64) -> bool {
         self.seen.get(unit).is_some_and(|&s| {
             s as f64 >= most / theta
-                || (s >= 1 && self.apart(unit, most, theta) && self.leads_alone(unit))
+                || (s >= 1 && self.apart(unit, most, theta) && self.leads_first(unit, most, theta))
         })
     }
 
@@ -251,10 +254,13 @@ impl Cerebellum {
         })
     }
 
-    /// No other unit of `unit`'s skill leads to the posture `unit` leads to (its strongest
-    /// `unit → node` link): a step seen in one repetition and missed in the others, where the next
-    /// posture took its joint in — not noise, whose posture is the one held before it.
-    fn leads_alone(&self, unit: usize) -> bool {
+    /// `unit` is the first of its skill to lead to the posture it leads to (its strongest
+    /// `unit → node` link), and no unit seen often enough leads there: a step seen in one repetition
+    /// and missed in the others, where the next posture took its joint in — not noise, whose posture
+    /// is the one held before it. Two such units leading to one posture are one step dated apart in
+    /// two repetitions (more than [`SAME_MOMENT_TICKS`], a finger's move in 3 mm of noise): the first
+    /// is replayed, the other not.
+    fn leads_first(&self, unit: usize, most: f64, theta: f64) -> bool {
         let up = &self.pm.up;
         let Some((node, _)) = (0..up.units())
             .filter_map(|n| up.get(unit, n).map(|l| (n, l.weight)))
@@ -263,9 +269,17 @@ impl Cerebellum {
             return false;
         };
         let skill = self.skill_of.get(unit).copied();
-        !up.incoming(node)
-            .iter()
-            .any(|l| l.from != unit && self.skill_of.get(l.from).copied() == skill)
+        let at = (self.moment.get(unit).copied().unwrap_or(f64::NAN), unit);
+        !up.incoming(node).iter().any(|l| {
+            let u = l.from;
+            u != unit
+                && self.skill_of.get(u).copied() == skill
+                && (self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta)
+                    || self
+                        .moment
+                        .get(u)
+                        .is_some_and(|&m| (m, u).partial_cmp(&at).is_some_and(|o| o.is_lt())))
+        })
     }
 
     /// The sightings of a skill's most-seen unit (`skill` None: the units no skill claims).
@@ -733,7 +747,7 @@ mod tests {
     }
 
     #[test]
-    fn a_step_seen_once_is_replayed_only_apart_and_to_a_posture_of_its_own() {
+    fn a_step_seen_once_is_replayed_only_apart_and_first_to_a_posture_of_its_own() {
         // units by moment; seen in 3, 1, 1, 3, 1, 1 and 0 repetitions; each unit's posture (PM node)
         let moment = [50.0, 300.0, 320.0, 600.0, 610.0, 450.0, 800.0];
         let seen = [3, 1, 1, 3, 1, 1, 0];
@@ -766,6 +780,23 @@ mod tests {
         let mut near = cb.clone();
         near.moment[1] = 70.0;
         assert!(!near.consolidated(1, 2.0));
+        // one step dated 30 ticks apart in two repetitions: units 1 and 2 both seen once, leading to
+        // one posture — the first is replayed, the other not, whichever was learned first
+        let mut twice = cb.clone();
+        twice.pm.up.set(2, 2, 0.5, 0.0);
+        twice.pm.up.set(2, 1, 0.5, 1.0);
+        assert_eq!(
+            [twice.consolidated(1, 2.0), twice.consolidated(2, 2.0)],
+            [true, false]
+        );
+        twice.moment.swap(1, 2);
+        assert_eq!(
+            [twice.consolidated(1, 2.0), twice.consolidated(2, 2.0)],
+            [false, true]
+        );
+        // and the chain goes through the first only
+        twice.skill_of = vec![0; moment.len()];
+        assert_eq!(twice.chain(0, 2.0), [0, 2, 3]);
     }
 
     #[test]

@@ -8,6 +8,8 @@
 //! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure);
 //! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing;
 //! `MIMESIS_GENERATED_WATCH=<dof>` prints that DOF's movement test at every observed tick;
+//! `MIMESIS_GENERATED_UNITS=1` prints the cerebellar units learned (moment, sightings, replayed or not,
+//! the posture each leads to and when it is due) and which unit fires when during the replay;
 //! `MIMESIS_GENERATED_SEEDS=a,b` runs only those seeds of a sweep (with `MIMESIS_GENERATED` large
 //! enough to reach them), asserting nothing.
 
@@ -175,6 +177,7 @@ fn run(scene: &Scene, noise: f64) -> Watched {
     let mut speed = BTreeMap::new();
     let mut last: Option<Vec<f64>> = None;
     let mut was_closed = true;
+    let mut fired = None;
     for _ in 0..total + 10 {
         app.update();
         let world = app.world_mut();
@@ -203,6 +206,16 @@ fn run(scene: &Scene, noise: f64) -> Watched {
             }
         }
         was_closed = closed;
+        if std::env::var("MIMESIS_GENERATED_UNITS").is_ok() && !observing {
+            let mut qc = world.query::<&mimesis::brain::cerebellum::Cerebellum>();
+            if let Ok(cb) = qc.single(world) {
+                let now = cb.current;
+                if now != fired {
+                    println!("  replay, tick {tick}: unit {now:?} fires");
+                    fired = now;
+                }
+            }
+        }
         if let Ok(name) = std::env::var("MIMESIS_GENERATED_WATCH")
             && observing
         {
@@ -216,6 +229,9 @@ fn run(scene: &Scene, noise: f64) -> Watched {
             speed.insert((repetition, tick), fastest);
         }
         last = Some(q);
+    }
+    if std::env::var("MIMESIS_GENERATED_UNITS").is_ok() {
+        print_units(app.world_mut());
     }
     Watched {
         metrics: measure(&mut app, &scene.name, scene.seed).0,
@@ -243,6 +259,52 @@ fn print_onset(world: &mut bevy::prelude::World, repetition: u32, start: u64) {
         c.jitter[d].to_degrees(),
         c.seen[d].to_degrees()
     );
+}
+
+/// For `MIMESIS_GENERATED_UNITS`: every cerebellar unit learned — its moment, in how many repetitions
+/// it was seen, whether it is replayed — and the posture its strongest link leads to (the DOF away
+/// from neutral, in degrees, with that link's weight and how many units lead to the same node).
+fn print_units(world: &mut bevy::prelude::World) {
+    use mimesis::brain::cerebellum::Cerebellum;
+    use mimesis::brain::premotor::Premotor;
+    use mimesis::params::Params;
+    let theta = world.resource::<Params>().theta;
+    let sk = Skeleton::humanoid();
+    let mut qc = world.query::<&Cerebellum>();
+    let Ok(cb) = qc.single(world) else { return };
+    let cb = cb.clone();
+    let mut qp = world.query::<&Premotor>();
+    let Ok(pm) = qp.single(world) else { return };
+    let mut units: Vec<usize> = (0..cb.moment.len()).collect();
+    units.sort_by(|&a, &b| cb.moment[a].total_cmp(&cb.moment[b]));
+    for u in units {
+        let best = (0..cb.pm.up.units())
+            .filter_map(|n| cb.pm.up.get(u, n).map(|l| (n, l.weight, l.tau)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let decay = world.resource::<Params>().cerebellum_decay;
+        let posture = best.map_or(String::new(), |(n, w, tau)| {
+            let dofs: Vec<String> = (0..sk.dof_count())
+                .filter_map(|d| {
+                    let f = pm.m1.up.get(2 * d, n).map_or(0.0, |l| l.tau);
+                    let e = pm.m1.up.get(2 * d + 1, n).map_or(0.0, |l| l.tau);
+                    let deg = (f - e) * 180.0;
+                    (deg.abs() >= 3.0).then(|| format!("{} {deg:.0}", sk.dofs[d].name))
+                })
+                .collect();
+            format!(
+                "node {n} (link {w:.2}, due in {:.0} ticks, {} units lead there): {}",
+                tau.ln() / decay.ln(),
+                cb.pm.up.incoming(n).len(),
+                dofs.join(", ")
+            )
+        });
+        println!(
+            "  unit {u}: at {:.2} s, seen {}, replayed {}; {posture}",
+            cb.moment[u] / 100.0,
+            cb.seen[u],
+            cb.consolidated(u, theta)
+        );
+    }
 }
 
 /// For `MIMESIS_GENERATED_WATCH=<dof>`: every observed tick, that DOF's movement test (its strength
@@ -401,9 +463,11 @@ fn generated_scenes_are_imitated_without_noise() {
 // hold the measured rate as a floor, so a change that loses ground fails. They run 72 seeds, not
 // 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
 // widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
-// a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 61
-// at 3 mm, 71 at 10 mm (over 216 seeds 181 and 209, since a step seen in one repetition only is
-// replayed when apart and to a posture of its own; 58 and 70, 172 and 206, since the wand markers;
+// a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 63
+// at 3 mm, 71 at 10 mm (over 216 seeds 189 and 208, since a movement seen late is cut a window after
+// its start and a step dated apart in two repetitions is replayed once; 61 and 71, 181 and 209, since
+// a step seen in one repetition only is replayed when apart and to a posture of its own; 58 and 70,
+// 172 and 206, since the wand markers;
 // 179 and 171 before, with 60 and 61 of the first 72; 60 and 60 before a replayed chain only moved
 // forward; 57 and 51 before a joint was attended up to 17° of noise a tick; 54 and 50 before a
 // movement had to last 6 ticks to open the gate; 51 and 46 before each joint's noise estimate was
@@ -414,7 +478,7 @@ fn generated_scenes_are_imitated_without_noise() {
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 72, 59);
+    sweep(0.003, true, 6000, 72, 61);
 }
 
 #[test]
