@@ -80,7 +80,25 @@ pub fn write_atomic(target: impl AsRef<Path>, bytes: &[u8]) -> io::Result<()> {
 
 /// Format an f64 so that parsing it back gives the same bits (shortest round-trip representation).
 pub fn fmt_f64(v: f64) -> String {
-    format!("{v:?}")
+    let mut s = String::new();
+    push_f64(&mut s, v);
+    s
+}
+
+/// Append `v` as [`fmt_f64`] writes it. The shortest digits that read back as `v`, as `{:?}` lays
+/// them out, found by zmij where `{:?}` writes plain decimals (0 and 1e-4 ≤ |v| < 1e16) — about a
+/// tenth of `{:?}`'s cost, which was more than a whole simulation tick's for a row of the streamed
+/// traces (two avatars' motor neurons and angles, 391 numbers a tick). The two agree digit for digit
+/// except at an exact tie between two shortest strings (a value with few binary digits after its
+/// point, only seen from 1e10 up), where either reads back as `v`.
+pub fn push_f64(out: &mut String, v: f64) {
+    let a = v.abs();
+    if v.is_finite() && (a == 0.0 || (1e-4..1e16).contains(&a)) {
+        out.push_str(zmij::Buffer::new().format_finite(v));
+    } else {
+        use std::fmt::Write;
+        let _ = write!(out, "{v:?}");
+    }
 }
 
 /// Read a text file of at most `max` bytes (a larger one is refused before it is read).
@@ -95,6 +113,64 @@ pub fn read_text_bounded(path: &Path, max: u64) -> Result<String, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floats_are_written_as_rust_debug_writes_them() {
+        // the fast path (zmij) gives the shortest digits that read back as the same f64, laid out as
+        // `{:?}` lays them out; outside 1e-4 ≤ |v| < 1e16 `{:?}` itself writes them
+        let mut rng = 0x1234_5678_9abc_def0u64;
+        let mut ties = 0;
+        let mut check = |v: f64| {
+            let (fast, std) = (fmt_f64(v), format!("{v:?}"));
+            if v.is_nan() {
+                assert_eq!(fast, std);
+                return;
+            }
+            assert_eq!(fast.parse::<f64>().ok(), Some(v), "{fast} for {v:?}");
+            if fast != std {
+                // an exact tie between two shortest strings, each reading back as v
+                assert_eq!(fast.len(), std.len(), "{fast} for {std}");
+                if v.abs() < 1e10 {
+                    ties += 1;
+                }
+            }
+        };
+        for e in -30..30 {
+            for m in [1.0, 1.5, 9.99, 3.14159, 7.0, 0.1 + 0.2] {
+                check(m * 10f64.powi(e));
+                check(-m * 10f64.powi(e));
+            }
+        }
+        for v in [
+            0.0,
+            -0.0,
+            1e-4,
+            1e16,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            check(v);
+            check(-v);
+        }
+        for _ in 0..200_000 {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            let v = f64::from_bits(rng);
+            if !v.is_nan() {
+                check(v);
+            }
+            let w = (rng >> 11) as f64 / (1u64 << 53) as f64;
+            for scale in [1e-4, 1e-2, 1.0, 180.0, 1e4, 1e7] {
+                check(w * scale);
+                check(-w * scale * 3.0);
+            }
+        }
+        // ties need a value with few binary digits after its point: none under 1e10 here
+        assert_eq!(ties, 0);
+    }
 
     /// A fresh, empty folder for one test.
     pub(crate) fn scratch_dir(tag: &str) -> PathBuf {

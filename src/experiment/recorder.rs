@@ -19,7 +19,7 @@ pub use super::window::{Latest, Take};
 use crate::body::{Avatar, Avatars, BodyModel, JointState, MotorNeurons, Role, Segment};
 use crate::brain::attention::Attention;
 use crate::brain::temporal_cortex::TemporalCortex;
-use crate::fsutil::fmt_f64;
+use crate::fsutil::push_f64;
 use crate::neural::Layers;
 use crate::plan::{Drive, Phase};
 use crate::schedule::{SimClock, TickSystems};
@@ -38,6 +38,8 @@ pub struct Frame {
 pub struct Streams {
     motor: BufWriter<File>,
     joints: BufWriter<File>,
+    /// The row being written (kept for its allocation).
+    row: String,
 }
 
 impl Streams {
@@ -63,26 +65,35 @@ impl Streams {
             }
         }
         writeln!(joints, "{h}")?;
-        Ok(Self { motor, joints })
+        Ok(Self {
+            motor,
+            joints,
+            row: String::new(),
+        })
     }
 
     fn write(&mut self, frame: &Frame, seconds: f64) -> std::io::Result<()> {
-        let mut row = fmt_f64(seconds);
+        let row = &mut self.row;
+        row.clear();
+        push_f64(row, seconds);
         for k in 0..2 {
             for v in &frame.motor[k] {
                 row.push(',');
-                row.push_str(&fmt_f64(*v));
+                push_f64(row, *v);
             }
         }
-        writeln!(self.motor, "{row}")?;
-        let mut row = fmt_f64(seconds);
+        row.push('\n');
+        self.motor.write_all(row.as_bytes())?;
+        row.clear();
+        push_f64(row, seconds);
         for k in 0..2 {
             for v in &frame.angles[k] {
                 row.push(',');
-                row.push_str(&fmt_f64(v.to_degrees()));
+                push_f64(row, v.to_degrees());
             }
         }
-        writeln!(self.joints, "{row}")
+        row.push('\n');
+        self.joints.write_all(row.as_bytes())
     }
 
     /// Flush both files.
