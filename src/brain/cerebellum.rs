@@ -269,16 +269,18 @@ impl Cerebellum {
             return false;
         };
         let skill = self.skill_of.get(unit).copied();
-        let at = (self.moment.get(unit).copied().unwrap_or(f64::NAN), unit);
+        let at = self.moment.get(unit).copied().unwrap_or(f64::NAN);
+        // (at one moment, the unit learned first counts as first)
+        let earlier = |u: usize| {
+            self.moment
+                .get(u)
+                .is_some_and(|&m| m < at || (m == at && u < unit))
+        };
         !up.incoming(node).iter().any(|l| {
             let u = l.from;
             u != unit
                 && self.skill_of.get(u).copied() == skill
-                && (self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta)
-                    || self
-                        .moment
-                        .get(u)
-                        .is_some_and(|&m| (m, u).partial_cmp(&at).is_some_and(|o| o.is_lt())))
+                && (self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta) || earlier(u))
         })
     }
 

@@ -73,27 +73,12 @@ impl Streams {
     }
 
     fn write(&mut self, frame: &Frame, seconds: f64) -> std::io::Result<()> {
-        let row = &mut self.row;
-        row.clear();
-        push_f64(row, seconds);
-        for k in 0..2 {
-            for v in &frame.motor[k] {
-                row.push(',');
-                push_f64(row, *v);
-            }
-        }
-        row.push('\n');
-        self.motor.write_all(row.as_bytes())?;
-        row.clear();
-        push_f64(row, seconds);
-        for k in 0..2 {
-            for v in &frame.angles[k] {
-                row.push(',');
-                push_f64(row, v.to_degrees());
-            }
-        }
-        row.push('\n');
-        self.joints.write_all(row.as_bytes())
+        let motor = frame.motor.iter().flatten().copied();
+        line(&mut self.row, seconds, motor);
+        self.motor.write_all(self.row.as_bytes())?;
+        let angles = frame.angles.iter().flatten().map(|v| v.to_degrees());
+        line(&mut self.row, seconds, angles);
+        self.joints.write_all(self.row.as_bytes())
     }
 
     /// Flush both files.
@@ -101,6 +86,17 @@ impl Streams {
         self.motor.flush()?;
         self.joints.flush()
     }
+}
+
+/// One CSV line into `row`: the time, then the values.
+fn line(row: &mut String, seconds: f64, values: impl Iterator<Item = f64>) {
+    row.clear();
+    push_f64(row, seconds);
+    for v in values {
+        row.push(',');
+        push_f64(row, v);
+    }
+    row.push('\n');
 }
 
 /// The recorder.
