@@ -262,10 +262,7 @@ impl Cerebellum {
     /// is replayed, the other not.
     fn leads_first(&self, unit: usize, most: f64, theta: f64) -> bool {
         let up = &self.pm.up;
-        let Some((node, _)) = (0..up.units())
-            .filter_map(|n| up.get(unit, n).map(|l| (n, l.weight)))
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-        else {
+        let Some(node) = self.leads_to(unit) else {
             return false;
         };
         let skill = self.skill_of.get(unit).copied();
@@ -282,6 +279,15 @@ impl Cerebellum {
                 && self.skill_of.get(u).copied() == skill
                 && (self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta) || earlier(u))
         })
+    }
+
+    /// The PM node (the posture) `unit` leads to: its strongest `unit → node` link.
+    pub fn leads_to(&self, unit: usize) -> Option<usize> {
+        let up = &self.pm.up;
+        (0..up.units())
+            .filter_map(|n| up.get(unit, n).map(|l| (n, l.weight)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(n, _)| n)
     }
 
     /// The sightings of a skill's most-seen unit (`skill` None: the units no skill claims).

@@ -177,6 +177,7 @@ fn run(scene: &Scene, noise: f64) -> Watched {
     let mut speed = BTreeMap::new();
     let mut last: Option<Vec<f64>> = None;
     let mut was_closed = true;
+    let print_replay = std::env::var("MIMESIS_GENERATED_UNITS").is_ok();
     let mut fired = None;
     for _ in 0..total + 10 {
         app.update();
@@ -206,7 +207,7 @@ fn run(scene: &Scene, noise: f64) -> Watched {
             }
         }
         was_closed = closed;
-        if std::env::var("MIMESIS_GENERATED_UNITS").is_ok() && !observing {
+        if print_replay && !observing {
             let mut qc = world.query::<&mimesis::brain::cerebellum::Cerebellum>();
             if let Ok(cb) = qc.single(world) {
                 let now = cb.current;
@@ -230,7 +231,7 @@ fn run(scene: &Scene, noise: f64) -> Watched {
         }
         last = Some(q);
     }
-    if std::env::var("MIMESIS_GENERATED_UNITS").is_ok() {
+    if print_replay {
         print_units(app.world_mut());
     }
     Watched {
@@ -268,7 +269,10 @@ fn print_units(world: &mut bevy::prelude::World) {
     use mimesis::brain::cerebellum::Cerebellum;
     use mimesis::brain::premotor::Premotor;
     use mimesis::params::Params;
-    let theta = world.resource::<Params>().theta;
+    let (theta, decay) = {
+        let p = world.resource::<Params>();
+        (p.theta, p.cerebellum_decay)
+    };
     let sk = Skeleton::humanoid();
     let mut qc = world.query::<&Cerebellum>();
     let Ok(cb) = qc.single(world) else { return };
@@ -278,10 +282,9 @@ fn print_units(world: &mut bevy::prelude::World) {
     let mut units: Vec<usize> = (0..cb.moment.len()).collect();
     units.sort_by(|&a, &b| cb.moment[a].total_cmp(&cb.moment[b]));
     for u in units {
-        let best = (0..cb.pm.up.units())
-            .filter_map(|n| cb.pm.up.get(u, n).map(|l| (n, l.weight, l.tau)))
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        let decay = world.resource::<Params>().cerebellum_decay;
+        let best = cb
+            .leads_to(u)
+            .and_then(|n| cb.pm.up.get(u, n).map(|l| (n, l.weight, l.tau)));
         let posture = best.map_or(String::new(), |(n, w, tau)| {
             let dofs: Vec<String> = (0..sk.dof_count())
                 .filter_map(|d| {
@@ -467,12 +470,11 @@ fn generated_scenes_are_imitated_without_noise() {
 // at 3 mm, 71 at 10 mm (over 216 seeds 189 and 208, since a movement seen late is cut a window after
 // its start and a step dated apart in two repetitions is replayed once; 61 and 71, 181 and 209, since
 // a step seen in one repetition only is replayed when apart and to a posture of its own; 58 and 70,
-// 172 and 206, since the wand markers;
-// 179 and 171 before, with 60 and 61 of the first 72; 60 and 60 before a replayed chain only moved
-// forward; 57 and 51 before a joint was attended up to 17° of noise a tick; 54 and 50 before a
-// movement had to last 6 ticks to open the gate; 51 and 46 before each joint's noise estimate was
-// floored at the median of every joint's; 37 and 34 before a joint a posture did not take was dated
-// to its own start). The floors leave 2 seeds of slack. The misses are mostly a small step of a
+// 172 and 206, since the wand markers; 179 and 171 before, with 60 and 61 of the first 72; 60 and 60
+// before a replayed chain only moved forward; 57 and 51 before a joint was attended up to 17° of
+// noise a tick; 54 and 50 before a movement had to last 6 ticks to open the gate; 51 and 46 before
+// each joint's noise estimate was floored at the median of every joint's; 37 and 34 before a joint a
+// posture did not take was dated to its own start). The floors leave 2 seeds of slack. The misses are mostly a small step of a
 // distal phalanx at the limit of its noise (lost, or its start dated early), then replays out of
 // order.
 
