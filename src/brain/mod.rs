@@ -14,6 +14,7 @@ pub mod attention;
 pub mod cerebellum;
 pub mod constancy;
 pub mod drive;
+pub mod expectation;
 pub mod mirror;
 pub mod motor_cortex;
 pub mod premotor;

@@ -21,6 +21,12 @@
 //! With the body's marker set every DOF is observable at every pose inside the joint ranges (checked
 //! numerically by the tests); [`UNOBSERVABLE_DOF`] is therefore empty.
 //!
+//! # Repetitions
+//! While observing, what constancy reads of each angle is its running mean, tick by tick, over the
+//! repetitions of the observation so far ([`super::expectation`]): every repetition shows the same
+//! movement from rest, so the k-th sees it through 1/√k of one repetition's noise. `perceived` stays
+//! this tick's own recovery.
+//!
 //! # The cells
 //! Two cells per DOF, `clamp(±q/π, 0, 1)`: the ± angle code of [`crate::body::pose`], which M1, PM and
 //! both spinal cords share (one implementation, below both avatars' sides).
@@ -30,6 +36,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::angle_noise::NoiseGeometry;
 use super::constancy::{Constancy, Filtered};
+use super::expectation::Expectation;
 use crate::body::pose::{cells, decompose};
 use crate::body::skeleton::Skeleton;
 use crate::body::{BodyModel, kinematics};
@@ -296,6 +303,10 @@ pub struct TemporalCortex {
     /// The points `perceived` was recovered from: the same points, bit for bit (an avatar at rest
     /// seen without noise), give the same angles, which are then not recovered again.
     recovered_from: Vec<Vector3<f64>>,
+    /// What the previous repetitions of the demonstration showed at each of its ticks.
+    pub expectation: Expectation,
+    /// `perceived` pooled with them: what constancy reads.
+    pooled: Vec<f64>,
 }
 
 impl TemporalCortex {
@@ -310,6 +321,8 @@ impl TemporalCortex {
             filtered: Filtered::new(1.0),
             filtered_for: f64::NAN,
             recovered_from: Vec::new(),
+            expectation: Expectation::default(),
+            pooled: Vec::new(),
         }
     }
 
@@ -383,6 +396,7 @@ fn take_posture(
 fn recognize_angles(
     model: Res<BodyModel>,
     params: Res<crate::params::Params>,
+    (drive, clock): (Res<crate::plan::Drive>, Res<crate::schedule::SimClock>),
     vision: Query<&super::vision::Vision>,
     mut tc: Query<(Entity, &mut TemporalCortex)>,
     mut layers: Layers,
@@ -426,8 +440,20 @@ fn recognize_angles(
         &tc.perceived,
         vision.fresh_since_reset(),
     );
+    let observed = if drive.phase == crate::plan::Phase::Observe {
+        tc.expectation.pool(
+            drive.phase_start,
+            drive.repetition,
+            drive.repetition_tick(&clock) as usize,
+            &tc.perceived,
+            &mut tc.pooled,
+        );
+        &tc.pooled
+    } else {
+        &tc.perceived
+    };
     tc.constancy
-        .update_with_gains(&tc.perceived, gains, &tc.filtered);
+        .update_with_gains(observed, gains, &tc.filtered);
     cells(&model.skeleton, tc.seen(), values);
     layers.set_activities(layer, values);
 }

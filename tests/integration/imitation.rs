@@ -218,3 +218,57 @@ fn adaptive_windows_keep_the_sequence_a_narrow_epsilon_loses() {
         "{adaptive:?} vs {wide:?}"
     );
 }
+
+/// The median over DOF of constancy's noise per tick at the last tick of each observed repetition.
+fn noise_at_each_repetitions_end(scene: &Scene) -> Vec<f64> {
+    use bevy::time::TimeUpdateStrategy;
+    use mimesis::brain::temporal_cortex::TemporalCortex;
+    use mimesis::plan::Drive;
+    use mimesis::schedule::SimClock;
+    let mut app = build_app(scene, "test scene", &["observation_noise=0.003".into()]).unwrap();
+    mimesis::experiment::run::ensure_ready(&mut app);
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+    let mut ends = Vec::new();
+    for _ in 0..plan_ticks(&app) {
+        app.update();
+        let world = app.world_mut();
+        let drive = world.resource::<Drive>();
+        let last =
+            drive.repetition_tick(world.resource::<SimClock>()) + 1 == drive.repetition_ticks;
+        if !(drive.observing() && last) {
+            continue;
+        }
+        let mut q = world.query::<&TemporalCortex>();
+        let tc = q.single(world).unwrap();
+        let mut jitter: Vec<f64> = tc.constancy.jitter.clone();
+        jitter.sort_by(f64::total_cmp);
+        ends.push(jitter[jitter.len() / 2]);
+    }
+    ends
+}
+
+#[test]
+fn later_repetitions_are_seen_through_less_noise() {
+    // Expectation (`brain::expectation`): within one observation each repetition's recovered angles
+    // are pooled with the previous repetitions' at the same tick, so the noise constancy measures at
+    // the end of the third is about 1/√3 of the first's. The control: the same three repetitions
+    // shown as three observations pool nothing, and each ends with the first's noise.
+    let mut scene = load("sequence1.ron");
+    scene.phases = vec![PhaseStep::observe(3)];
+    let pooled = noise_at_each_repetitions_end(&scene);
+    scene.phases = vec![PhaseStep::observe(1); 3];
+    let apart = noise_at_each_repetitions_end(&scene);
+    assert_eq!((pooled.len(), apart.len()), (3, 3), "{pooled:?} {apart:?}");
+    let ratio = |v: &[f64], k: usize| v[k] / v[0];
+    for k in 1..3 {
+        let expected = 1.0 / ((k + 1) as f64).sqrt();
+        assert!(
+            (ratio(&pooled, k) - expected).abs() < 0.15,
+            "repetition {k} of one observation: {pooled:?}"
+        );
+        assert!(
+            (ratio(&apart, k) - 1.0).abs() < 0.15,
+            "observation {k} alone: {apart:?}"
+        );
+    }
+}
