@@ -36,11 +36,26 @@
 //!   it, a real movement does at once;
 //! * **the shape of a movement** ([`Constancy::bend`]): how far its smoothed angle strays from the
 //!   straight line in time between a segment's ends, against a [`tolerance`](Constancy::tolerance) of
-//!   [`BEND_SIGMAS`] standard deviations (and no less than what attention asks);
+//!   [`BEND_SIGMAS`] standard deviations (and no less than what attention asks). Where the angles are
+//!   the mean of several repetitions ([`super::expectation`]), a bend is judged against the tolerance
+//!   one repetition's noise gives (its noise when last read alone, over the span it had then), so that
+//!   the first repetition and the sharper later ones cut a movement alike: cut finer, the later ones
+//!   learned segments of their own that the replay then ramped through (held-out seeds at 10 mm 202 →
+//!   206, none lost);
 //! * **a posture** ([`Constancy::posture_at`]): each DOF's angle where a segment ended, read centred
 //!   (without the smoothing's lag) where the later angles are seen; kept at the previous posture's
 //!   value for a DOF that did not move meanwhile, and at the joint's neutral angle (0) when it is within
 //!   its noise of it.
+
+/// The fewest ticks, at most [`MAX_SPAN`], whose mean brings a noise of `jitter` a tick down to
+/// [`TARGET_NOISE`].
+fn span_for(jitter: f64, filtered: &Filtered) -> usize {
+    let mut m = 1;
+    while m < MAX_SPAN && filtered.mean[m] * jitter > TARGET_NOISE {
+        m += 1;
+    }
+    m
+}
 
 /// The last [`HISTORY`] angles of every DOF, one column per DOF, each column written twice (at `p`
 /// and `p + HISTORY`) so that any run of recent angles is one contiguous slice, oldest first: the
@@ -551,6 +566,11 @@ pub struct Constancy {
     pub jitter: Vec<f64>,
     /// Each DOF's span for what is seen (ticks).
     pub span: Vec<usize>,
+    /// How many repetitions the angles read are a mean of (0 or 1: one): a bend is judged against one
+    /// repetition's noise, so that every repetition of a movement is cut alike.
+    pub pooled: u32,
+    /// Each DOF's noise scale when last read from one repetition alone.
+    one_scale: Vec<f64>,
     /// The last posture taken ([`Constancy::posture_at`]).
     pub held: Vec<f64>,
     /// The last angles (at most [`HISTORY`]), one column per DOF: see [`Columns`].
@@ -744,6 +764,9 @@ impl Constancy {
                     *s = s.max(pooled);
                 }
             }
+            if self.pooled <= 1 {
+                self.one_scale.clone_from(&self.scale);
+            }
         }
         self.follow(gains, filtered);
     }
@@ -755,11 +778,7 @@ impl Constancy {
         let h = self.history.len;
         for d in 0..n {
             self.jitter[d] = self.scale[d] * gain(d);
-            let mut m = 1;
-            while m < MAX_SPAN && filtered.mean[m] * self.jitter[d] > TARGET_NOISE {
-                m += 1;
-            }
-            self.span[d] = m;
+            self.span[d] = span_for(self.jitter[d], filtered);
         }
         self.seen.resize(n, 0.0);
         for d in 0..n {
@@ -1036,8 +1055,24 @@ impl Constancy {
     /// larger of `least` and [`BEND_SIGMAS`] standard deviations of the difference of two of its
     /// smoothed angles.
     pub fn tolerance(&self, d: usize, filtered: &Filtered, least: f64) -> f64 {
-        (BEND_SIGMAS * std::f64::consts::SQRT_2 * filtered.mean[self.span[d]] * self.jitter[d])
-            .max(least)
+        // one repetition's noise: its scale when last measured alone, against the scale now, by no
+        // more than the pooling's 1/√k (a signal without noise is no quieter pooled)
+        let k = f64::from(self.pooled.max(1)).sqrt();
+        let one = match (self.one_scale.get(d), self.scale.get(d)) {
+            (Some(&o), Some(&s)) if k > 1.0 && s > 0.0 => (o / s).clamp(1.0, k),
+            _ => 1.0,
+        };
+        if one == 1.0 {
+            return (BEND_SIGMAS
+                * std::f64::consts::SQRT_2
+                * filtered.mean[self.span[d]]
+                * self.jitter[d])
+                .max(least);
+        }
+        // that noise read over the span it would have had (what `follow` takes for it)
+        let jitter = self.jitter[d] * one;
+        let span = span_for(jitter, filtered);
+        (BEND_SIGMAS * std::f64::consts::SQRT_2 * filtered.mean[span] * jitter).max(least)
     }
 
     /// Where the movement of the last `len` ticks bends: the tick (ticks ago, strictly inside the
@@ -1622,6 +1657,47 @@ mod tests {
             "{}",
             noisy.tolerance(1, &fn_, 0.01)
         );
+    }
+
+    #[test]
+    fn a_bend_is_judged_against_one_repetitions_noise() {
+        // a noisy joint (its span at MAX_SPAN, so its tolerance grows with its noise) read alone,
+        // then as the mean of three repetitions: its noise 1/√3 of one's
+        let sigma = 0.5;
+        let mut noise = Noise(7);
+        let f = Filtered::new(1.0);
+        let mut c = Constancy::default();
+        for _ in 0..400 {
+            c.update(&[0.3 + sigma * noise.next()], &f);
+        }
+        let (alone, alone_noise) = (c.tolerance(0, &f, 0.0), c.jitter[0]);
+        assert_eq!(c.span[0], MAX_SPAN);
+        c.pooled = 3;
+        for _ in 0..400 {
+            c.update(&[0.3 + sigma / 3f64.sqrt() * noise.next()], &f);
+        }
+        let pooled_noise = c.jitter[0];
+        assert!(
+            (pooled_noise / alone_noise - 1.0 / 3f64.sqrt()).abs() < 0.15,
+            "{pooled_noise} vs {alone_noise}"
+        );
+        let pooled = c.tolerance(0, &f, 0.0);
+        assert!(
+            (pooled / alone - 1.0).abs() < 0.15,
+            "one repetition's tolerance {alone}, pooled {pooled}"
+        );
+        // the control: taken as read alone, the quieter noise would be the tolerance's
+        c.pooled = 1;
+        let quieter = c.tolerance(0, &f, 0.0);
+        assert!(quieter < 0.75 * alone, "{quieter} vs {alone}");
+        // a signal no quieter pooled (nothing to average out) keeps its own tolerance
+        let mut same = Constancy::default();
+        for _ in 0..400 {
+            same.update(&[0.3 + sigma * noise.next()], &f);
+        }
+        let own = same.tolerance(0, &f, 0.0);
+        same.pooled = 3;
+        assert_eq!(own.to_bits(), same.tolerance(0, &f, 0.0).to_bits());
     }
 
     #[test]

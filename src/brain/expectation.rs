@@ -38,7 +38,7 @@ impl Expectation {
 
     /// The angles to read at `tick` of `repetition` (both from 0) of the observation that started at
     /// tick `observation`, given the ones recovered now: their running mean with the previous
-    /// repetitions' at that tick, written into `out`.
+    /// repetitions' at that tick, written into `out`. Returns how many repetitions that mean is of.
     pub fn pool(
         &mut self,
         observation: u64,
@@ -46,7 +46,7 @@ impl Expectation {
         tick: usize,
         raw: &[f64],
         out: &mut Vec<f64>,
-    ) {
+    ) -> u32 {
         out.clear();
         out.extend_from_slice(raw);
         if self.observation != Some(observation) || self.dofs != raw.len() {
@@ -55,7 +55,7 @@ impl Expectation {
             self.dofs = raw.len();
         }
         if tick >= MAX_TICKS {
-            return;
+            return 1;
         }
         if repetition == 0 {
             // (a tick the eyes skipped holds the next one seen)
@@ -63,10 +63,10 @@ impl Expectation {
                 self.mean.extend_from_slice(raw);
                 self.ticks += 1;
             }
-            return;
+            return 1;
         }
         if tick >= self.ticks {
-            return;
+            return 1;
         }
         let k = f64::from(repetition) + 1.0;
         let row = &mut self.mean[tick * self.dofs..][..self.dofs];
@@ -74,6 +74,7 @@ impl Expectation {
             *m += (*o - *m) / k;
             *o = *m;
         }
+        repetition + 1
     }
 }
 
@@ -89,7 +90,7 @@ mod tests {
         for (r, row) in reps.iter().enumerate() {
             for t in 0..3 {
                 let x = [row[0] * t as f64, 0.1 + row[1]];
-                e.pool(0, r as u32, t, &x, &mut out);
+                assert_eq!(e.pool(0, r as u32, t, &x, &mut out), r as u32 + 1);
                 let mean: f64 =
                     reps[..=r].iter().map(|q| q[0] * t as f64).sum::<f64>() / (r + 1) as f64;
                 assert!((out[0] - mean).abs() < 1e-12, "rep {r} tick {t}: {out:?}");
@@ -101,7 +102,7 @@ mod tests {
         e.pool(50, 1, 0, &[9.0, 7.0], &mut out);
         assert_eq!(out, vec![8.0, 7.0]);
         // past what the first repetition showed, what is seen is read alone
-        e.pool(50, 1, 5, &[9.0, 7.0], &mut out);
+        assert_eq!(e.pool(50, 1, 5, &[9.0, 7.0], &mut out), 1);
         assert_eq!(out, vec![9.0, 7.0]);
     }
 }

@@ -441,7 +441,7 @@ fn recognize_angles(
         vision.fresh_since_reset(),
     );
     let observed = if drive.phase == crate::plan::Phase::Observe {
-        tc.expectation.pool(
+        tc.constancy.pooled = tc.expectation.pool(
             drive.phase_start,
             drive.repetition,
             drive.repetition_tick(&clock) as usize,
@@ -450,6 +450,7 @@ fn recognize_angles(
         );
         &tc.pooled
     } else {
+        tc.constancy.pooled = 1;
         &tc.perceived
     };
     tc.constancy

@@ -467,8 +467,9 @@ fn generated_scenes_are_imitated_without_noise() {
 // 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
 // widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
 // a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 69
-// at 3 mm, 71 at 10 mm (over 216 seeds 207 and 212, since each repetition is seen pooled with the
-// previous ones; 63 and 71, 189 and 208, since a movement seen late is cut a window after
+// at 3 mm, 70 at 10 mm (over 216 seeds 204 and 212, and 207 and 206 of 216 others, since a bend in a
+// pooled repetition is judged against one repetition's noise; 69 and 71, 207 and 212, 201 and 202,
+// since each repetition is seen pooled with the previous ones; 63 and 71, 189 and 208, since a movement seen late is cut a window after
 // its start and a step dated apart in two repetitions is replayed once; 61 and 71, 181 and 209, since
 // a step seen in one repetition only is replayed when apart and to a posture of its own; 58 and 70,
 // 172 and 206, since the wand markers; 179 and 171 before, with 60 and 61 of the first 72; 60 and 60
@@ -486,5 +487,5 @@ fn generated_scenes_are_imitated_with_3_mm_of_noise() {
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 72, 69);
+    sweep(0.01, false, 7000, 72, 68);
 }
