@@ -10,8 +10,8 @@
 //! them (the running form `m + (x − m)/k` returns `x` exactly when `x = m`).
 //!
 //! The pooling starts afresh at the first repetition of every observation, and holds only while the
-//! repetition is no longer than [`MAX_TICKS`] (memory: 65 DOF × 8 B a tick).
-//! (pure kernel; the temporal cortex owns one.)
+//! repetition is no longer than [`MAX_TICKS`] (memory: 65 DOF × 8 B a tick). A plain kernel: the
+//! temporal cortex owns one and pools through it every observed tick.
 
 /// The longest repetition pooled, in ticks (60 s).
 pub const MAX_TICKS: usize = 6000;

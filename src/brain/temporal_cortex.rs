@@ -396,7 +396,7 @@ fn take_posture(
 fn recognize_angles(
     model: Res<BodyModel>,
     params: Res<crate::params::Params>,
-    (drive, clock): (Res<crate::plan::Drive>, Res<crate::schedule::SimClock>),
+    (drive, clock): (Res<super::drive::Drive>, Res<crate::schedule::SimClock>),
     vision: Query<&super::vision::Vision>,
     mut tc: Query<(Entity, &mut TemporalCortex)>,
     mut layers: Layers,
@@ -440,7 +440,7 @@ fn recognize_angles(
         &tc.perceived,
         vision.fresh_since_reset(),
     );
-    let observed = if drive.phase == crate::plan::Phase::Observe {
+    let observed = if drive.phase == super::drive::Phase::Observe {
         tc.constancy.pooled = tc.expectation.pool(
             drive.phase_start,
             drive.repetition,
