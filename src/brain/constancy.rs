@@ -1062,16 +1062,13 @@ impl Constancy {
             (Some(&o), Some(&s)) if k > 1.0 && s > 0.0 => (o / s).clamp(1.0, k),
             _ => 1.0,
         };
-        if one == 1.0 {
-            return (BEND_SIGMAS
-                * std::f64::consts::SQRT_2
-                * filtered.mean[self.span[d]]
-                * self.jitter[d])
-                .max(least);
-        }
         // that noise read over the span it would have had (what `follow` takes for it)
         let jitter = self.jitter[d] * one;
-        let span = span_for(jitter, filtered);
+        let span = if one == 1.0 {
+            self.span[d]
+        } else {
+            span_for(jitter, filtered)
+        };
         (BEND_SIGMAS * std::f64::consts::SQRT_2 * filtered.mean[span] * jitter).max(least)
     }
 
