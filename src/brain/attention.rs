@@ -57,6 +57,24 @@
 //! ends mid-move, at a posture of its own, and is replayed); on 216 held-out seeds of each 196 → 196
 //! and 199 → 201; every shipped scene and corpus clip unchanged.
 //!
+//! A segment cut at the window is **timed to its arrival**: where the window's last ticks began to
+//! show no movement, by the test a movement must pass ([`super::constancy::Constancy::quiet_for`]) —
+//! no earlier than [`MIN_SEGMENT_TICKS`] into it. The posture is still read at the cut (its last
+//! angles, centred), and the gate follows from there; only the cerebellum's timing of the segment, the
+//! delay at which the replay arrives, is the arrival ([`Attention::arrival_ago`]). Why: the body
+//! approaches a commanded posture as a lag, so its last degrees creep on for tenths of a second; in
+//! noise no bend tells that creep from the approach (a bend's tolerance is six standard deviations),
+//! so the segment ran to the window, and timed there the replay ramped the joint over those tenths —
+//! its motor neurons never fell quiet before the next step (a motor onset needs ten quiet ticks),
+//! and a step 0.5 s after the last was no step of its own (seed 6037: an arm's 76° and a bow 0.57 s
+//! later). Timed to the arrival, the replay reaches the posture and holds it, quiet, as the
+//! demonstrator did. A movement that goes on to the cut arrives there, and without noise a creep above
+//! the movement floor is movement, so clean scenes hardly change. Over generated scenes 6000–6215 and
+//! 7000–7215: 3 mm 204 → 208 (5 gained, 1 lost), 10 mm 212 → 213 (2 gained, 1 lost); on the held-out
+//! 6216–6431 and 7216–7431 207 → 208 and 206 → 208, and on 6432–6647 and 7432–7647 200 → 204 and
+//! 207 → 209, none lost. In noise the test cannot see a steady movement's last few ticks either (a
+//! tenth of a window, measured at 1° of noise a tick), so such a segment arrives that much early.
+//!
 //! Why straight segments in time: the imitator replays each segment as a straight move from one posture
 //! to the next, arriving when the cerebellum's learned delay says ([`super::cerebellum`]), so what it
 //! reproduces is the demonstration within the tolerance, at its speed — not only the postures where
@@ -128,6 +146,8 @@ pub struct Sight {
     pub held: bool,
     /// Where a segment cut at the window ends (ticks ago): as far back as the angles are read centred.
     pub cut_ago: u32,
+    /// At the window: how many of the last ticks show no movement (its arrival, ticks ago).
+    pub quiet_ago: u32,
 }
 
 /// One tick of the gate given what is seen and the window (ticks): whether the gate is open, and the
@@ -206,6 +226,27 @@ pub fn step_gate(
     }
 }
 
+/// When this tick's [`step_gate`] from `gate` cuts a segment at the window: how many ticks ago it
+/// arrived — where the last ticks began to show no movement ([`Sight::quiet_ago`]), no later than the
+/// posture read and no earlier than [`MIN_SEGMENT_TICKS`] into the segment. The posture is read where
+/// the cut is; the cerebellum times the segment to its arrival.
+pub fn arrival(gate: Gate, sight: &Sight, window: u32, posture_ago: u32) -> Option<u32> {
+    let window = window.max(2 * MIN_SEGMENT_TICKS);
+    let Gate::Open { age } = gate else {
+        return None;
+    };
+    let age = age + 1;
+    let bend = sight
+        .bend
+        .filter(|&b| b >= 1 && b + MIN_SEGMENT_TICKS <= age);
+    (bend.is_none() && age >= window).then(|| {
+        sight
+            .quiet_ago
+            .min(age.saturating_sub(MIN_SEGMENT_TICKS))
+            .max(posture_ago)
+    })
+}
+
 /// The attention module's state.
 #[derive(Component, Debug, Clone, Default)]
 pub struct Attention {
@@ -219,6 +260,10 @@ pub struct Attention {
     pub started_ago: u32,
     /// At a posture event: how many ticks ago the segment ended (the posture is the one there).
     pub posture_ago: u32,
+    /// At a posture event: how many ticks ago the segment arrived at that posture — where it ended, or
+    /// for a segment cut at the window, where its movement had died away into its noise
+    /// ([`arrival`]). The cerebellum times the segment by it.
+    pub arrival_ago: u32,
     /// The smoothed angles at the last posture (departures are judged from them).
     pub via: Vec<f64>,
     /// At a posture event: the joints seen to have moved (the posture takes them).
@@ -304,6 +349,15 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             }
             _ => 0,
         },
+        quiet_ago: match a.gate {
+            Gate::Open { age } if age + 1 >= window_ticks(&params) => c.quiet_for(
+                f,
+                SIGMAS,
+                params.attention_threshold * TICK_SECONDS,
+                age as usize + 1,
+            ) as u32,
+            _ => 0,
+        },
         bend: match a.gate {
             Gate::Open { age } => c
                 .bend(age as usize + 1, f, LEAST_TOLERANCE)
@@ -313,6 +367,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
         departed,
         held: motion > 1.0 && !a.stirred && a.still >= MIN_SEGMENT_TICKS,
     };
+    let before = a.gate;
     let (open, event) = step_gate(&mut a.gate, sight, window_ticks(&params));
     a.since_posture = a.since_posture.saturating_add(1);
     a.since_onset = a.since_onset.saturating_add(1);
@@ -326,6 +381,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
         }
         Some((AttentionEvent::Posture, ago)) => {
             a.posture_ago = ago;
+            a.arrival_ago = arrival(before, &sight, window_ticks(&params), ago).unwrap_or(ago);
             a.since_posture = ago;
             a.was_moving = false;
             a.stirred = false;
@@ -535,5 +591,47 @@ mod tests {
         };
         let e = events(&run(&p, 30));
         assert_eq!(e[2], (30, Onset, 13));
+    }
+
+    #[test]
+    fn a_segment_cut_at_the_window_is_timed_to_its_arrival() {
+        // the gate open on a segment 29 ticks old, window 30: this tick cuts it
+        let gate = Gate::Open { age: 29 };
+        let settled = Sight {
+            cut_ago: 1,
+            quiet_ago: 18,
+            ..moving(0)
+        };
+        let mut g = gate;
+        let (_, event) = step_gate(&mut g, settled, 30);
+        // the posture is read where the cut is; the segment arrived where its last ticks went quiet
+        assert_eq!(event, Some((AttentionEvent::Posture, 1)));
+        assert_eq!(arrival(gate, &settled, 30, 1), Some(18));
+        // no earlier than MIN_SEGMENT_TICKS into the segment
+        let all_quiet = Sight {
+            quiet_ago: 30,
+            ..settled
+        };
+        assert_eq!(
+            arrival(gate, &all_quiet, 30, 1),
+            Some(30 - MIN_SEGMENT_TICKS)
+        );
+        // a movement going on to the cut arrives there
+        let going = Sight {
+            quiet_ago: 0,
+            ..settled
+        };
+        assert_eq!(arrival(gate, &going, 30, 1), Some(1));
+        // a bend, or a segment younger than the window, is no cut: it arrives where it ends
+        let bending = Sight {
+            bend: Some(5),
+            ..settled
+        };
+        assert_eq!(arrival(gate, &bending, 30, 5), None);
+        assert_eq!(arrival(Gate::Open { age: 20 }, &settled, 30, 1), None);
+        assert_eq!(
+            arrival(Gate::Following { since: 29 }, &settled, 30, 1),
+            None
+        );
     }
 }

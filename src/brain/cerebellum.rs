@@ -17,9 +17,9 @@
 //! have decayed to since), then the unit decays with `cerebellum_decay` `d` per tick. When the next
 //! unit is pulsed, this one's activity is `d^Δ` (Δ ticks between the segments' starts) and DRAMA learns
 //! `τ = d^Δ` (eq. 4: the running mean over repetitions). When PM learns the posture the segment ends in
-//! (`posture_ago` ticks back), the unit is linked to that posture's node in both directions by a
-//! [`Projection`] (eqs. 3–4) with the unit's activity *then*: `unit → node` learns `τ = d^L`, L the
-//! segment's length. Every unit's links are therefore its segment's timing.
+//! (timed to its arrival, `arrival_ago` ticks back: [`super::attention::arrival`]), the unit is linked
+//! to that posture's node in both directions by a [`Projection`] (eqs. 3–4) with the unit's activity
+//! *then*: `unit → node` learns `τ = d^L`, L the segment's length to its arrival. Every unit's links are therefore its segment's timing.
 //!
 //! # Replay
 //! The drive starts a replay; the earliest **consolidated** unit (seen in at least 1/θ of the
@@ -501,10 +501,10 @@ fn learn_projection(
     }
     let (cb_y, pm_x, pm_y) = &mut *scratch;
     layers.activities(cb_e, cb_y);
-    // the posture is where the segment ended, `posture_ago` ticks back: the units' activities then
+    // the segment arrived at its posture `arrival_ago` ticks back: the units' activities then
     let back = attention
         .single()
-        .map(|a| network.params.decay.powi(-(a.posture_ago as i32)))
+        .map(|a| network.params.decay.powi(-(a.arrival_ago as i32)))
         .unwrap_or(1.0);
     cb_y.iter_mut().for_each(|y| *y = (*y * back).min(1.0));
     layers.inputs(pm_e, pm_x);

@@ -856,10 +856,56 @@ impl Constancy {
         (best.0, best.1, likeliest_split(&sums, len))
     }
 
+    /// How many of the last ticks (at most `most`) show no movement: no resolved DOF's angles over
+    /// them split into a before and an after whose means differ by more than the test of
+    /// [`motion`](Self::motion) allows. Where a movement still creeps on within its noise, that is
+    /// where it arrived.
+    pub fn quiet_for(&self, filtered: &Filtered, sigmas: f64, floor: f64, most: usize) -> usize {
+        let most = most.min(self.history.len);
+        let dofs: Vec<usize> = (0..self.jitter.len())
+            .filter(|&d| self.resolved(d, filtered))
+            .collect();
+        let mut sums = Sums::default();
+        let mut quiet = 0;
+        for len in 2..=most {
+            let (noise2_least, h) = (filtered.least_spread2[len], self.history.len);
+            let moved = dofs.iter().any(|&d| {
+                // the range over the last `len` ticks against the tightest bound first
+                let column = &self.history.column(d)[h - len..h];
+                let (lo, hi) = column
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                        (lo.min(v), hi.max(v))
+                    });
+                let quietest = self.gains2.column(d)[h - len..h]
+                    .iter()
+                    .fold(f64::INFINITY, |m, &g| m.min(g));
+                let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
+                let tightest2 = (noise2 * quietest * noise2_least).max(least2);
+                if (hi - lo) * (hi - lo) <= tightest2 {
+                    return false;
+                }
+                let n = self.split_sums_over(d, len, &mut sums);
+                self.strength_of_sums(d, n, filtered, sigmas, floor, &sums) > 1.0
+            });
+            if moved {
+                break;
+            }
+            quiet = len;
+        }
+        quiet
+    }
+
     /// The ticks DOF `d`'s movement is judged over, and their sums newest first (`sums.angle[k]`:
     /// the sum of the last k angles; `sums.gain2[k]`, of their squared gains).
     fn split_sums(&self, d: usize, sums: &mut Sums) -> usize {
-        let (h, len) = (self.history.len, self.judged_len(d));
+        self.split_sums_over(d, self.judged_len(d), sums)
+    }
+
+    /// [`split_sums`](Self::split_sums) over the last `len` ticks (at most the angles held).
+    fn split_sums_over(&self, d: usize, len: usize, sums: &mut Sums) -> usize {
+        let h = self.history.len;
+        let len = len.min(h);
         if len < 2 {
             return len;
         }
@@ -927,6 +973,19 @@ impl Constancy {
         sums: &mut Sums,
     ) -> f64 {
         let len = self.split_sums(d, sums);
+        self.strength_of_sums(d, len, filtered, sigmas, floor, sums)
+    }
+
+    /// [`strength`](Self::strength) from the sums of the last `len` ticks.
+    fn strength_of_sums(
+        &self,
+        d: usize,
+        len: usize,
+        filtered: &Filtered,
+        sigmas: f64,
+        floor: f64,
+        sums: &Sums,
+    ) -> f64 {
         if len < 2 {
             return 0.0;
         }
@@ -1654,6 +1713,52 @@ mod tests {
             "{}",
             noisy.tolerance(1, &fn_, 0.01)
         );
+    }
+
+    /// One DOF seen through noise of `sigma` (rad, then the eyes' filter 0.5), 400 ticks still at 0
+    /// and then `path(t)` for `t` ticks since: the state after `ticks` of the path.
+    fn seen_path(sigma: f64, ticks: usize, path: impl Fn(usize) -> f64) -> (Constancy, Filtered) {
+        let (f, a) = (Filtered::new(0.5), 0.5);
+        let mut c = Constancy::default();
+        let mut noise = Noise(17);
+        let mut smoothed = 0.0;
+        for t in 0..400 + ticks {
+            let truth = if t < 400 { 0.0 } else { path(t - 400) };
+            smoothed += a * (truth + sigma * noise.next() - smoothed);
+            c.update(&[smoothed, 0.0], &f);
+        }
+        (c, f)
+    }
+
+    #[test]
+    fn a_settle_arrives_where_its_creep_sinks_into_the_noise() {
+        // a 30° approach of a body's first-order lag (8 ticks), its last degrees creeping on: in 1° of
+        // noise a tick the last of it is no movement, and the window's last ticks are quiet from about
+        // where the remaining creep fell under the noise, not only at its very end
+        let settle = |t: usize| 0.52 * (1.0 - (-(t as f64) / 8.0).exp());
+        let (c, f) = seen_path(0.0175, 35, settle);
+        let quiet = c.quiet_for(&f, 6.0, 2e-4, 35);
+        assert!(
+            (10..=30).contains(&quiet),
+            "a settle's last {quiet} of 35 ticks read as quiet"
+        );
+        // the same 30° at a steady rate over the window moves to its end
+        let (c, f) = seen_path(0.0175, 35, |t| 0.52 * t as f64 / 35.0);
+        let quiet = c.quiet_for(&f, 6.0, 2e-4, 35);
+        assert!(
+            quiet < 10,
+            "a steady movement's last {quiet} ticks read as quiet"
+        );
+        // without noise the creep is seen to its end: a change over the floor is movement
+        let (c, f) = seen_path(0.0, 35, settle);
+        let clean = c.quiet_for(&f, 6.0, 2e-4, 35);
+        assert!(
+            clean < 10,
+            "a clean settle's last {clean} ticks read as quiet"
+        );
+        // and a joint that stands still is quiet over every tick asked
+        let (c, f) = seen_path(0.0175, 35, |_| 0.0);
+        assert_eq!(c.quiet_for(&f, 6.0, 2e-4, 35), 35);
     }
 
     #[test]

@@ -466,8 +466,9 @@ fn generated_scenes_are_imitated_without_noise() {
 // hold the measured rate as a floor, so a change that loses ground fails. They run 72 seeds, not
 // 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
 // widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
-// a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 69
-// at 3 mm, 70 at 10 mm (over 216 seeds 204 and 212, and 207 and 206 of 216 others, since a bend in a
+// a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 71
+// at 3 mm, 72 at 10 mm (over 216 seeds 208 and 213, and 208 and 208 of 216 others, since a segment
+// cut at the window is timed to its arrival; 69 and 70, 204 and 212, 207 and 206, since a bend in a
 // pooled repetition is judged against one repetition's noise; 69 and 71, 207 and 212, 201 and 202,
 // since each repetition is seen pooled with the previous ones; 63 and 71, 189 and 208, since a movement seen late is cut a window after
 // its start and a step dated apart in two repetitions is replayed once; 61 and 71, 181 and 209, since
@@ -482,10 +483,10 @@ fn generated_scenes_are_imitated_without_noise() {
 
 #[test]
 fn generated_scenes_are_imitated_with_3_mm_of_noise() {
-    sweep(0.003, true, 6000, 72, 67);
+    sweep(0.003, true, 6000, 72, 69);
 }
 
 #[test]
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
-    sweep(0.01, false, 7000, 72, 68);
+    sweep(0.01, false, 7000, 72, 70);
 }

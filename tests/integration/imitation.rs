@@ -272,3 +272,37 @@ fn later_repetitions_are_seen_through_less_noise() {
         );
     }
 }
+
+#[test]
+fn a_step_that_starts_while_the_last_one_settles_is_reproduced() {
+    // The arm's last degrees creep on for tenths of a second after its step (the body's lag); 0.57 s
+    // after the arm the waist bows. In 3 mm of noise the creep is cut at the attention window, and timed
+    // there the replay ramped the arm through those tenths, so its motor neurons never fell quiet
+    // before the bow: the bow was no step of its own. Timed to where the creep sank into the noise
+    // (`attention::arrival`), the arm arrives and holds. Before it, 3 of these 8 noise seeds lost the bow.
+    let text = |seed: u64| {
+        format!(
+            r#"(
+    format_version: 1,
+    name: "a step while the last settles",
+    description: "",
+    seed: {seed},
+    parameters: {{}},
+    demonstration: Program((
+        repetition_seconds: 4.0,
+        steps: [
+            (at: 0.5, label: "arm up", targets: {{"left_shoulder.flexion": 76.0}}),
+            (at: 1.07, label: "bow", targets: {{"waist.flexion": 27.0}}),
+            (at: 2.6, label: "elbow", targets: {{"right_elbow.flexion": 60.0}}),
+        ],
+    )),
+    phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)],
+)"#
+        )
+    };
+    for seed in 1..=8 {
+        let scene = Scene::parse("settle.ron", &text(seed)).expect("the scene parses");
+        let (m, _) = run_scene(&scene, &["observation_noise=0.003".into()]);
+        assert_imitated(&m, &format!("noise seed {seed}"));
+    }
+}
