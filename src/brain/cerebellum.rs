@@ -65,7 +65,15 @@
 //!   start in 3 mm of noise, 32 ticks apart): two units seen once each, leading to one posture, so
 //!   neither led to a posture of its own. The first of them now does — the one with the earliest
 //!   moment, as long as no unit seen often enough leads there too — and is replayed; the other is
-//!   not: 3 mm 181 → 182 and held-out 195 → 196, 10 mm unchanged, none lost.
+//!   not: 3 mm 181 → 182 and held-out 195 → 196, 10 mm unchanged, none lost. Nor is a unit seen once
+//!   an **echo** ([`Cerebellum::refresh_echoes`]): one whose posture agrees within two sightings'
+//!   noise ([`super::premotor::SAME_OCCURRENCE`]) on every cell with the posture of the unit seen
+//!   often enough before it — the posture held, seen again in one repetition's noise (seed 7161 at
+//!   10 mm: a shoulder rotation's 7° read at neutral in one repetition, 0.35 s after its step). Such a
+//!   unit did no harm while segments cut at the window were replayed as ramps to the window's end; timed
+//!   to their arrival ([`super::attention::arrival`]) the replay holds before it, and its few degrees
+//!   were counted as an extra step. Over generated scenes 6000–6215, 6216–6431 and 6432–6647 at 3 mm
+//!   and 7000–7647 at 10 mm: 620 → 620 and 630 → 632 of 648, none lost, every shipped scene the same.
 //! * **Capacity.** At most [`CAPACITY`] units; onsets past it are counted in `refused`, never stored.
 //! * At the start of each demonstrated repetition the drive resets the activities (a new trial), so one
 //!   repetition's last step does not learn a link to the next one's first.
@@ -135,6 +143,11 @@ pub struct Cerebellum {
     /// While replaying from a unit whose learned successors are all slips ([`bridge`]): the next unit of
     /// the chain and the ticks until it fires.
     pub bridge: Option<(usize, u64)>,
+    /// Each unit whose posture is, within two sightings' noise, the one the unit seen often enough
+    /// before it leads to ([`Cerebellum::refresh_echoes`]): seen once, it is no step of its own.
+    /// Derived from the units and PM's nodes, so not saved: refreshed whenever PM learns a posture
+    /// and when a replay starts.
+    pub echo: Vec<bool>,
 }
 
 /// A skill the cerebellum has learned: its name and the scene it was learned from.
@@ -235,8 +248,43 @@ impl Cerebellum {
     fn seen_enough(&self, unit: usize, most: f64, theta: f64) -> bool {
         self.seen.get(unit).is_some_and(|&s| {
             s as f64 >= most / theta
-                || (s >= 1 && self.apart(unit, most, theta) && self.leads_first(unit, most, theta))
+                || (s >= 1
+                    && !self.echo.get(unit).copied().unwrap_or(false)
+                    && self.apart(unit, most, theta)
+                    && self.leads_first(unit, most, theta))
         })
+    }
+
+    /// Which units are echoes: their posture agrees within [`super::premotor::SAME_OCCURRENCE`] (two sightings of one
+    /// moment) on every cell with the posture of the latest unit of their skill seen often enough
+    /// (at the network's θ) that started before them — the posture held, seen again in one
+    /// repetition's noise (a joint near neutral read at neutral, a settle's last degrees), not a step.
+    pub fn refresh_echoes(&mut self, pm: &super::premotor::Premotor, theta: f64) {
+        let n = self.moment.len();
+        let mut echo = vec![false; n];
+        for (u, e) in echo.iter_mut().enumerate() {
+            let skill = self.skill_of.get(u).copied();
+            let most = self.most_seen(skill) as f64;
+            if self.seen.get(u).is_none_or(|&s| s as f64 >= most / theta) {
+                continue;
+            }
+            let at = self.moment[u];
+            let before = (0..n)
+                .filter(|&v| {
+                    v != u
+                        && self.skill_of.get(v).copied() == skill
+                        && self.seen.get(v).is_some_and(|&s| s as f64 >= most / theta)
+                        && self.moment[v] < at
+                })
+                .max_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]));
+            if let (Some(mine), Some(held)) =
+                (self.leads_to(u), before.and_then(|v| self.leads_to(v)))
+            {
+                *e = super::premotor::node_distance(pm, mine, held)
+                    <= super::premotor::SAME_OCCURRENCE;
+            }
+        }
+        self.echo = echo;
     }
 
     /// No unit of `unit`'s skill seen often enough started within [`APART_TICKS`] of it.
@@ -510,6 +558,7 @@ fn learn_projection(
     layers.inputs(pm_e, pm_x);
     layers.activities(pm_e, pm_y);
     cb.pm.learn(cb_y, pm_x, pm_y, network.params.increment);
+    cb.refresh_echoes(pm, network.params.theta);
 }
 
 #[allow(clippy::too_many_arguments)] // a Bevy system: one parameter per resource or query it reads
@@ -519,6 +568,7 @@ fn cerebellum_inputs(
     drive: Res<super::drive::Drive>,
     recognition: Res<super::mirror::Recognition>,
     attention: Query<&super::attention::Attention>,
+    pm: Query<&super::premotor::Premotor>,
     mut cb_q: Query<(Entity, &mut crate::drama::DramaNetwork, &mut Cerebellum)>,
     mut layers: crate::neural::Layers,
 ) {
@@ -591,6 +641,12 @@ fn cerebellum_inputs(
     } else if drive.motor_output() && !x.is_empty() {
         // the drive starts the sequence; its first unit fires at its moment in the repetition
         cb.fill_moments(x.len());
+        if drive.replay_pulse
+            && let Ok(pm) = pm.single()
+        {
+            // (a loaded network's echoes, from its units and PM's nodes)
+            cb.refresh_echoes(pm, network.params.theta);
+        }
         let first = cb.first(network.params.theta);
         if drive.replay_pulse {
             cb.replay_in = first.map(|u| cb.moment[u].max(0.0).round() as u64);
@@ -805,6 +861,42 @@ mod tests {
         // and the chain goes through the first only
         twice.skill_of = vec![0; moment.len()];
         assert_eq!(twice.chain(0, 2.0), [0, 2, 3]);
+
+        // an echo: unit 1's posture (node 1) within two sightings' noise of the posture of unit 0,
+        // the unit seen often enough before it, on every cell — the posture held, seen again
+        use crate::brain::premotor::{NodeKind, Premotor, SAME_OCCURRENCE};
+        let premotor = |apart: f64| {
+            let mut m1 = Projection::new(4, 6);
+            for n in 0..6 {
+                m1.up.set(0, n, 0.2 + 0.1 * n as f64, 1.0);
+            }
+            m1.up.set(1, 1, 0.3 + apart, 1.0);
+            m1.up.set(1, 0, 0.3, 1.0);
+            Premotor {
+                m1,
+                triggers: Default::default(),
+                kinds: vec![NodeKind::Learned; 6],
+                posture_event: None,
+                refused: 0,
+            }
+        };
+        let mut echo = cb.clone();
+        // node 1 is 0.1 from node 0 on cell 0: bring it within the noise
+        let mut near_pm = premotor(0.5 * SAME_OCCURRENCE);
+        near_pm.m1.up.set(0, 1, 0.2 + 0.5 * SAME_OCCURRENCE, 1.0);
+        echo.refresh_echoes(&near_pm, 2.0);
+        // (unit 5, back at unit 0's very posture, is one too; unit 4 moves on from unit 3's)
+        assert_eq!(echo.echo, [false, true, false, false, false, true, false]);
+        assert!(!echo.consolidated(1, 2.0), "an echo is no step of its own");
+        assert!(
+            echo.consolidated(2, 2.0),
+            "unit 2 moves on from unit 0's posture"
+        );
+        // one cell beyond the noise: a step of its own, replayed
+        let mut far_pm = near_pm.clone();
+        far_pm.m1.up.set(1, 1, 0.3 + 2.0 * SAME_OCCURRENCE, 1.0);
+        echo.refresh_echoes(&far_pm, 2.0);
+        assert!(echo.consolidated(1, 2.0));
     }
 
     #[test]

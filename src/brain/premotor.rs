@@ -209,6 +209,22 @@ pub fn distance(pm: &Premotor, node: usize, cells: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The largest difference of two nodes' postures over the M1 cells (a cell a node has no link to is
+/// at rest, 0).
+pub fn node_distance(pm: &Premotor, a: usize, b: usize) -> f64 {
+    let cells = pm.m1.down.units();
+    let stored = |node: usize| {
+        let mut v = vec![0.0; cells];
+        for l in pm.m1.up.incoming(node) {
+            if l.from < cells {
+                v[l.from] = l.tau;
+            }
+        }
+        v
+    };
+    distance(pm, a, &stored(b))
+}
+
 /// Whether a node commands a whole posture: a learned node always (a node with no link to any cell is
 /// the rest posture), an innate node once it has learned links to M1 cells (it was recognised as a
 /// demonstrated posture).

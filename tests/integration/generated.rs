@@ -467,7 +467,7 @@ fn generated_scenes_are_imitated_without_noise() {
 // 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
 // widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
 // a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 71
-// at 3 mm, 72 at 10 mm (over 216 seeds 208 and 213, and 208 and 208 of 216 others, since a segment
+// at 3 mm, 72 at 10 mm (over 216 seeds 208 and 214, and 208 and 208 of 216 others, since a segment
 // cut at the window is timed to its arrival; 69 and 70, 204 and 212, 207 and 206, since a bend in a
 // pooled repetition is judged against one repetition's noise; 69 and 71, 207 and 212, 201 and 202,
 // since each repetition is seen pooled with the previous ones; 63 and 71, 189 and 208, since a movement seen late is cut a window after
