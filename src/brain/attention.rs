@@ -157,7 +157,7 @@ pub fn step_gate(
     sight: Sight,
     window: u32,
 ) -> (bool, Option<(AttentionEvent, u32)>) {
-    let window = window.max(2 * MIN_SEGMENT_TICKS);
+    let window = shortest_window(window);
     match *gate {
         Gate::Closed | Gate::Confirming(_) => {
             let run = match *gate {
@@ -180,10 +180,7 @@ pub fn step_gate(
         }
         Gate::Open { age } => {
             let age = age + 1;
-            let bend = sight
-                .bend
-                .filter(|&b| b >= 1 && b + MIN_SEGMENT_TICKS <= age);
-            if let Some(b) = bend {
+            if let Some(b) = segment_bend(&sight, age) {
                 *gate = Gate::Following { since: b };
                 (true, Some((AttentionEvent::Posture, b)))
             } else if age >= window {
@@ -226,20 +223,29 @@ pub fn step_gate(
     }
 }
 
+/// The window a segment may last (ticks): at least two of the shortest segments.
+fn shortest_window(window: u32) -> u32 {
+    window.max(2 * MIN_SEGMENT_TICKS)
+}
+
+/// Where a segment `age` ticks old bends (ticks ago), if it does strictly inside it, at least
+/// [`MIN_SEGMENT_TICKS`] from its start.
+fn segment_bend(sight: &Sight, age: u32) -> Option<u32> {
+    sight
+        .bend
+        .filter(|&b| b >= 1 && b + MIN_SEGMENT_TICKS <= age)
+}
+
 /// When this tick's [`step_gate`] from `gate` cuts a segment at the window: how many ticks ago it
 /// arrived — where the last ticks began to show no movement ([`Sight::quiet_ago`]), no later than the
 /// posture read and no earlier than [`MIN_SEGMENT_TICKS`] into the segment. The posture is read where
 /// the cut is; the cerebellum times the segment to its arrival.
 pub fn arrival(gate: Gate, sight: &Sight, window: u32, posture_ago: u32) -> Option<u32> {
-    let window = window.max(2 * MIN_SEGMENT_TICKS);
     let Gate::Open { age } = gate else {
         return None;
     };
     let age = age + 1;
-    let bend = sight
-        .bend
-        .filter(|&b| b >= 1 && b + MIN_SEGMENT_TICKS <= age);
-    (bend.is_none() && age >= window).then(|| {
+    (segment_bend(sight, age).is_none() && age >= shortest_window(window)).then(|| {
         sight
             .quiet_ago
             .min(age.saturating_sub(MIN_SEGMENT_TICKS))
