@@ -19,7 +19,8 @@
 //! `τ = d^Δ` (eq. 4: the running mean over repetitions). When PM learns the posture the segment ends in
 //! (timed to its arrival, `arrival_ago` ticks back: [`super::attention::arrival`]), the unit is linked
 //! to that posture's node in both directions by a [`Projection`] (eqs. 3–4) with the unit's activity
-//! *then*: `unit → node` learns `τ = d^L`, L the segment's length to its arrival. Every unit's links are therefore its segment's timing.
+//! *then*: `unit → node` learns `τ = d^L`, L the segment's length to its arrival. Every unit's links
+//! are therefore its segment's timing.
 //!
 //! # Replay
 //! The drive starts a replay; the earliest **consolidated** unit (seen in at least 1/θ of the
@@ -255,9 +256,9 @@ impl Cerebellum {
         })
     }
 
-    /// Which units are echoes: their posture agrees within [`super::premotor::SAME_OCCURRENCE`] (two sightings of one
-    /// moment) on every cell with the posture of the latest unit of their skill seen often enough
-    /// (at the network's θ) that started before them — the posture held, seen again in one
+    /// Which units are echoes: their posture agrees within [`super::premotor::SAME_OCCURRENCE`] (two
+    /// sightings of one moment) on every cell with the posture of the latest unit of their skill seen
+    /// often enough (at the network's θ) that started before them — the posture held, seen again in one
     /// repetition's noise (a joint near neutral read at neutral, a settle's last degrees), not a step.
     pub fn refresh_echoes(&mut self, pm: &super::premotor::Premotor, theta: f64) {
         let n = self.moment.len();

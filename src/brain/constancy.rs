@@ -868,7 +868,7 @@ impl Constancy {
         let mut sums = Sums::default();
         let mut quiet = 0;
         for len in 2..=most {
-            let (noise2_least, h) = (filtered.least_spread2[len], self.history.len);
+            let h = self.history.len;
             let moved = dofs.iter().any(|&d| {
                 // the range over the last `len` ticks against the tightest bound first
                 let column = &self.history.column(d)[h - len..h];
@@ -880,9 +880,9 @@ impl Constancy {
                 let quietest = self.gains2.column(d)[h - len..h]
                     .iter()
                     .fold(f64::INFINITY, |m, &g| m.min(g));
-                let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
-                let tightest2 = (noise2 * quietest * noise2_least).max(least2);
-                if (hi - lo) * (hi - lo) <= tightest2 {
+                if (hi - lo) * (hi - lo)
+                    <= self.tightest2(d, len, quietest, filtered, sigmas, floor)
+                {
                     return false;
                 }
                 let n = self.split_sums_over(d, len, &mut sums);
@@ -957,10 +957,24 @@ impl Constancy {
             None => return f64::INFINITY,
         };
         let range = hi - lo;
-        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
-        let tightest2 = (noise2 * quietest * filtered.least_spread2[len]).max(least2);
+        let tightest2 = self.tightest2(d, len, quietest, filtered, sigmas, floor);
         // a little above the exact ratio's largest value, so rounding never skips a DOF that would win
         (range * range / tightest2).sqrt() * (1.0 + 1e-9)
+    }
+
+    /// The tightest squared bound of DOF `d`'s test over `len` ticks whose least squared gain is
+    /// `quietest`: no split's change can pass the test unless the range exceeds its square root.
+    fn tightest2(
+        &self,
+        d: usize,
+        len: usize,
+        quietest: f64,
+        filtered: &Filtered,
+        sigmas: f64,
+        floor: f64,
+    ) -> f64 {
+        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
+        (noise2 * quietest * filtered.least_spread2[len]).max(least2)
     }
 
     /// [`dof_motion`](Self::dof_motion)'s strength alone (the same value), in four independent lanes.
