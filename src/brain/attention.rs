@@ -72,8 +72,10 @@
 //! the movement floor is movement, so clean scenes hardly change. Over generated scenes 6000–6215 and
 //! 7000–7215: 3 mm 204 → 208 (5 gained, 1 lost), 10 mm 212 → 213 (2 gained, 1 lost); on the held-out
 //! 6216–6431 and 7216–7431 207 → 208 and 206 → 208, and on 6432–6647 and 7432–7647 200 → 204 and
-//! 207 → 209, none lost. In noise the test cannot see a steady movement's last few ticks either (a
-//! tenth of a window, measured at 1° of noise a tick), so such a segment arrives that much early.
+//! 207 → 209, none lost. In noise the test cannot see a steady movement's last few ticks either (7–8
+//! ticks at 1° of noise a tick), so an arrival is taken only where it leaves a hold of
+//! [`ARRIVAL_HOLD_TICKS`] or more before the cut; without that, a walk's arm swing under 3 mm of noise
+//! arrived early at many of its cuts (its step timing 0.11 → 0.18 s, 0.12 with it).
 //!
 //! Why straight segments in time: the imitator replays each segment as a straight move from one posture
 //! to the next, arriving when the cerebellum's learned delay says ([`super::cerebellum`]), so what it
@@ -103,6 +105,10 @@ pub const MIN_SEGMENT_TICKS: u32 = 4;
 /// joint, every tick, so the bound lies far in the noise's tail (about one false movement in a hundred
 /// three-repetition demonstrations).
 pub const SIGMAS: f64 = 6.0;
+/// The least hold (ticks, 0.1 s) a segment cut at the window must show before its cut to be timed to
+/// its arrival ([`arrival`]): in noise the movement test is blind to a steady movement's last few ticks
+/// (7–8 at 1° of noise a tick, a fifth of the window), and a hold that short is no pause.
+pub const ARRIVAL_HOLD_TICKS: u32 = 10;
 /// The least tolerance of a segment (rad, 1.5°): a movement bends where a joint strays further than this
 /// (or than its noise explains) from a straight line.
 pub const LEAST_TOLERANCE: f64 = 1.5 * std::f64::consts::PI / 180.0;
@@ -246,10 +252,13 @@ pub fn arrival(gate: Gate, sight: &Sight, window: u32, posture_ago: u32) -> Opti
     };
     let age = age + 1;
     (segment_bend(sight, age).is_none() && age >= shortest_window(window)).then(|| {
-        sight
-            .quiet_ago
-            .min(age.saturating_sub(MIN_SEGMENT_TICKS))
-            .max(posture_ago)
+        let quiet = sight.quiet_ago.min(age.saturating_sub(MIN_SEGMENT_TICKS));
+        // a hold shorter than the test's blindness to a steady movement's last ticks is no arrival
+        if quiet >= posture_ago + ARRIVAL_HOLD_TICKS {
+            quiet
+        } else {
+            posture_ago
+        }
     })
 }
 
@@ -622,12 +631,18 @@ mod tests {
             arrival(gate, &all_quiet, 30, 1),
             Some(30 - MIN_SEGMENT_TICKS)
         );
-        // a movement going on to the cut arrives there
+        // a movement going on to the cut arrives there, and so does one whose last ticks are quiet
+        // for less than ARRIVAL_HOLD_TICKS (a steady movement's last ticks, the test blind to them)
         let going = Sight {
             quiet_ago: 0,
             ..settled
         };
         assert_eq!(arrival(gate, &going, 30, 1), Some(1));
+        let blind = Sight {
+            quiet_ago: ARRIVAL_HOLD_TICKS,
+            ..settled
+        };
+        assert_eq!(arrival(gate, &blind, 30, 1), Some(1));
         // a bend, or a segment younger than the window, is no cut: it arrives where it ends
         let bending = Sight {
             bend: Some(5),
