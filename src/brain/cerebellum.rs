@@ -433,7 +433,8 @@ pub fn next_posture(pm: &Projection, unit: usize, y: f64, p: &DramaParams) -> Op
 /// Where a replay goes from `unit` when none of its learned successors may fire: the next replayable
 /// unit in the order of the moments, and the ticks until its moment comes (`now`: ticks into the
 /// repetition; at least 1).
-/// `None` when some replayable unit has a link from `unit` (eq. 2 fires it) or `unit` is the chain's last.
+/// `None` when some replayable unit later than `unit` has a link from it that eq. 2 can fire
+/// (`successors`; see [`crate::drama::kernel::reachable`]) or `unit` is the chain's last.
 ///
 /// Why: a step seen with a different segmentation in different repetitions forks the chain — A → S → B
 /// in one, A → S′ → B in another — and when the slips S, S′ are each seen once they are not replayed, so
@@ -441,6 +442,13 @@ pub fn next_posture(pm: &Projection, unit: usize, y: f64, p: &DramaParams) -> Op
 /// mean onset over the repetitions) still order the chain and time the gap: the next unit fires at its
 /// moment in the repetition, as the first one does, so the replay's small lead on its links is not
 /// carried over the bridge.
+///
+/// A successor that cannot fire is a slip too: one no later than `unit` ([`forward_only`] silences it),
+/// or one whose link's window lies wholly above 1, the most a firing unit's activity is. Two units of
+/// one step, dated a few ticks apart and in a different order in different repetitions, learn such a
+/// link (τ > 1: the later unit was pulsed below the earlier one's activity, dated before it); it
+/// held the replay at the earlier unit for good (seed 6081 at 3 mm: a shoulder's step cut at 2.80 and
+/// 2.82 s, and the step 2.3 s later never came).
 pub fn bridge(
     unit: usize,
     now: u64,
@@ -450,7 +458,7 @@ pub fn bridge(
 ) -> Option<(usize, u64)> {
     let at = *moment.get(unit)?;
     let can = |v: usize| replayable.get(v).copied().unwrap_or(false);
-    if (0..moment.len()).any(|v| v != unit && can(v) && successors(v)) {
+    if (0..moment.len()).any(|v| v != unit && can(v) && moment[v] > at && successors(v)) {
         return None;
     }
     (0..moment.len())
@@ -728,7 +736,7 @@ fn cerebellum_competition(
                 .connections
                 .incoming(v)
                 .iter()
-                .any(|l| l.from == u && l.weight > 0.0)
+                .any(|l| l.from == u && crate::drama::kernel::reachable(l, &network.params))
         });
     }
     layers.set_activities(entity, &y);
@@ -958,6 +966,48 @@ mod tests {
             bridge(2, 250, &moment, &replayable, |_| false),
             Some((4, 1))
         );
+        // a successor no later than the unit is silenced by `forward_only`: a slip, bridged over
+        assert_eq!(
+            bridge(2, 160, &moment, &replayable, |v| v == 0),
+            Some((4, 60))
+        );
+    }
+
+    #[test]
+    fn a_link_whose_window_lies_above_a_firing_unit_is_never_retrieved() {
+        let p = DramaParams::default();
+        let d = p.decay;
+        // learned where the later unit was pulsed 2.6 ticks' decay below the earlier one's activity
+        let above = |tau: f64| crate::drama::kernel::Link {
+            from: 0,
+            tau,
+            weight: 3.0 * p.increment,
+            spread: 0.0,
+        };
+        let dead = above(d.powf(-2.6));
+        assert!(!crate::drama::kernel::reachable(&dead, &p));
+        // no activity of its source, which fires at 1 and then only decays, retrieves it
+        let mut y = 1.0;
+        for _ in 0..50 {
+            assert!(!crate::drama::kernel::temporal_match(&dead, y, p.epsilon));
+            y *= d;
+        }
+        // a link of one tick or more, and even one a little above 1 inside its window, can fire
+        assert!(crate::drama::kernel::reachable(&above(d.powi(2)), &p));
+        assert!(crate::drama::kernel::reachable(&above(1.05), &p));
+        assert!(crate::drama::kernel::temporal_match(
+            &above(1.05),
+            1.0,
+            p.epsilon
+        ));
+        // without confidence, never
+        assert!(!crate::drama::kernel::reachable(
+            &crate::drama::kernel::Link {
+                weight: 0.0,
+                ..above(d)
+            },
+            &p
+        ));
     }
 
     #[test]

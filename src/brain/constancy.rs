@@ -931,7 +931,7 @@ impl Constancy {
     }
 
     /// How many of the last ticks DOF `d`'s movement is judged over: those since its last posture.
-    fn judged_len(&self, d: usize) -> usize {
+    pub fn judged_len(&self, d: usize) -> usize {
         self.history
             .len
             .min(self.since_change.get(d).copied().unwrap_or(0))

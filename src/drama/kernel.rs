@@ -315,6 +315,15 @@ impl Connections {
     }
 }
 
+/// Whether eq. 2 can ever retrieve `link`: it has a confidence, and its temporal window reaches below
+/// 1, the activity of a unit as it fires (from there it only decays). A link with `τ·(1 − ε) ≥ 1` was
+/// learned where the target was driven below its source's activity, and no activity of the source
+/// matches it.
+#[inline]
+pub fn reachable(link: &Link, params: &DramaParams) -> bool {
+    link.weight > 0.0 && link.tau * (1.0 - window(link, params)) < 1.0
+}
+
 /// `A_ji` of eq. 2: the source's previous activity lies strictly inside the temporal window of the link
 /// (of relative width `epsilon`: ε, or the link's own [`window`]).
 #[inline]

@@ -6,10 +6,12 @@
 //! moves nothing (no false onsets).
 //!
 //! `MIMESIS_GENERATED=N` runs N seeds per noise level instead of the default (and prints each failure);
-//! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing;
+//! `MIMESIS_GENERATED_ONSETS=1` also prints every movement start attention saw while observing, and
+//! each seed's step ticks;
 //! `MIMESIS_GENERATED_WATCH=<dof>` prints that DOF's movement test at every observed tick;
 //! `MIMESIS_GENERATED_UNITS=1` prints the cerebellar units learned (moment, sightings, replayed or not,
-//! the posture each leads to and when it is due) and which unit fires when during the replay;
+//! the posture each leads to and when it is due, the links that fire it) and which unit fires when
+//! during the replay;
 //! `MIMESIS_GENERATED_SEEDS=a,b` runs only those seeds of a sweep (with `MIMESIS_GENERATED` large
 //! enough to reach them), asserting nothing.
 
@@ -255,8 +257,9 @@ fn print_onset(world: &mut bevy::prelude::World, repetition: u32, start: u64) {
     let (strength, d, after) = c.motion(&tc.filtered, SIGMAS, floor);
     println!(
         "  repetition {repetition}, tick {start}: {} moves ({strength:.2} of the bound, started \
-         {after} ticks ago; noise {:.2}°, seen at {:.1}°)",
+         {after} of {} ticks ago; noise {:.2}°, seen at {:.1}°)",
         Skeleton::humanoid().dofs[d].name,
+        c.judged_len(d),
         c.jitter[d].to_degrees(),
         c.seen[d].to_degrees()
     );
@@ -277,6 +280,20 @@ fn print_units(world: &mut bevy::prelude::World) {
     let mut qc = world.query::<&Cerebellum>();
     let Ok(cb) = qc.single(world) else { return };
     let cb = cb.clone();
+    let links: Vec<(usize, usize, mimesis::drama::kernel::Link)> = {
+        let mut qn = world
+            .query_filtered::<&mimesis::drama::DramaNetwork, bevy::prelude::With<Cerebellum>>();
+        qn.single(world).map_or(Vec::new(), |n| {
+            (0..n.connections.units())
+                .flat_map(|v| {
+                    n.connections
+                        .incoming(v)
+                        .iter()
+                        .map(move |l| (l.from, v, *l))
+                })
+                .collect()
+        })
+    };
     let mut qp = world.query::<&Premotor>();
     let Ok(pm) = qp.single(world) else { return };
     let mut units: Vec<usize> = (0..cb.moment.len()).collect();
@@ -301,11 +318,25 @@ fn print_units(world: &mut bevy::prelude::World) {
                 dofs.join(", ")
             )
         });
+        let links: Vec<String> = links
+            .iter()
+            .filter(|(_, to, _)| *to == u)
+            .map(
+                |(from, _, l): &(usize, usize, mimesis::drama::kernel::Link)| {
+                    format!(
+                        "{from} (w {:.2}, {:.1} ticks)",
+                        l.weight,
+                        l.tau.ln() / decay.ln()
+                    )
+                },
+            )
+            .collect();
         println!(
-            "  unit {u}: at {:.2} s, seen {}, replayed {}; {posture}",
+            "  unit {u}: at {:.2} s, seen {}, replayed {}; from [{}]; {posture}",
             cb.moment[u] / 100.0,
             cb.seen[u],
-            cb.consolidated(u, theta)
+            cb.consolidated(u, theta),
+            links.join(", ")
         );
     }
 }
@@ -323,17 +354,20 @@ fn watch(world: &mut bevy::prelude::World, name: &str, repetition: u32, tick: u6
     let Some(d) = sk.dof_index(name) else {
         panic!("MIMESIS_GENERATED_WATCH: no DOF {name}")
     };
+    let truth = imitatee_angles(world, &sk)[d];
     let mut q = world.query::<&TemporalCortex>();
     let Ok(tc) = q.single(world) else { return };
     let (c, f) = (&tc.constancy, &tc.filtered);
     let (strength, after) = c.dof_motion(d, f, SIGMAS, floor, &mut Default::default());
     let (best, best_dof, _) = c.motion(f, SIGMAS, floor);
+    let (seen, perceived) = (c.seen[d], tc.perceived[d]);
     println!(
         "  repetition {repetition}, tick {tick}: {name} {strength:.3} of the bound, started {after} \
-         ticks ago, seen at {:.1}° (recovered {:.1}°), noise {:.2}° a tick, attended {}; gate \
-         closed {closed}; strongest {} at {best:.3}",
-        c.seen[d].to_degrees(),
-        tc.perceived[d].to_degrees(),
+         ticks ago, seen at {:.1}° (recovered {:.1}°, truth {:.2}°), noise {:.2}° a tick, attended \
+         {}; gate closed {closed}; strongest {} at {best:.3}",
+        seen.to_degrees(),
+        perceived.to_degrees(),
+        truth.to_degrees(),
         (f.mean[1] * c.jitter[d]).to_degrees(),
         c.resolved(d, f),
         sk.dofs[best_dof].name,
@@ -436,6 +470,9 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
             .collect();
         // the movement floor attention judges by (rad per tick)
         let floor = mimesis::params::Params::default().attention_threshold * 0.01;
+        if std::env::var("MIMESIS_GENERATED_ONSETS").is_ok() {
+            println!("  seed {seed}: steps at ticks {at:?}");
+        }
         if let Some(why) = miss(&watched, floor, &at) {
             println!(
                 "noise {noise}: seed {seed}: {why}\n  repetitions in which attention saw each step start: {:?}\n  {}",
