@@ -36,7 +36,13 @@
 //! starts; dated to the posture, that step became a slow drift from the posture plus a late onset, the
 //! k-th onset of one repetition was another step than in the next, and the replay crept through the
 //! pause where the demonstration held still (sequence 1 with 3 mm of noise lost "arms up"). A movement
-//! that goes on through the posture is seen moving, so it is continued from the posture as before.
+//! that goes on through the posture is seen moving, so it is continued from the posture as before. A
+//! posture is held, too, by a joint that starts to move while only *other* joints were seen moving
+//! since it ([`posture_held`]): a small move seen late or a settle's creep keeps the gate following
+//! for tenths of a second, and a step begun meanwhile (seed 6440: a hip's, 0.3 s into a little
+//! finger's late sighting) was dated to the posture and replayed as a ramp from it. Over the four
+//! blocks of generated scenes (6000–6863, 7000–7863) 831 → 832 at 3 mm (6440 gained) and 841 → 841 at
+//! 10 mm, none lost; with 10 mm of noise sequence 2's step timing 0.39 → 0.17 s.
 //!
 //! A movement is dated no earlier than the last posture — except one of a joint that posture did not
 //! take, whose change point lies before it: that joint moved during the last segment unseen (a finger's
@@ -293,6 +299,11 @@ pub struct Attention {
     pub was_moving: bool,
     /// Some joint was seen to move since the last posture, before the present run of moving ticks.
     pub stirred: bool,
+    /// The joint seen moving most on the last tick, if one moved.
+    pub leader: Option<usize>,
+    /// The joints that led a run of moving ticks since the last posture, other than the present leader's
+    /// run (a settle's creep, a small move seen late).
+    pub led: Vec<usize>,
     /// Ticks seen still since the last posture event.
     pub still: u32,
 }
@@ -302,6 +313,16 @@ impl Attention {
     pub fn reset(&mut self) {
         *self = Self::default();
     }
+}
+
+/// Whether the last posture was held, for a movement of joint `dof` seen now: nothing moved for
+/// [`MIN_SEGMENT_TICKS`] after it, or what moved since was other joints only (`led`: the joints that
+/// led the earlier runs of moving ticks since the posture) — a small move seen late or a settle's creep
+/// keeps the gate following, and a joint that starts to move while it does is a new movement all the
+/// same (seed 6440 at 3 mm: a little finger's −4° seen from 0.4 s after its step until the hip's step
+/// 0.3 s later, which was dated to the posture before it and replayed as a ramp 0.3 s early).
+pub fn posture_held(dof: usize, stirred: bool, still: u32, led: &[usize]) -> bool {
+    (!stirred && still >= MIN_SEGMENT_TICKS) || (!led.is_empty() && !led.contains(&dof))
 }
 
 /// The longest window (ticks).
@@ -336,6 +357,14 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
     a.motion = motion;
     let departed =
         matches!(a.gate, Gate::Following { .. }) && c.departed(&a.via, f, LEAST_TOLERANCE);
+    let leader = (motion > 1.0).then_some(dof);
+    if a.leader != leader
+        && let Some(last) = a.leader
+        && !a.led.contains(&last)
+    {
+        a.led.push(last);
+    }
+    a.leader = leader;
     if motion > 1.0 {
         a.was_moving = true;
     } else {
@@ -380,7 +409,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             _ => None,
         },
         departed,
-        held: motion > 1.0 && !a.stirred && a.still >= MIN_SEGMENT_TICKS,
+        held: motion > 1.0 && posture_held(dof, a.stirred, a.still, &a.led),
     };
     let before = a.gate;
     let (open, event) = step_gate(&mut a.gate, sight, window_ticks(&params));
@@ -400,6 +429,8 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             a.since_posture = ago;
             a.was_moving = false;
             a.stirred = false;
+            a.led.clear();
+            a.leader = None;
             a.still = 0;
             a.via = c.smoothed_posture(ago as usize);
             let mut sums = super::constancy::Sums::default();
@@ -550,6 +581,20 @@ mod tests {
             (4 + CONFIRM_TICKS as usize, AttentionEvent::Onset, 22)
         );
     }
+    #[test]
+    fn a_posture_is_held_by_a_joint_that_did_not_move_since() {
+        let (hip, finger) = (20, 50);
+        // nothing moved since the posture, for long enough: held, whatever moves now
+        assert!(posture_held(hip, false, MIN_SEGMENT_TICKS, &[]));
+        assert!(!posture_held(hip, false, MIN_SEGMENT_TICKS - 1, &[]));
+        // a finger seen moving since (a small move seen late): held for the hip, not for the finger
+        assert!(posture_held(hip, false, 0, &[finger]));
+        assert!(!posture_held(finger, false, 0, &[finger]));
+        assert!(!posture_held(hip, true, 10, &[finger, hip]));
+        // a movement going on through the posture, led by the joint that moves now: not held
+        assert!(!posture_held(hip, false, 0, &[]));
+    }
+
     #[test]
     fn a_posture_held_then_left_starts_the_next_segment_where_the_movement_did() {
         use AttentionEvent::*;

@@ -306,3 +306,40 @@ fn a_step_that_starts_while_the_last_one_settles_is_reproduced() {
         assert_imitated(&m, &format!("noise seed {seed}"));
     }
 }
+
+#[test]
+fn a_step_begun_while_a_small_move_is_seen_late_is_dated_to_its_own_start() {
+    // A little finger's −4° beside a wrist's step is seen late, in 3 mm of noise, and keeps the gate
+    // following for tenths of a second; the hip starts to turn meanwhile. Dated to the posture before
+    // it, the hip's step was replayed as a ramp from there, 0.3 s early. The posture was held by the
+    // hip (`attention::posture_held`): its step is dated where it started (generated scene 6440).
+    let text = |seed: u64| {
+        format!(
+            r#"(
+    format_version: 1,
+    name: "a step while a small move is seen late",
+    description: "",
+    seed: {seed},
+    parameters: {{}},
+    demonstration: Program((
+        repetition_seconds: 4.58,
+        steps: [
+            (at: 0.5, label: "finger", targets: {{"right_middle_3.flexion": 25.0}}),
+            (at: 2.37, label: "wrist", targets: {{"right_little_1.flexion": -4.0, "right_wrist.deviation": -17.0}}),
+            (at: 3.08, label: "hip", targets: {{"left_hip.rotation": 27.0}}),
+        ],
+    )),
+    phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)],
+)"#
+        )
+    };
+    // a miss in a few noise draws: of 60, the build before missed a criterion in 5, this one in none
+    let failed: Vec<u64> = (1..=60)
+        .filter(|&seed| {
+            let scene = Scene::parse("late.ron", &text(seed)).expect("the scene parses");
+            let (m, _) = run_scene(&scene, &["observation_noise=0.003".into()]);
+            !m.criteria.iter().all(|c| c.met)
+        })
+        .collect();
+    assert!(failed.len() <= 2, "noise seeds {failed:?} missed the bar");
+}
