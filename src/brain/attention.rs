@@ -581,6 +581,7 @@ mod tests {
             (4 + CONFIRM_TICKS as usize, AttentionEvent::Onset, 22)
         );
     }
+
     #[test]
     fn a_posture_is_held_by_a_joint_that_did_not_move_since() {
         let (hip, finger) = (20, 50);
