@@ -273,6 +273,27 @@ fn later_repetitions_are_seen_through_less_noise() {
     }
 }
 
+/// The text of a scene whose program (`steps`, RON step entries) is observed three times, then
+/// reproduced once after a second's rest, with noise drawn from `seed`.
+fn observed_thrice(name: &str, seed: u64, repetition_seconds: f64, steps: &str) -> String {
+    format!(
+        r#"(
+    format_version: 1,
+    name: "{name}",
+    description: "",
+    seed: {seed},
+    parameters: {{}},
+    demonstration: Program((
+        repetition_seconds: {repetition_seconds},
+        steps: [
+            {steps}
+        ],
+    )),
+    phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)],
+)"#
+    )
+}
+
 #[test]
 fn a_step_that_starts_while_the_last_one_settles_is_reproduced() {
     // The arm's last degrees creep on for tenths of a second after its step (the body's lag); 0.57 s
@@ -281,23 +302,13 @@ fn a_step_that_starts_while_the_last_one_settles_is_reproduced() {
     // before the bow: the bow was no step of its own. Timed to where the creep sank into the noise
     // (`attention::arrival`), the arm arrives and holds. Before it, 3 of these 8 noise seeds lost the bow.
     let text = |seed: u64| {
-        format!(
-            r#"(
-    format_version: 1,
-    name: "a step while the last settles",
-    description: "",
-    seed: {seed},
-    parameters: {{}},
-    demonstration: Program((
-        repetition_seconds: 4.0,
-        steps: [
-            (at: 0.5, label: "arm up", targets: {{"left_shoulder.flexion": 76.0}}),
-            (at: 1.07, label: "bow", targets: {{"waist.flexion": 27.0}}),
-            (at: 2.6, label: "elbow", targets: {{"right_elbow.flexion": 60.0}}),
-        ],
-    )),
-    phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)],
-)"#
+        observed_thrice(
+            "a step while the last settles",
+            seed,
+            4.0,
+            r#"(at: 0.5, label: "arm up", targets: {"left_shoulder.flexion": 76.0}),
+            (at: 1.07, label: "bow", targets: {"waist.flexion": 27.0}),
+            (at: 2.6, label: "elbow", targets: {"right_elbow.flexion": 60.0}),"#,
         )
     };
     for seed in 1..=8 {
@@ -314,23 +325,13 @@ fn a_step_begun_while_a_small_move_is_seen_late_is_dated_to_its_own_start() {
     // it, the hip's step was replayed as a ramp from there, 0.3 s early. The posture was held by the
     // hip (`attention::posture_held`): its step is dated where it started (generated scene 6440).
     let text = |seed: u64| {
-        format!(
-            r#"(
-    format_version: 1,
-    name: "a step while a small move is seen late",
-    description: "",
-    seed: {seed},
-    parameters: {{}},
-    demonstration: Program((
-        repetition_seconds: 4.58,
-        steps: [
-            (at: 0.5, label: "finger", targets: {{"right_middle_3.flexion": 25.0}}),
-            (at: 2.37, label: "wrist", targets: {{"right_little_1.flexion": -4.0, "right_wrist.deviation": -17.0}}),
-            (at: 3.08, label: "hip", targets: {{"left_hip.rotation": 27.0}}),
-        ],
-    )),
-    phases: [Observe(repetitions: 3), Rest(seconds: 1.0), Reproduce(cycles: 1)],
-)"#
+        observed_thrice(
+            "a step while a small move is seen late",
+            seed,
+            4.58,
+            r#"(at: 0.5, label: "finger", targets: {"right_middle_3.flexion": 25.0}),
+            (at: 2.37, label: "wrist", targets: {"right_little_1.flexion": -4.0, "right_wrist.deviation": -17.0}),
+            (at: 3.08, label: "hip", targets: {"left_hip.rotation": 27.0}),"#,
         )
     };
     // a miss in a few noise draws: of 60, the build before missed a criterion in 5, this one in none
