@@ -190,6 +190,7 @@ pub fn sweep_command(spec: &SweepSpec) -> Result<String, String> {
     if spec.scenes.is_empty() {
         return Err("sweep: no scene".into());
     }
+    check_axes(spec)?;
     for (name, values) in &spec.grid {
         if values.is_empty() {
             return Err(format!("--grid {name}: no values"));
@@ -397,6 +398,39 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((i, n))
 }
 
+/// ε and the observation noise are the grid's own axes (`--epsilon`, `--noise`): given again by
+/// `--grid` or `--set`, the run would silently take the axis's value instead; and an axis given twice
+/// would be enumerated twice.
+fn check_axes(spec: &SweepSpec) -> Result<(), String> {
+    let own = [("epsilon", "--epsilon"), ("observation_noise", "--noise")];
+    for (k, (name, _)) in spec.grid.iter().enumerate() {
+        if let Some((_, flag)) = own.iter().find(|(n, _)| n == name) {
+            return Err(format!(
+                "--grid {name}: {name} is the sweep's own axis; give its values with {flag} v1,v2,…"
+            ));
+        }
+        if spec.grid[..k].iter().any(|(n, _)| n == name) {
+            return Err(format!(
+                "--grid {name}: given twice; list all its values in one --grid {name}=v1,v2,…"
+            ));
+        }
+    }
+    for assignment in &spec.set {
+        let name = assignment.split('=').next().unwrap_or("").trim();
+        if let Some((_, flag)) = own.iter().find(|(n, _)| *n == name) {
+            return Err(format!(
+                "--set {assignment}: {name} is the sweep's own axis; give it with {flag} (one value or several)"
+            ));
+        }
+        if spec.grid.iter().any(|(n, _)| n == name) {
+            return Err(format!(
+                "--set {assignment}: {name} is also a --grid axis, whose values would win"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Parse `--grid name=v1,v2,…`.
 pub fn parse_grid(s: &str) -> Result<(String, Vec<f64>), String> {
     let (name, values) = s
@@ -492,5 +526,27 @@ mod tests {
             Ok(("theta".into(), vec![1.0, 2.5]))
         );
         assert!(parse_grid("theta=1,x").is_err());
+        // an axis the sweep has of its own, or one given twice, is refused with the flag to use
+        let spec = |grid: Vec<(&str, Vec<f64>)>, set: Vec<&str>| SweepSpec {
+            scenes: vec!["scenes/sequence1.ron".into()],
+            epsilons: vec![0.1],
+            noises: vec![0.0],
+            grid: grid.into_iter().map(|(n, v)| (n.to_string(), v)).collect(),
+            set: set.into_iter().map(String::from).collect(),
+            ..Default::default()
+        };
+        let e = check_axes(&spec(vec![("epsilon", vec![0.05])], vec![])).unwrap_err();
+        assert!(e.contains("--epsilon"), "{e}");
+        let e = check_axes(&spec(vec![("observation_noise", vec![0.0])], vec![])).unwrap_err();
+        assert!(e.contains("--noise"), "{e}");
+        let e = check_axes(&spec(
+            vec![("theta", vec![1.0]), ("theta", vec![2.0])],
+            vec![],
+        ))
+        .unwrap_err();
+        assert!(e.contains("twice"), "{e}");
+        assert!(check_axes(&spec(vec![], vec!["epsilon=0.3"])).is_err());
+        assert!(check_axes(&spec(vec![("theta", vec![1.0])], vec!["theta=2"])).is_err());
+        assert!(check_axes(&spec(vec![("theta", vec![1.0, 2.0])], vec!["tone=0.5"])).is_ok());
     }
 }
