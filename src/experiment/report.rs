@@ -20,8 +20,9 @@ use crate::schedule::TICK_SECONDS;
 /// The version of `metrics.json`'s content: bumped whenever a measure is added or its meaning changes.
 /// 1 (implicit): the first wave's measures; 2: per-channel correlations, spurious motion, distinct and
 /// extra steps, trajectory RMSE and lag, time warp, the DMP references, the criteria; 3: a repertoire's
-/// `skills` and `recognition` (scenes of named skills), `cerebellum_refused` and `pm_refused` (when not 0).
-pub const METRICS_SCHEMA: u32 = 3;
+/// `skills` and `recognition` (scenes of named skills), `cerebellum_refused` and `pm_refused` (when not 0);
+/// 4: a scripted step's size judged on the joint angles (≥ 2°), not on the motor neurons (≥ 0.01).
+pub const METRICS_SCHEMA: u32 = 4;
 
 /// A window as series for the measures.
 pub fn series(window: &Take) -> Series {

@@ -118,6 +118,11 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
         });
         at += 0.5 + 2.5 * rng.unit();
     }
+    program_scene(seed, steps)
+}
+
+/// The scene of `seed` observing `steps` three times, then reproducing them.
+fn program_scene(seed: u64, steps: Vec<StepSpec>) -> Scene {
     let last = steps.last().unwrap().at;
     Scene {
         format_version: 1,
@@ -136,6 +141,45 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
             PhaseStep::reproduce(1),
         ],
     }
+}
+
+/// Small steps of the large joints: 3 to 8 steps, each turning one or two DOF of segments of 10 cm or
+/// more by 3° to 8° (within their ranges; two different DOF), 0.5 to 3 s apart. A 5° step of an elbow changes its motor
+/// neurons by 0.01, where the measures once drew the line between a step and none.
+pub fn small_steps_scene(sk: &Skeleton, seed: u64) -> Scene {
+    let mut rng = Rng::new(seed ^ 0x5A11);
+    let candidates: Vec<usize> = (0..sk.dof_count()).filter(|&d| !short(sk, d)).collect();
+    let mut posture = vec![0.0f64; sk.dof_count()];
+    let (mut at, mut steps) = (0.5, Vec::new());
+    for k in 0..3 + (rng.unit() * 6.0) as usize {
+        let mut targets = BTreeMap::new();
+        for _ in 0..1 + (rng.unit() * 2.0) as usize {
+            let d = *rng.pick(&candidates);
+            let dof = &sk.dofs[d];
+            if targets.contains_key(&dof.name) {
+                continue;
+            }
+            let size = (3.0 + 5.0 * rng.unit()).round().to_radians();
+            let sign = if posture[d] + size <= dof.max
+                && (rng.unit() < 0.5 || posture[d] - size < dof.min)
+            {
+                1.0
+            } else {
+                -1.0
+            };
+            let v = (posture[d] + sign * size).to_degrees().round();
+            targets.insert(dof.name.clone(), v);
+            posture[d] = v.to_radians();
+        }
+        steps.push(StepSpec {
+            at: (at * 100.0f64).round() / 100.0,
+            label: format!("step {k}"),
+            targets,
+            primitives: vec![],
+        });
+        at += 0.5 + 2.5 * rng.unit();
+    }
+    program_scene(seed, steps)
 }
 
 /// A run's measures, and the moments (ticks into the repetition) attention dated the start of each
@@ -440,6 +484,23 @@ fn miss(w: &Watched, floor: f64, at: &[u64]) -> Option<String> {
 /// Run `default_count` seeds (or `MIMESIS_GENERATED`); at least `least` of every `default_count` must
 /// meet the bar.
 fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, least: usize) {
+    sweep_of(
+        |sk, seed| generated_scene(sk, seed, allow_short),
+        noise,
+        first_seed,
+        default_count,
+        least,
+    )
+}
+
+/// [`sweep`] over the scenes `scene` makes.
+fn sweep_of(
+    scene: impl Fn(&Skeleton, u64) -> Scene,
+    noise: f64,
+    first_seed: u64,
+    default_count: u64,
+    least: usize,
+) {
     let count = std::env::var("MIMESIS_GENERATED")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -454,7 +515,7 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
         if only.as_ref().is_some_and(|o| !o.contains(&seed)) {
             continue;
         }
-        let scene = generated_scene(&sk, seed, allow_short);
+        let scene = scene(&sk, seed);
         let Some(DemonstrationSpec::Program(p)) = &scene.demonstration else {
             unreachable!()
         };
@@ -497,6 +558,11 @@ fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, lea
 #[test]
 fn generated_scenes_are_imitated_without_noise() {
     sweep(0.0, true, 5000, 24, 24);
+}
+
+#[test]
+fn small_steps_of_the_large_joints_are_imitated_without_noise() {
+    sweep_of(small_steps_scene, 0.0, 8000, 12, 12);
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these

@@ -46,8 +46,8 @@ fn run_until_idle(app: &mut App) {
 fn reproduced_steps(app: &App) -> usize {
     let r = app.world().resource::<Recorder>();
     let s = series(&r.reproduction.done);
-    mimesis::experiment::metrics::onsets(&s.pattern, mimesis::experiment::metrics::ONSET_CHANGE)
-        .len()
+    let change = mimesis::experiment::metrics::ONSET_CHANGE_DEG.to_radians();
+    mimesis::experiment::metrics::onsets(&s.pattern, &s.angles, change).len()
 }
 
 #[test]

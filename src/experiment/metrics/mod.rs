@@ -1,8 +1,8 @@
 //! The measures of imitation: pure functions on recorded series. Definitions (also in README):
 //!
 //! * **Onsets** (a step starts): on a motor pattern — the avatar's motor-neuron activities, one row per
-//!   10 ms tick — a step is a change of some motor neuron by at least [`ONSET_CHANGE`] from where the
-//!   pattern was last quiet (at least [`QUIET_TICKS`] ticks with every neuron's rate under
+//!   10 ms tick — a step is a change of some joint's angle by at least [`ONSET_CHANGE_DEG`] from where
+//!   it was when the pattern was last quiet (at least [`QUIET_TICKS`] ticks with every neuron's rate under
 //!   [`QUIET_RATE`]), its onset the first tick it left that quiet ([`steps::onsets`]). For a recording, which has no
 //!   motor neurons, the motion's own segmentation ([`steps::segment_motion`]); the reproduction's
 //!   boundaries are looked for near the demonstration's, at the trajectory's best lag
@@ -21,7 +21,8 @@
 //! * `onset_timing_error`: over consecutive demonstrated steps k, k+1 both aligned by that subsequence,
 //!   the mean of |reproduced interval − demonstrated interval| / demonstrated interval.
 //! * `posture_rmse_deg`: over the aligned steps, the RMSE (degrees) of imitator against imitatee
-//!   posture, over the DOF the step moves (more than [`MOVED_DEG`] from the previous step's posture).
+//!   posture, over the DOF the step moves (more than [`MOVED_DEG`] from the previous step's posture; in
+//!   a step that moves none that far, more than [`ONSET_CHANGE_DEG`]).
 //! * `motor_correlation` (scripted demonstrations): the mean over the involved motor neurons (range >
 //!   [`INVOLVED_ACTIVITY`]) of each neuron's own Pearson r between demonstration and reproduction, each
 //!   series from its first onset for the shorter remaining length ([`correlation`]);
@@ -50,8 +51,9 @@ pub use steps::{
     step_postures,
 };
 
-/// Smallest change of a motor neuron from where the pattern was quiet that makes a step.
-pub const ONSET_CHANGE: f64 = 0.01;
+/// Smallest change of a joint's angle (degrees) from where the motor pattern was quiet that makes a step
+/// (before metrics schema 4: a change of some motor neuron by 0.01, 1.5° to 6° depending on the joint).
+pub const ONSET_CHANGE_DEG: f64 = 2.0;
 /// A motor neuron is quiet while it changes by less than this per tick.
 pub const QUIET_RATE: f64 = 1e-4;
 /// Ticks of quiet required before an onset.
@@ -225,12 +227,21 @@ fn step_measures(
     let rest = demo.angles.first().cloned().unwrap_or_default();
     for &(k, j) in &aligned {
         let before = if k == 0 { &rest } else { &d_post[k - 1] };
-        for d in 0..d_post[k].len() {
-            if mask.get(d).copied().unwrap_or(true)
-                && (d_post[k][d] - before[d]).abs().to_degrees() > MOVED_DEG
-            {
-                sq.push((r_post[j][d] - d_post[k][d]).to_degrees().powi(2));
-            }
+        let moved = |by: f64| -> Vec<usize> {
+            (0..d_post[k].len())
+                .filter(|&d| {
+                    mask.get(d).copied().unwrap_or(true)
+                        && (d_post[k][d] - before[d]).abs().to_degrees() > by
+                })
+                .collect()
+        };
+        // a step of small moves only is judged on them (every step moves something by the onset's size)
+        let mut dofs = moved(MOVED_DEG);
+        if dofs.is_empty() {
+            dofs = moved(ONSET_CHANGE_DEG);
+        }
+        for d in dofs {
+            sq.push((r_post[j][d] - d_post[k][d]).to_degrees().powi(2));
         }
     }
     StepMeasures {
@@ -310,8 +321,8 @@ fn measure_imitation(
     let best = trajectory::best_lag(&demo.angles, &repro.angles, &dofs, lags.0, lags.1);
     let (d_on, r_on) = match kind {
         Kind::Scripted => (
-            onsets(&demo.pattern, ONSET_CHANGE),
-            onsets(&repro.pattern, ONSET_CHANGE),
+            onsets(&demo.pattern, &demo.angles, ONSET_CHANGE_DEG.to_radians()),
+            onsets(&repro.pattern, &repro.angles, ONSET_CHANGE_DEG.to_radians()),
         ),
         Kind::Recorded => {
             let d_on = segment_motion(&demo.angles, mask);
@@ -452,7 +463,57 @@ mod tests {
     #[test]
     fn onsets_need_quiet_before() {
         let s = series(&[20, 60, 110], 160, &[[1.0, 0.0], [0.2, 0.5], [0.8, 1.0]]);
-        assert_eq!(onsets(&s.pattern, ONSET_CHANGE), vec![20, 60, 110]);
+        let change = ONSET_CHANGE_DEG.to_radians();
+        assert_eq!(onsets(&s.pattern, &s.angles, change), vec![20, 60, 110]);
+    }
+
+    /// Steps of one joint whose motor neurons change by `per_deg` per degree (a wide joint changes
+    /// them little): `sizes` degrees at `at`, the pattern easing there, the angle following it.
+    fn one_joint(at: &[usize], sizes: &[f64], per_deg: f64, len: usize, off_deg: f64) -> Series {
+        let (mut pattern, mut angles) = (Vec::new(), Vec::new());
+        let (mut goal, mut a) = (0.0f64, 0.0f64);
+        for t in 0..len {
+            if let Some(k) = at.iter().position(|&o| o == t) {
+                goal += sizes[k];
+            }
+            a += (goal - a) * 0.3;
+            pattern.push(vec![0.3 + a * per_deg, 0.3 - a * per_deg]);
+            angles.push(vec![(a + off_deg).to_radians()]);
+        }
+        Series {
+            pattern,
+            angles,
+            perceived: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_step_is_judged_by_the_angle_it_moves_not_by_its_motor_neurons() {
+        let change = ONSET_CHANGE_DEG.to_radians();
+        // 5° steps of an elbow (0.002 of activation a degree: 0.01 per step, where the line once was)
+        let small = one_joint(&[20, 80, 140], &[5.0, -3.0, 4.0], 0.002, 200, 0.0);
+        assert_eq!(
+            onsets(&small.pattern, &small.angles, change),
+            vec![20, 80, 140]
+        );
+        // the motor neurons of a joint held against its stop change much, its angle by 1°: no step
+        let mut stopped = one_joint(&[20], &[20.0], 0.01, 100, 0.0);
+        for row in &mut stopped.angles {
+            row[0] = row[0].min(1f64.to_radians());
+        }
+        assert!(onsets(&stopped.pattern, &stopped.angles, change).is_empty());
+        // steps of 3° only: the posture error is over the DOF they move, not missing
+        let d = one_joint(&[20, 80, 140], &[3.0, 3.0, -4.0], 0.002, 200, 0.0);
+        let r = one_joint(&[25, 85, 145], &[3.0, 3.0, -4.0], 0.002, 205, 1.5);
+        let m = measure(&d, &r, &[true], Kind::Scripted);
+        assert_eq!(
+            (m.steps_demonstrated, m.steps_reproduced, m.steps_extra),
+            (3, 3, 0)
+        );
+        let posture = m
+            .posture_rmse_deg
+            .expect("small steps have a posture error");
+        assert!((posture - 1.5).abs() < 0.05, "{posture}");
     }
 
     #[test]

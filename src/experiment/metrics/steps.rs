@@ -140,12 +140,15 @@ pub fn motion_speed(angles: &[Vec<f64>], mask: &[bool]) -> Vec<f64> {
         .collect()
 }
 
-/// Onset ticks of a motor pattern: a step is a displacement of some channel by at least `change` from
-/// where the pattern was last quiet ([`QUIET_TICKS`] ticks with every channel's rate under
-/// [`QUIET_RATE`]; the window's start counts as quiet), and its onset the first tick after that quiet
-/// on which it moved. Dated back to where it left the quiet, so a step commanded at once and one ramped
-/// over a segment start on the same tick.
-pub fn onsets(pattern: &[Vec<f64>], change: f64) -> Vec<usize> {
+/// Onset ticks of a motor pattern and the joint angles it moves: a step is a displacement of some
+/// joint's angle by at least `change` (rad) from where it was when the pattern was last quiet
+/// ([`QUIET_TICKS`] ticks with every channel's rate under [`QUIET_RATE`]; the window's start counts as
+/// quiet), and its onset the first tick after that quiet on which the pattern moved. Dated back to where
+/// the pattern left the quiet, so a step commanded at once and one ramped over a segment start on the
+/// same tick. The size is judged on the angles, not on the motor neurons: a neuron's change per degree
+/// depends on the joint's range (a 5° step of an elbow, whose range is 150°, changes its neurons by
+/// 0.01, a 5° step of the waist by three times that).
+pub fn onsets(pattern: &[Vec<f64>], angles: &[Vec<f64>], change: f64) -> Vec<usize> {
     let mut out = Vec::new();
     let (mut quiet, mut armed, mut reference, mut moved) = (QUIET_TICKS, true, 0usize, None);
     for t in 1..pattern.len() {
@@ -167,11 +170,14 @@ pub fn onsets(pattern: &[Vec<f64>], change: f64) -> Vec<usize> {
                 moved = Some(t);
             }
         }
-        let displaced = pattern[t]
-            .iter()
-            .zip(&pattern[reference])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let displaced = match (angles.get(t), angles.get(reference)) {
+            (Some(now), Some(then)) => now
+                .iter()
+                .zip(then)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max),
+            _ => 0.0,
+        };
         if let (true, Some(onset)) = (armed, moved)
             && displaced >= change
         {
