@@ -560,9 +560,15 @@ fn generated_scenes_are_imitated_without_noise() {
     sweep(0.0, true, 5000, 24, 24);
 }
 
+// Measured on 96 seeds (8000–8095): 92 meet the bar. The four misses are a step of 3° or 4° (an ankle)
+// whose posture, read as the small movement ends, lies within 2.5° of the posture before it, so PM
+// recognises it as that posture and the step is replayed as none. Not mended: taking a posture that far
+// from the one a movement started from as a new one (or PM's tolerance down to 1.5°) also split a large
+// step's settle from it, and its replay as a slow creep ran into the next step (70 instead of 72 of the
+// first 72 generated scenes without noise).
 #[test]
 fn small_steps_of_the_large_joints_are_imitated_without_noise() {
-    sweep_of(small_steps_scene, 0.0, 8000, 12, 12);
+    sweep_of(small_steps_scene, 0.0, 8000, 48, 46);
 }
 
 // With noise the bar is not met on every scene yet (README: Imitation of generated scenes): these
