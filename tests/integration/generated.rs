@@ -74,7 +74,7 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
     let mut posture = vec![0.0f64; sk.dof_count()];
     let mut at = 0.5;
     let mut steps = Vec::new();
-    for k in 0..n_steps {
+    for _ in 0..n_steps {
         let mut targets = BTreeMap::new();
         if rng.unit() < 0.35 {
             // one small move of a distal or axial DOF: 15° to 25°, within its range
@@ -110,15 +110,25 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
         for (n, v) in &targets {
             posture[sk.dof_index(n).unwrap()] = v.to_radians();
         }
-        steps.push(StepSpec {
-            at: (at * 100.0f64).round() / 100.0,
-            label: format!("step {k}"),
-            targets,
-            primitives: vec![],
-        });
-        at += 0.5 + 2.5 * rng.unit();
+        next_step(&mut steps, &mut at, targets, &mut rng);
     }
     program_scene(seed, steps)
+}
+
+/// Step `steps.len()` at `at` (rounded to the 10 ms tick), and the next one 0.5 to 3 s later.
+fn next_step(
+    steps: &mut Vec<StepSpec>,
+    at: &mut f64,
+    targets: BTreeMap<String, f64>,
+    rng: &mut Rng,
+) {
+    steps.push(StepSpec {
+        at: (*at * 100.0f64).round() / 100.0,
+        label: format!("step {}", steps.len()),
+        targets,
+        primitives: vec![],
+    });
+    *at += 0.5 + 2.5 * rng.unit();
 }
 
 /// The scene of `seed` observing `steps` three times, then reproducing them.
@@ -151,7 +161,7 @@ pub fn small_steps_scene(sk: &Skeleton, seed: u64) -> Scene {
     let candidates: Vec<usize> = (0..sk.dof_count()).filter(|&d| !short(sk, d)).collect();
     let mut posture = vec![0.0f64; sk.dof_count()];
     let (mut at, mut steps) = (0.5, Vec::new());
-    for k in 0..3 + (rng.unit() * 6.0) as usize {
+    for _ in 0..3 + (rng.unit() * 6.0) as usize {
         let mut targets = BTreeMap::new();
         for _ in 0..1 + (rng.unit() * 2.0) as usize {
             let d = *rng.pick(&candidates);
@@ -171,13 +181,7 @@ pub fn small_steps_scene(sk: &Skeleton, seed: u64) -> Scene {
             targets.insert(dof.name.clone(), v);
             posture[d] = v.to_radians();
         }
-        steps.push(StepSpec {
-            at: (at * 100.0f64).round() / 100.0,
-            label: format!("step {k}"),
-            targets,
-            primitives: vec![],
-        });
-        at += 0.5 + 2.5 * rng.unit();
+        next_step(&mut steps, &mut at, targets, &mut rng);
     }
     program_scene(seed, steps)
 }
