@@ -52,7 +52,7 @@ pub use steps::{
 };
 
 /// Smallest change of a joint's angle (degrees) from where the motor pattern was quiet that makes a step
-/// (before metrics schema 4: a change of some motor neuron by 0.01, 1.5° to 6° depending on the joint).
+/// (before metrics schema 4: a change of some motor neuron by 0.01, 1° to 6° depending on the joint).
 pub const ONSET_CHANGE_DEG: f64 = 2.0;
 /// A motor neuron is quiet while it changes by less than this per tick.
 pub const QUIET_RATE: f64 = 1e-4;

@@ -147,7 +147,7 @@ pub fn motion_speed(angles: &[Vec<f64>], mask: &[bool]) -> Vec<f64> {
 /// the pattern left the quiet, so a step commanded at once and one ramped over a segment start on the
 /// same tick. The size is judged on the angles, not on the motor neurons: a neuron's change per degree
 /// depends on the joint's range (a 5° step of an elbow, whose range is 150°, changes its neurons by
-/// 0.01, a 5° step of the waist by three times that).
+/// 0.01, a 5° turn of the waist, whose range is 40°, by nearly four times that).
 pub fn onsets(pattern: &[Vec<f64>], angles: &[Vec<f64>], change: f64) -> Vec<usize> {
     let mut out = Vec::new();
     let (mut quiet, mut armed, mut reference, mut moved) = (QUIET_TICKS, true, 0usize, None);
