@@ -76,6 +76,10 @@ pub struct RunRow {
     pub trajectory_rmse_deg: f64,
     pub spurious_motion_deg: f64,
     pub all_criteria_met: bool,
+    /// The measures' definitions it was measured by ([`crate::experiment::report::METRICS_SCHEMA`]; absent
+    /// in rows written before schema 4).
+    #[serde(default)]
+    pub metrics_schema: Option<u32>,
 }
 
 /// `N` values of a measure: mean and sample standard deviation, summed in run order.
@@ -182,6 +186,7 @@ fn run_one(r: &RunSpec, spec: &SweepSpec, scenes: &[Scene]) -> Result<RunRow, St
         trajectory_rmse_deg: m.trajectory_rmse_deg.unwrap_or(90.0),
         spurious_motion_deg: m.spurious_motion_deg,
         all_criteria_met: m.all_criteria_met,
+        metrics_schema: Some(crate::experiment::report::METRICS_SCHEMA),
     })
 }
 
@@ -292,6 +297,18 @@ pub fn merge_command(files: &[PathBuf]) -> Result<String, String> {
         return Err(format!(
             "sweep --merge: rows of different sweeps (\"{}\" and \"{}\")",
             first.sweep, r.sweep
+        ));
+    }
+    if let Some(r) = rows
+        .iter()
+        .find(|r| r.metrics_schema != first.metrics_schema)
+    {
+        let schema = |s: Option<u32>| s.map_or("3 or earlier".to_string(), |s| s.to_string());
+        return Err(format!(
+            "sweep --merge: rows measured by different definitions (metrics schema {} and {}): \
+             run every shard with one build",
+            schema(first.metrics_schema),
+            schema(r.metrics_schema)
         ));
     }
     rows.sort_by_key(|r| r.index);
@@ -471,7 +488,34 @@ mod tests {
             trajectory_rmse_deg: 1.0,
             spurious_motion_deg: 0.5,
             all_criteria_met: order == 1.0,
+            metrics_schema: Some(crate::experiment::report::METRICS_SCHEMA),
         }
+    }
+
+    #[test]
+    fn shards_measured_by_different_definitions_are_not_merged() {
+        let dir = std::env::temp_dir().join(format!("mimesis-merge-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |name: &str, rows: &[RunRow]| {
+            let path = dir.join(name);
+            let text: Vec<String> = rows
+                .iter()
+                .map(|r| serde_json::to_string(r).unwrap())
+                .collect();
+            std::fs::write(&path, text.join("\n")).unwrap();
+            path
+        };
+        let new = write("new.jsonl", &[row(0, 1, 0.1, 1.0), row(1, 2, 0.1, 1.0)]);
+        // a row from before schema 4 has no `metrics_schema`: it still reads, as an older one
+        let mut old_row = serde_json::to_value(row(2, 1, 0.2, 1.0)).unwrap();
+        old_row.as_object_mut().unwrap().remove("metrics_schema");
+        let old = dir.join("old.jsonl");
+        std::fs::write(&old, old_row.to_string()).unwrap();
+        let e = merge_command(&[new.clone(), old]).unwrap_err();
+        assert!(e.contains("metrics schema 4 and 3 or earlier"), "{e}");
+        let rest = write("rest.jsonl", &[row(2, 1, 0.2, 1.0), row(3, 2, 0.2, 0.0)]);
+        assert!(merge_command(&[new, rest]).is_ok());
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
