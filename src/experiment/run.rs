@@ -254,6 +254,7 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         );
         b
     });
+    let faults = minor_page_faults();
     let start = Instant::now();
     run_plan(&mut app, total + 10, |t| {
         if let Some(b) = &bar {
@@ -261,6 +262,9 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         }
     });
     let wall = start.elapsed().as_secs_f64();
+    let faults = minor_page_faults()
+        .zip(faults)
+        .map(|(after, before)| after - before);
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -314,6 +318,10 @@ pub fn run_command(scene_path: &Path, options: &RunOptions) -> Result<String, St
         if let Some(kib) = peak_memory_kib() {
             out.push_str(&format!("\nmemory: peak {:.1} MiB", kib as f64 / 1024.0));
         }
+        if let Some(n) = faults {
+            // first touches of memory: system time an instruction count (callgrind) does not see
+            out.push_str(&format!("\npage faults: {n} during the run"));
+        }
     }
     Ok(out)
 }
@@ -361,6 +369,14 @@ pub fn write_outputs(
     Ok(json)
 }
 
+/// The process's minor page faults so far (Linux; `None` elsewhere): field 10 of `/proc/self/stat`.
+pub fn minor_page_faults() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // the fields after the command name, which is in parentheses and may hold spaces
+    let rest = stat.rsplit_once(')')?.1;
+    rest.split_whitespace().nth(7)?.parse().ok()
+}
+
 /// The process's peak resident memory (KiB), where the system says (Linux: `VmHWM`).
 pub fn peak_memory_kib() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -368,4 +384,22 @@ pub fn peak_memory_kib() -> Option<u64> {
         .lines()
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn touching_fresh_memory_counts_page_faults() {
+        let Some(before) = super::minor_page_faults() else {
+            return; // not Linux
+        };
+        // 16 MiB written a page at a time: thousands of first touches
+        let mut v = vec![0u8; 16 << 20];
+        for k in (0..v.len()).step_by(4096) {
+            v[k] = 1;
+        }
+        std::hint::black_box(&v);
+        let after = super::minor_page_faults().unwrap();
+        assert!(after >= before + 1000, "{before} → {after}");
+    }
 }
