@@ -565,9 +565,9 @@ fn generated_scenes_are_imitated_without_noise() {
 }
 
 // Measured on 96 seeds (8000–8095): 92 meet the bar. The four misses are a step of 3° or 4° (an ankle)
-// that PM takes for the posture before it, so the step is replayed as none: from −1.3° (the foot's sag) to
-// 1.7°, inside M1's firing threshold (about 1.8°) on both sides of 0 (README: Small steps of the large
-// joints).
+// that PM takes for the posture before it, so the step is replayed as none. Three go from −1.3° (the
+// foot's sag) to 1.7°, inside M1's firing threshold (about 1.8°) on both sides of 0 (README: Small steps
+// of the large joints).
 // Not mended: taking a posture 2° away from the one a movement started from as a new one (or PM's
 // tolerance down to 1.5°) also split a large step's settle from it, and its replay as a slow creep ran
 // into the next step (70 instead of 72 of the first 72 generated scenes without noise).
