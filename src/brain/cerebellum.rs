@@ -24,8 +24,9 @@
 //!
 //! # Replay
 //! The drive starts a replay; the earliest **consolidated** unit (seen in at least 1/θ of the
-//! repetitions the most-seen one was: noise seen once is not replayed — unless apart from the others
-//! in time and leading to a posture of its own, see below) fires at its learned moment in
+//! repetitions the most-seen one was, and more than once when more than one was seen: noise seen once
+//! is not replayed — unless apart from the others in time and leading to a posture of its own, see
+//! below) fires at its learned moment in
 //! the repetition, eq. 2 fires each next unit when the current one's activity enters `τ(1 ± ε)`, and
 //! while a unit is active PM is told which posture it leads to ([`next_posture`]: its strongest
 //! `unit → node` link) and **when** — the ticks until that link's window opens from the unit's activity
@@ -231,9 +232,10 @@ impl Cerebellum {
         self.bridge = None;
     }
 
-    /// A unit is part of the learned sequence when its movement was seen in at least 1/θ of the
-    /// repetitions its most-seen unit was (θ: the network's, as eq. 2's B asks of confidences): a
-    /// movement seen in one repetition of three — noise, or a slip of attention — is not replayed.
+    /// A unit is part of the learned sequence when its movement was seen often enough: in at least
+    /// 1/θ of the repetitions its most-seen unit was (θ: the network's, as eq. 2's B asks of
+    /// confidences), and more than once of several ([`often_enough`]): a movement seen in one
+    /// repetition of two or three — noise, or a slip of attention — is not replayed.
     /// Or when it was seen at least once, **apart** in time from every unit so consolidated (no
     /// moment within [`APART_TICKS`]) and leading to a posture **no other unit leads to**: a small
     /// step seen in one repetition only (a finger's 15° in 3 mm of noise), which the others took into
@@ -248,7 +250,7 @@ impl Cerebellum {
     /// [`Cerebellum::consolidated`] given the sightings of the unit's skill's most-seen unit.
     fn seen_enough(&self, unit: usize, most: f64, theta: f64) -> bool {
         self.seen.get(unit).is_some_and(|&s| {
-            s as f64 >= most / theta
+            often_enough(s, most, theta)
                 || (s >= 1
                     && !self.echo.get(unit).copied().unwrap_or(false)
                     && self.apart(unit, most, theta)
@@ -266,7 +268,11 @@ impl Cerebellum {
         for (u, e) in echo.iter_mut().enumerate() {
             let skill = self.skill_of.get(u).copied();
             let most = self.most_seen(skill) as f64;
-            if self.seen.get(u).is_none_or(|&s| s as f64 >= most / theta) {
+            if self
+                .seen
+                .get(u)
+                .is_none_or(|&s| often_enough(s, most, theta))
+            {
                 continue;
             }
             let at = self.moment[u];
@@ -274,7 +280,10 @@ impl Cerebellum {
                 .filter(|&v| {
                     v != u
                         && self.skill_of.get(v).copied() == skill
-                        && self.seen.get(v).is_some_and(|&s| s as f64 >= most / theta)
+                        && self
+                            .seen
+                            .get(v)
+                            .is_some_and(|&s| often_enough(s, most, theta))
                         && self.moment[v] < at
                 })
                 .max_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]));
@@ -295,7 +304,7 @@ impl Cerebellum {
         !(0..self.seen.len()).any(|u| {
             u != unit
                 && self.skill_of.get(u).copied() == skill
-                && self.seen[u] as f64 >= most / theta
+                && often_enough(self.seen[u], most, theta)
                 && self
                     .moment
                     .get(u)
@@ -326,7 +335,11 @@ impl Cerebellum {
             let u = l.from;
             u != unit
                 && self.skill_of.get(u).copied() == skill
-                && (self.seen.get(u).is_some_and(|&s| s as f64 >= most / theta) || earlier(u))
+                && (self
+                    .seen
+                    .get(u)
+                    .is_some_and(|&s| often_enough(s, most, theta))
+                    || earlier(u))
         })
     }
 
@@ -397,6 +410,18 @@ impl Cerebellum {
             self.skill_of.resize(units, 0);
         }
     }
+}
+
+/// A unit seen in `seen` repetitions is seen often enough to be part of the learned sequence when
+/// that is at least 1/θ of the `most` repetitions its skill's most-seen unit was (θ: the network's, as
+/// eq. 2's B asks of confidences) — and more than once when more than one repetition was seen,
+/// whatever θ: of two repetitions 1/θ = 1/2 is one, and every movement seen once (a slip of attention,
+/// noise) was replayed, forking the chain. Seen once of several, a unit is replayed only as a step seen
+/// once is ([`Cerebellum::consolidated`]). Over the first 144 generated scenes observed twice
+/// (`MIMESIS_GENERATED_OBSERVE=2`): 3 mm 134 → 136, 10 mm 139 → 142; three or more repetitions at the
+/// default θ = 2 are as before (1/θ of three is two).
+fn often_enough(seen: u32, most: f64, theta: f64) -> bool {
+    seen as f64 >= (most / theta).max(most.min(2.0))
 }
 
 /// Ticks until a link learned at delay τ (the value its source's activity had decayed to) is retrieved,
@@ -817,6 +842,35 @@ mod tests {
             net.set_activity(&y);
         }
         (fired, units)
+    }
+
+    #[test]
+    fn seen_once_of_two_repetitions_is_seen_once() {
+        // of two repetitions, 1/θ is one: still, a unit seen in one of them is replayed only as a
+        // step seen once is (apart, to a posture of its own); of one repetition, every unit is
+        let moment = [50.0, 300.0, 60.0, 600.0];
+        let node = [0, 1, 2, 3];
+        let mut pm = Projection::new(moment.len(), 4);
+        for (u, &n) in node.iter().enumerate() {
+            pm.up.set(u, n, 0.5, 1.0);
+        }
+        let two = Cerebellum {
+            pm,
+            moment: moment.to_vec(),
+            seen: vec![2, 1, 1, 2],
+            ..Default::default()
+        };
+        let replayed: Vec<bool> = (0..4).map(|u| two.consolidated(u, 2.0)).collect();
+        // 1: seen once, apart; 2: seen once, 10 ticks after 0 (a slip)
+        assert_eq!(replayed, [true, true, false, true]);
+        // θ = 4 asks a quarter of the repetitions: seen twice of four is in, once is still once
+        let mut four = two.clone();
+        four.seen = vec![4, 1, 1, 2];
+        let replayed: Vec<bool> = (0..4).map(|u| four.consolidated(u, 4.0)).collect();
+        assert_eq!(replayed, [true, true, false, true]);
+        let mut one = two.clone();
+        one.seen = vec![1, 1, 1, 1];
+        assert!((0..4).all(|u| one.consolidated(u, 2.0)));
     }
 
     #[test]

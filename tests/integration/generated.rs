@@ -13,7 +13,8 @@
 //! the posture each leads to and when it is due, the links that fire it) and which unit fires when
 //! during the replay;
 //! `MIMESIS_GENERATED_SEEDS=a,b` runs only those seeds of a sweep (with `MIMESIS_GENERATED` large
-//! enough to reach them), asserting nothing.
+//! enough to reach them), asserting nothing;
+//! `MIMESIS_GENERATED_OBSERVE=N` observes each scene N times instead of three.
 
 use std::collections::BTreeMap;
 
@@ -131,7 +132,16 @@ fn next_step(
     *at += 0.5 + 2.5 * rng.unit();
 }
 
-/// The scene of `seed` observing `steps` three times, then reproducing them.
+/// Repetitions a generated scene is observed: three, or `MIMESIS_GENERATED_OBSERVE`.
+fn observed_repetitions() -> u32 {
+    std::env::var("MIMESIS_GENERATED_OBSERVE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3)
+}
+
+/// The scene of `seed` observing `steps` three times (or [`observed_repetitions`]), then
+/// reproducing them.
 fn program_scene(seed: u64, steps: Vec<StepSpec>) -> Scene {
     let last = steps.last().unwrap().at;
     Scene {
@@ -146,7 +156,7 @@ fn program_scene(seed: u64, steps: Vec<StepSpec>) -> Scene {
         })),
         demonstrations: Default::default(),
         phases: vec![
-            PhaseStep::observe(3),
+            PhaseStep::observe(observed_repetitions()),
             PhaseStep::Rest { seconds: 1.0 },
             PhaseStep::reproduce(1),
         ],
