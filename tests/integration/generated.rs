@@ -137,6 +137,7 @@ fn observed_repetitions() -> u32 {
     std::env::var("MIMESIS_GENERATED_OBSERVE")
         .ok()
         .and_then(|v| v.parse().ok())
+        .filter(|&n| n >= 1)
         .unwrap_or(3)
 }
 
