@@ -844,22 +844,25 @@ mod tests {
         (fired, units)
     }
 
+    /// Units at `moment`s, seen in `seen` repetitions, each leading to its PM node of `nodes`.
+    fn units_to_postures(moment: &[f64], seen: &[u32], node: &[usize], nodes: usize) -> Cerebellum {
+        let mut pm = Projection::new(moment.len(), nodes);
+        for (u, &n) in node.iter().enumerate() {
+            pm.up.set(u, n, 0.5, 1.0);
+        }
+        Cerebellum {
+            pm,
+            moment: moment.to_vec(),
+            seen: seen.to_vec(),
+            ..Default::default()
+        }
+    }
+
     #[test]
     fn seen_once_of_two_repetitions_is_seen_once() {
         // of two repetitions, 1/θ is one: still, a unit seen in one of them is replayed only as a
         // step seen once is (apart, to a posture of its own); of one repetition, every unit is
-        let moment = [50.0, 300.0, 60.0, 600.0];
-        let node = [0, 1, 2, 3];
-        let mut pm = Projection::new(moment.len(), 4);
-        for (u, &n) in node.iter().enumerate() {
-            pm.up.set(u, n, 0.5, 1.0);
-        }
-        let two = Cerebellum {
-            pm,
-            moment: moment.to_vec(),
-            seen: vec![2, 1, 1, 2],
-            ..Default::default()
-        };
+        let two = units_to_postures(&[50.0, 300.0, 60.0, 600.0], &[2, 1, 1, 2], &[0, 1, 2, 3], 4);
         let replayed: Vec<bool> = (0..4).map(|u| two.consolidated(u, 2.0)).collect();
         // 1: seen once, apart; 2: seen once, 10 ticks after 0 (a slip)
         assert_eq!(replayed, [true, true, false, true]);
@@ -878,17 +881,7 @@ mod tests {
         // units by moment; seen in 3, 1, 1, 3, 1, 1 and 0 repetitions; each unit's posture (PM node)
         let moment = [50.0, 300.0, 320.0, 600.0, 610.0, 450.0, 800.0];
         let seen = [3, 1, 1, 3, 1, 1, 0];
-        let node = [0, 1, 2, 3, 4, 0, 5];
-        let mut pm = Projection::new(moment.len(), 6);
-        for (u, &n) in node.iter().enumerate() {
-            pm.up.set(u, n, 0.5, 1.0);
-        }
-        let cb = Cerebellum {
-            pm,
-            moment: moment.to_vec(),
-            seen: seen.to_vec(),
-            ..Default::default()
-        };
+        let cb = units_to_postures(&moment, &seen, &[0, 1, 2, 3, 4, 0, 5], 6);
         let replayed: Vec<bool> = (0..moment.len()).map(|u| cb.consolidated(u, 2.0)).collect();
         // 0 and 3: seen every time. 1 and 2: seen once, 250 ticks from either, postures their own.
         // 4: seen once 10 ticks after 3 (its step cut in two). 5: seen once, back at 0's posture
