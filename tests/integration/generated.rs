@@ -615,3 +615,36 @@ fn generated_scenes_are_imitated_with_3_mm_of_noise() {
 fn generated_scenes_of_long_segments_are_imitated_with_10_mm_of_noise() {
     sweep(0.01, false, 7000, 72, 70);
 }
+
+/// [`generated_scene`] observed twice instead of three times.
+fn observed_twice(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
+    let mut scene = generated_scene(sk, seed, allow_short);
+    scene.phases[0] = PhaseStep::observe(2);
+    scene
+}
+
+// Fewer demonstrations (README: How many demonstrations): observed twice, the first 72 seeds give 66
+// at 3 mm and 71 at 10 mm (67 and 69 before a unit seen once of two repetitions needed what a step
+// seen once needs; over 144 seeds 134 → 136 and 139 → 142); the misses are mostly a phalanx's small
+// step seen in neither repetition. Two seeds of slack.
+#[test]
+fn generated_scenes_observed_twice_are_imitated_with_3_mm_of_noise() {
+    sweep_of(
+        |sk, seed| observed_twice(sk, seed, true),
+        0.003,
+        6000,
+        72,
+        64,
+    );
+}
+
+#[test]
+fn generated_scenes_of_long_segments_observed_twice_are_imitated_with_10_mm_of_noise() {
+    sweep_of(
+        |sk, seed| observed_twice(sk, seed, false),
+        0.01,
+        7000,
+        72,
+        69,
+    );
+}
