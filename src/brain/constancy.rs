@@ -45,7 +45,10 @@
 //! * **a posture** ([`Constancy::posture_at`]): each DOF's angle where a segment ended, read centred
 //!   (without the smoothing's lag) where the later angles are seen; kept at the previous posture's
 //!   value for a DOF that did not move meanwhile, and at the joint's neutral angle (0) when it is within
-//!   its noise of it.
+//!   its noise of it — the first posture of a trial too, though its mean is short: before, a still
+//!   joint kept its first short mean (up to 9° off under 10 mm) in every posture learned, and the
+//!   imitator replayed it (spurious motion over 216 generated scenes 0.42° → 0.26° at 3 mm, 0.62° →
+//!   0.30° at 10 mm; two scenes gained, none lost).
 
 /// The fewest ticks, at most [`MAX_SPAN`], whose mean brings a noise of `jitter` a tick down to
 /// [`TARGET_NOISE`].
@@ -790,7 +793,7 @@ impl Constancy {
             }
         }
         if self.held.is_empty() && self.settled() {
-            self.held = self.seen.clone();
+            self.first_posture(filtered);
         }
     }
 
@@ -1231,7 +1234,7 @@ impl Constancy {
     pub fn posture_at(&mut self, filtered: &Filtered, ago: usize, moved: &[bool]) -> &[f64] {
         let n_dof = self.jitter.len();
         if self.held.len() != n_dof {
-            self.held = self.seen.clone();
+            self.first_posture(filtered);
         }
         for d in 0..n_dof {
             let value = self.centred(d, ago);
@@ -1250,6 +1253,24 @@ impl Constancy {
         }
         self.seen.clone_from(&self.held);
         &self.held
+    }
+
+    /// The posture a trial starts from: what is seen once settled — each DOF's mean over the few ticks
+    /// seen so far (its span, or fewer) — but at neutral where it is within [`POSTURE_SIGMAS`] of
+    /// that mean's noise of it, as [`keep`](Self::keep) takes every later posture. Why: the first
+    /// mean is short, so in noise it is far off (a wrist's pronation read at 9° under 10 mm, where
+    /// it held 0°), and a DOF that never moves keeps it: a later posture corrects it only past the
+    /// noise of a whole span, so the error was learned into every posture and replayed.
+    fn first_posture(&mut self, filtered: &Filtered) {
+        let h = self.history.len;
+        self.held.clone_from(&self.seen);
+        for d in 0..self.held.len() {
+            let n = self.span.get(d).copied().unwrap_or(1).clamp(1, h.max(1));
+            let noise = filtered.mean[n] * self.jitter.get(d).copied().unwrap_or(0.0);
+            if self.held[d].abs() < POSTURE_SIGMAS * noise {
+                self.held[d] = 0.0;
+            }
+        }
     }
 
     /// DOF `d` of the last posture takes `value` if it differs by more than its noise allows.
@@ -1683,6 +1704,43 @@ mod tests {
             "the moved DOF takes its new mean: {}",
             p[1]
         );
+    }
+
+    #[test]
+    fn the_first_posture_is_at_neutral_within_its_noise_of_it() {
+        // a DOF still at neutral and one far from it, through 3° of noise a tick: the first mean is
+        // short, so it sits off neutral; the first posture is at neutral all the same (and the far
+        // DOF where it is seen)
+        let (a, sigma) = (0.39, 0.05);
+        let f = Filtered::new(a);
+        let mut off = 0.0;
+        for seed in 0..40u64 {
+            let mut c = Constancy::default();
+            let mut noise = Noise(seed * 7919 + 1);
+            let mut smoothed = [0.0f64; 2];
+            for t in 0.. {
+                for (k, truth) in [0.0, 0.5].into_iter().enumerate() {
+                    let x = truth + sigma * noise.next();
+                    smoothed[k] = if t == 0 {
+                        x
+                    } else {
+                        smoothed[k] + a * (x - smoothed[k])
+                    };
+                }
+                c.update(&smoothed, &f);
+                if !c.held.is_empty() {
+                    break;
+                }
+                assert!(t < 200, "seed {seed}: never settled");
+            }
+            assert_eq!(c.held[0], 0.0, "seed {seed}: seen at {}", c.seen[0]);
+            assert_eq!(c.held[1], c.seen[1], "seed {seed}");
+            // the control: what is seen of the still DOF (the first posture before) is off neutral
+            // (0.7° RMS)
+            off += c.seen[0].powi(2);
+        }
+        let rms = (off / 40.0).sqrt();
+        assert!(rms > 0.1 * sigma, "seen {rms} rad off neutral (RMS)");
     }
 
     /// Clean angles of one DOF, `f(t)` for t in 0..n, through constancy.

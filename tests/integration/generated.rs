@@ -14,7 +14,8 @@
 //! during the replay;
 //! `MIMESIS_GENERATED_SEEDS=a,b` runs only those seeds of a sweep (with `MIMESIS_GENERATED` large
 //! enough to reach them), asserting nothing;
-//! `MIMESIS_GENERATED_OBSERVE=N` observes each scene N times instead of three.
+//! `MIMESIS_GENERATED_OBSERVE=N` observes each scene N times instead of three;
+//! `MIMESIS_GENERATED_MEASURES=1` prints each seed's spurious motion, posture, trajectory and timing error.
 
 use std::collections::BTreeMap;
 
@@ -549,6 +550,16 @@ fn sweep_of(
         if std::env::var("MIMESIS_GENERATED_ONSETS").is_ok() {
             println!("  seed {seed}: steps at ticks {at:?}");
         }
+        if std::env::var("MIMESIS_GENERATED_MEASURES").is_ok() {
+            let m = &watched.metrics;
+            println!(
+                "  measures {seed}: spurious {:.2}°, posture {:.2}°, trajectory {:.2}°, timing {:.3}",
+                m.spurious_motion_deg,
+                m.posture_rmse_deg.unwrap_or(f64::NAN),
+                m.trajectory_rmse_deg.unwrap_or(f64::NAN),
+                m.onset_timing_error.unwrap_or(f64::NAN),
+            );
+        }
         if let Some(why) = miss(&watched, floor, &at) {
             println!(
                 "noise {noise}: seed {seed}: {why}\n  repetitions in which attention saw each step start: {:?}\n  {}",
@@ -592,7 +603,8 @@ fn small_steps_of_the_large_joints_are_imitated_without_noise() {
 // 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
 // widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
 // a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 71
-// at 3 mm, 72 at 10 mm (over 216 seeds 208 and 214, and 208 and 208 of 216 others, since a segment
+// at 3 mm, 72 at 10 mm (over 216 seeds 210 and 215, since a trial's first posture is at neutral within
+// its noise; 209 and 214 before; 208 and 214, and 208 and 208 of 216 others, since a segment
 // cut at the window is timed to its arrival; 69 and 70, 204 and 212, 207 and 206, since a bend in a
 // pooled repetition is judged against one repetition's noise; 69 and 71, 207 and 212, 201 and 202,
 // since each repetition is seen pooled with the previous ones; 63 and 71, 189 and 208, since a movement seen late is cut a window after
@@ -623,8 +635,9 @@ fn observed_twice(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
     scene
 }
 
-// Fewer demonstrations (README: How many demonstrations): observed twice, the first 72 seeds give 66
-// at 3 mm and 71 at 10 mm (67 and 69 before a unit seen once of two repetitions needed what a step
+// Fewer demonstrations (README: How many demonstrations): observed twice, the first 72 seeds give 67
+// at 3 mm and 71 at 10 mm (66 and 71 before a trial's first posture was at neutral within its noise; 67
+// and 69 before a unit seen once of two repetitions needed what a step
 // seen once needs; over 144 seeds 134 → 136 and 139 → 142); the misses are mostly a phalanx's small
 // step seen in neither repetition. Two seeds of slack.
 #[test]
