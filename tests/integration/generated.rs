@@ -497,8 +497,16 @@ fn miss(w: &Watched, floor: f64, at: &[u64]) -> Option<String> {
     None
 }
 
+/// The most a sweep's scenes may move, on average, the joints they do not move (`spurious_motion_deg`,
+/// whose criterion for one scene is 3°): over twelve blocks of 72 seeds 0.22–0.30° at 3 mm and
+/// 0.28–0.35° at 10 mm, 0.17° and 0.05° without noise; 0.38–0.48° and 0.54–0.70° before a trial's
+/// first posture put a still joint at neutral within its noise (README: The first posture), where
+/// the first short mean's error was learned into every posture and replayed (with that undone, the
+/// first 72 seeds give 0.45° and 0.59°, and both noisy sweeps fail here).
+const MEAN_SPURIOUS_DEG: f64 = 0.4;
+
 /// Run `default_count` seeds (or `MIMESIS_GENERATED`); at least `least` of every `default_count` must
-/// meet the bar.
+/// meet the bar, and their joints not moved by the scene must stay within [`MEAN_SPURIOUS_DEG`].
 fn sweep(noise: f64, allow_short: bool, first_seed: u64, default_count: u64, least: usize) {
     sweep_of(
         |sk, seed| generated_scene(sk, seed, allow_short),
@@ -523,6 +531,7 @@ fn sweep_of(
         .unwrap_or(default_count);
     let sk = Skeleton::humanoid();
     let mut failures = Vec::new();
+    let mut spurious = Vec::new();
     // `MIMESIS_GENERATED_SEEDS=6039,6044`: only these seeds of this sweep (to look at one closely)
     let only: Option<Vec<u64>> = std::env::var("MIMESIS_GENERATED_SEEDS")
         .ok()
@@ -560,6 +569,7 @@ fn sweep_of(
                 m.onset_timing_error.unwrap_or(f64::NAN),
             );
         }
+        spurious.push(watched.metrics.spurious_motion_deg);
         if let Some(why) = miss(&watched, floor, &at) {
             println!(
                 "noise {noise}: seed {seed}: {why}\n  repetitions in which attention saw each step start: {:?}\n  {}",
@@ -574,7 +584,14 @@ fn sweep_of(
         return;
     }
     let met = count as usize - failures.len();
-    println!("noise {noise}: {met} of {count} met the bar");
+    let mean_spurious = spurious.iter().sum::<f64>() / spurious.len().max(1) as f64;
+    println!(
+        "noise {noise}: {met} of {count} met the bar; spurious motion {mean_spurious:.2}° on average"
+    );
+    assert!(
+        mean_spurious <= MEAN_SPURIOUS_DEG,
+        "noise {noise}: joints the scenes do not move moved {mean_spurious:.2}° on average (at most {MEAN_SPURIOUS_DEG}°)"
+    );
     assert!(
         met * default_count as usize >= least * count as usize,
         "noise {noise}: {met} of {count} met the bar (at least {least} of {default_count} must); failed seeds {failures:?}"
