@@ -47,8 +47,8 @@
 //!   value for a DOF that did not move meanwhile, and at the joint's neutral angle (0) when it is within
 //!   its noise of it — the first posture of a trial too, though its mean is short: before, a still
 //!   joint kept its first short mean (up to 9° off under 10 mm) in every posture learned, and the
-//!   imitator replayed it (spurious motion over 216 generated scenes 0.42° → 0.26° at 3 mm, 0.62° →
-//!   0.30° at 10 mm; two scenes gained, none lost).
+//!   imitator replayed it (spurious motion over 864 generated scenes a level 0.43° → 0.26° at 3 mm,
+//!   0.62° → 0.30° at 10 mm; the bar 832 → 830 and 841 → 843).
 
 /// The fewest ticks, at most [`MAX_SPAN`], whose mean brings a noise of `jitter` a tick down to
 /// [`TARGET_NOISE`].
