@@ -50,6 +50,16 @@
 //!   imitator replayed it (spurious motion over 864 generated scenes a level 0.43° → 0.26° at 3 mm,
 //!   0.62° → 0.30° at 10 mm; the bar 832 → 830 and 841 → 843).
 
+/// A posture's angle within [`POSTURE_SIGMAS`] of its `noise` of the joint's neutral angle (0) is at
+/// neutral.
+fn at_neutral_within(angle: f64, noise: f64) -> f64 {
+    if angle.abs() < POSTURE_SIGMAS * noise {
+        0.0
+    } else {
+        angle
+    }
+}
+
 /// The fewest ticks, at most [`MAX_SPAN`], whose mean brings a noise of `jitter` a tick down to
 /// [`TARGET_NOISE`].
 fn span_for(jitter: f64, filtered: &Filtered) -> usize {
@@ -1267,9 +1277,7 @@ impl Constancy {
         for d in 0..self.held.len() {
             let n = self.span.get(d).copied().unwrap_or(1).clamp(1, h.max(1));
             let noise = filtered.mean[n] * self.jitter.get(d).copied().unwrap_or(0.0);
-            if self.held[d].abs() < POSTURE_SIGMAS * noise {
-                self.held[d] = 0.0;
-            }
+            self.held[d] = at_neutral_within(self.held[d], noise);
         }
     }
 
@@ -1279,10 +1287,7 @@ impl Constancy {
         if (value - self.held[d]).abs() > POSTURE_SIGMAS * noise * std::f64::consts::SQRT_2 {
             self.held[d] = value;
         }
-        // within its noise of the joint's neutral angle, a joint is at neutral
-        if self.held[d].abs() < POSTURE_SIGMAS * noise {
-            self.held[d] = 0.0;
-        }
+        self.held[d] = at_neutral_within(self.held[d], noise);
         if self.held[d] != was
             && let Some(s) = self.since_change.get_mut(d)
         {
