@@ -52,6 +52,20 @@
 //! already still: over 72 generated scenes, 21 of the 35 misses at 3 mm (false starts 21 → 7; 37 → 51
 //! of 72 met the bar, 34 → 46 at 10 mm).
 //!
+//! Such a joint, seen while the gate is closed, is dated to the **last segment's start** instead of
+//! its own likeliest split where that explains its angles nearly as well ([`co_started`]: within
+//! [`CO_START_CHI2`] squared standard deviations of the change-point test). Why: a step moves its joints
+//! together, and a joint's few degrees in heavy noise (an ankle's 9° inversion beside a neck's 31°, at
+//! 12° of noise a tick under 10 mm) are seen 50–100 ticks late, when the likelihood of where they
+//! started is wide and flat; its likeliest split fell 45 ticks after the step, where the body was
+//! already still — a movement dated where nothing moved. 9, not a 95 % interval's 3.84, because the
+//! step's start is where such a joint most likely started (that ankle's co-start lay 4.1 from its
+//! likeliest split). A joint that was still for a second after the segment started is not dated
+//! there (unit test). Only while the gate is closed: in continuous motion the joints do not start
+//! together, and recordings seen through noise are unchanged. Over 864 generated scenes a level
+//! (6000–6863, 7000–7863) 830 → 835 met the bar at 3 mm and 843 → 848 at 10 mm, none lost; every
+//! shipped scene and corpus clip, and four recordings at 3 and 10 mm over four seeds, byte-identical.
+//!
 //! No segment outlasts `attention_window`, not even one **seen late**: a small move in noise (a
 //! phalanx's 15° at 3 mm) is seen tens of ticks after it started and dated back to its start, so the
 //! gate can open on a segment already older than the window; it is cut at once, a window after its
@@ -325,6 +339,18 @@ pub fn posture_held(dof: usize, stirred: bool, still: u32, led: &[usize]) -> boo
     (!stirred && still >= MIN_SEGMENT_TICKS) || (!led.is_empty() && !led.contains(&dof))
 }
 
+/// How much less likely (in squared standard deviations of the change-point test) a joint's change may
+/// be when dated to the last segment's start instead of its own likeliest split, and still be dated
+/// there: about a 95 % confidence interval of the change point (a profile likelihood's 3.84).
+pub const CO_START_CHI2: f64 = 9.0;
+
+/// A joint seen late, that took no part in the last posture, started with the last segment: its
+/// change dated to that segment's start (`at_start`) explains its angles within [`CO_START_CHI2`] of
+/// its likeliest split (`strength`), both in the test's units of [`SIGMAS`].
+pub fn co_started(strength: f64, at_start: f64) -> bool {
+    SIGMAS * SIGMAS * (strength * strength - at_start * at_start) <= CO_START_CHI2
+}
+
 /// The longest window (ticks).
 pub fn window_ticks(params: &Params) -> u32 {
     (params.attention_window / TICK_SECONDS).round().max(1.0) as u32
@@ -382,7 +408,23 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             if taken {
                 (after as u32).min(a.since_posture)
             } else {
-                (after as u32).min(a.since_posture.max(a.since_onset.saturating_sub(1)))
+                let floor = params.attention_threshold * TICK_SECONDS;
+                let last_start = a.since_onset.saturating_sub(1);
+                let dated = (after as u32).min(a.since_posture.max(last_start));
+                // (only for a movement seen while the gate is closed: in continuous motion the
+                // joints do not start together)
+                if a.onsets > 0
+                    && matches!(a.gate, Gate::Closed | Gate::Confirming(_))
+                    && dated < last_start
+                    && co_started(
+                        motion,
+                        c.strength_at(dof, last_start as usize, f, SIGMAS, floor),
+                    )
+                {
+                    last_start
+                } else {
+                    dated
+                }
             }
         } else {
             0
@@ -452,6 +494,48 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A joint seen through white noise of `sigma` (rad) a tick, still at 0 and from tick 300 on at
+    /// `step`, until its change passes the test: its strength then, and its strength were the change
+    /// dated to tick `start` instead.
+    fn seen_late(sigma: f64, step: f64, start: usize) -> (f64, f64) {
+        use super::super::constancy::{Constancy, Filtered};
+        let f = Filtered::new(1.0);
+        let mut c = Constancy::default();
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        for t in 0..600 {
+            let (a, b) = (uniform(), uniform());
+            let noise = (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos();
+            let truth = if t >= 300 { step } else { 0.0 };
+            c.update(&[truth + sigma * noise], &f);
+            let (m, _, _) = c.motion(&f, SIGMAS, 1e-4);
+            if t > 300 && m > 1.0 {
+                return (m, c.strength_at(0, t + 1 - start, &f, SIGMAS, 1e-4));
+            }
+        }
+        panic!("σ {sigma}: never seen ({})", c.motion(&f, SIGMAS, 1e-4).0);
+    }
+
+    #[test]
+    fn a_joint_seen_late_is_dated_to_the_segment_it_started_with() {
+        // a small move in heavy noise, seen late: dated to a segment that started with it, not to one
+        // that started a second before it, while the joint was still
+        for (sigma, step) in [(0.05, 0.1), (0.1, 0.15), (0.2, 0.3)] {
+            let (m, at) = seen_late(sigma, step, 300);
+            assert!(co_started(m, at), "σ {sigma}: {m} against {at}");
+            let (m, at) = seen_late(sigma, step, 200);
+            assert!(
+                !co_started(m, at),
+                "σ {sigma}: {m} against {at} a second early"
+            );
+        }
+    }
 
     fn run(pattern: &[Sight], window: u32) -> Vec<(bool, Option<(AttentionEvent, u32)>)> {
         let mut g = Gate::Closed;

@@ -526,6 +526,22 @@ pub struct Sums {
     gain2: Vec<f64>,
 }
 
+/// The change-point test's squared ratio at one split of the `len` ticks whose sums `sums` holds,
+/// `after` of them on the after side: the squared change of the two sides' means over its squared
+/// bound (`noise2` times each side's spread — each side's mean is as noisy as its ticks' mean
+/// squared gain says, `m2` the filtered noise of a mean — and no less than `least2`).
+#[inline(always)]
+fn split_ratio(sums: &Sums, m2: &[f64], len: usize, after: usize, noise2: f64, least2: f64) -> f64 {
+    let (angle, gain2) = (&sums.angle, &sums.gain2);
+    let before = len - after;
+    let recent = angle[after];
+    let change = recent / after as f64 - (angle[len] - recent) / before as f64;
+    let spread = m2[after] * (gain2[after] / after as f64)
+        + m2[before] * ((gain2[len] - gain2[after]) / before as f64);
+    let bound2 = (noise2 * spread).max(least2);
+    change * change / bound2
+}
+
 /// The maximum-likelihood split of a step in the mean of the `len` ticks whose sums `sums` holds
 /// ([`Constancy::split_sums`]): the number of ticks after it, which dates a movement's start.
 /// `|Δmean|·√(n₁n₂/n)`, compared squared.
@@ -1016,20 +1032,8 @@ impl Constancy {
         if len < 2 {
             return 0.0;
         }
-        let (angle, gain2) = (&sums.angle, &sums.gain2);
-        let (total, total_gain2) = (angle[len], gain2[len]);
         let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
-        let m2 = &filtered.mean2;
-        // each side's mean is as noisy as its ticks' mean squared gain says
-        let ratio = |after: usize| {
-            let before = len - after;
-            let recent = angle[after];
-            let change = recent / after as f64 - (total - recent) / before as f64;
-            let spread = m2[after] * (gain2[after] / after as f64)
-                + m2[before] * ((total_gain2 - gain2[after]) / before as f64);
-            let bound2 = (noise2 * spread).max(least2);
-            change * change / bound2
-        };
+        let ratio = |after: usize| split_ratio(sums, &filtered.mean2, len, after, noise2, least2);
         let mut lanes = [0.0f64; 4];
         let mut after = 1;
         while after + 4 <= len {
@@ -1043,6 +1047,26 @@ impl Constancy {
             after += 1;
         }
         lanes.iter().fold(0.0f64, |a, &b| a.max(b)).sqrt()
+    }
+
+    /// The strength of DOF `d`'s change at one split — `after` of the ticks it is judged over on the
+    /// after side — in [`motion`](Self::motion)'s units (`sigmas` standard deviations, the floor):
+    /// how well a movement starting there explains its angles (0 outside the window).
+    pub fn strength_at(
+        &self,
+        d: usize,
+        after: usize,
+        filtered: &Filtered,
+        sigmas: f64,
+        floor: f64,
+    ) -> f64 {
+        let mut sums = Sums::default();
+        let len = self.split_sums(d, &mut sums);
+        if after == 0 || after >= len {
+            return 0.0;
+        }
+        let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
+        split_ratio(&sums, &filtered.mean2, len, after, noise2, least2).sqrt()
     }
 
     /// DOF `d` is seen to have moved since its last posture: [`dof_motion`](Self::dof_motion)'s
@@ -1499,6 +1523,23 @@ mod tests {
             moving += (best.0 > 1.0) as usize;
         });
         assert!(moving > 100, "the scenarios move: {moving}");
+    }
+
+    #[test]
+    fn the_strength_at_the_strongest_split_is_the_strength() {
+        // strength_at is the test's ratio at one split: its largest over every split is the strength
+        let mut judged = 0;
+        steps_and_ramps(|c, f, t, sums| {
+            for d in (0..c.jitter.len()).filter(|&d| c.judged_len(d) >= 2) {
+                let (m, _) = c.dof_motion(d, f, 5.0, 1e-4, sums);
+                let best = (0..=c.judged_len(d))
+                    .map(|after| c.strength_at(d, after, f, 5.0, 1e-4))
+                    .fold(0.0f64, f64::max);
+                assert_eq!(best, m, "DOF {d} at {t}");
+                judged += 1;
+            }
+        });
+        assert!(judged > 100, "{judged}");
     }
 
     #[test]

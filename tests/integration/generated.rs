@@ -620,8 +620,9 @@ fn small_steps_of_the_large_joints_are_imitated_without_noise() {
 // 24: which seeds of a block fail depends on the noise drawn, so a block of 24 at one rate ranges
 // widely (at 3 mm, the nine blocks of 216 seeds gave 16 to 21), and a floor on 24 seeds either lets
 // a real loss through or fails on a reshuffle of the same rate. Measured on the first 72 seeds: 71
-// at 3 mm, 72 at 10 mm (over 216 seeds 210 and 215, since a trial's first posture is at neutral within
-// its noise; 209 and 214 before; 208 and 214, and 208 and 208 of 216 others, since a segment
+// at 3 mm, 72 at 10 mm (over 216 seeds 211 and 215, and over 864 835 and 848, since a joint seen late
+// is dated to the step it started with; 210 and 215, and 830 and 843, since a trial's first posture is
+// at neutral within its noise; 209 and 214 before; 208 and 214, and 208 and 208 of 216 others, since a segment
 // cut at the window is timed to its arrival; 69 and 70, 204 and 212, 207 and 206, since a bend in a
 // pooled repetition is judged against one repetition's noise; 69 and 71, 207 and 212, 201 and 202,
 // since each repetition is seen pooled with the previous ones; 63 and 71, 189 and 208, since a movement seen late is cut a window after
