@@ -341,7 +341,9 @@ pub fn posture_held(dof: usize, stirred: bool, still: u32, led: &[usize]) -> boo
 
 /// How much less likely (in squared standard deviations of the change-point test) a joint's change may
 /// be when dated to the last segment's start instead of its own likeliest split, and still be dated
-/// there: about a 95 % confidence interval of the change point (a profile likelihood's 3.84).
+/// there: a three-standard-deviation interval of the change point, wider than a 95 % one (a profile
+/// likelihood's 3.84) because a step's joints start together, so its start is where such a joint
+/// most likely started.
 pub const CO_START_CHI2: f64 = 9.0;
 
 /// A joint seen late, that took no part in the last posture, started with the last segment: its
