@@ -67,6 +67,30 @@ fn distal_or_axial(sk: &Skeleton, allow_short: bool) -> Vec<usize> {
 
 /// A scene of `seed`: see the module doc. With `allow_short` false, no segment shorter than 10 cm moves.
 pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
+    program_scene(seed, generated_steps(sk, seed, allow_short))
+}
+
+/// [`generated_scene`]'s steps, each 0.5–0.6 s after the one before it half the time (else 0.5–3 s):
+/// the uniform gaps of [`generated_scene`] put one step in 25 within 0.6 s of the last, which left a
+/// weakness unseen (README: What the misses are) — a step half a second after a large one, while the
+/// demonstrator's body still settles into it.
+pub fn short_gaps_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
+    let mut steps = generated_steps(sk, seed, allow_short);
+    let mut rng = Rng::new(seed ^ 0x0606);
+    let mut at = 0.5;
+    for step in &mut steps {
+        step.at = (at * 100.0f64).round() / 100.0;
+        at += if rng.unit() < 0.5 {
+            0.5 + 0.1 * rng.unit()
+        } else {
+            0.5 + 2.5 * rng.unit()
+        };
+    }
+    program_scene(seed, steps)
+}
+
+/// The steps of [`generated_scene`].
+fn generated_steps(sk: &Skeleton, seed: u64, allow_short: bool) -> Vec<StepSpec> {
     let mut rng = Rng::new(seed);
     let candidates: Vec<usize> = (0..sk.dof_count())
         .filter(|&d| allow_short || !short(sk, d))
@@ -114,7 +138,7 @@ pub fn generated_scene(sk: &Skeleton, seed: u64, allow_short: bool) -> Scene {
         }
         next_step(&mut steps, &mut at, targets, &mut rng);
     }
-    program_scene(seed, steps)
+    steps
 }
 
 /// Step `steps.len()` at `at` (rounded to the 10 ms tick), and the next one 0.5 to 3 s later.
@@ -610,6 +634,46 @@ fn generated_scenes_are_imitated_without_noise() {
 // Not mended: taking a posture 2° away from the one a movement started from as a new one (or PM's
 // tolerance down to 1.5°) also split a large step's settle from it, and its replay as a slow creep ran
 // into the next step (70 instead of 72 of the first 72 generated scenes without noise).
+// Steps half a second apart (README: What the misses are): [`short_gaps_scene`] draws half the gaps
+// from 0.5–0.6 s. Measured on 2026-12-25: without noise 48 of 48; with 3 mm of noise 64 of 72 and with
+// 10 mm (segments of 10 cm or more) 65 of 72, where the uniform gaps of [`generated_scene`] give 71
+// and 72 of 72. The misses are mostly a step lost in the replay (order below 1): the step half a
+// second after a large one, whose settle the imitator replays as ramps up to it, so that its motor
+// neurons never fall quiet before it. The noisy floors leave 2 seeds of slack; a mend should raise them.
+#[test]
+fn generated_scenes_with_steps_half_a_second_apart_are_imitated_without_noise() {
+    sweep_of(
+        |sk, seed| short_gaps_scene(sk, seed, true),
+        0.0,
+        9000,
+        48,
+        48,
+    );
+}
+
+#[test]
+fn generated_scenes_with_steps_half_a_second_apart_are_imitated_with_3_mm_of_noise() {
+    sweep_of(
+        |sk, seed| short_gaps_scene(sk, seed, true),
+        0.003,
+        9100,
+        72,
+        62,
+    );
+}
+
+#[test]
+fn generated_scenes_of_long_segments_with_steps_half_a_second_apart_are_imitated_with_10_mm_of_noise()
+ {
+    sweep_of(
+        |sk, seed| short_gaps_scene(sk, seed, false),
+        0.01,
+        9200,
+        72,
+        63,
+    );
+}
+
 #[test]
 fn small_steps_of_the_large_joints_are_imitated_without_noise() {
     sweep_of(small_steps_scene, 0.0, 8000, 48, 46);
