@@ -627,13 +627,6 @@ fn generated_scenes_are_imitated_without_noise() {
     sweep(0.0, true, 5000, 24, 24);
 }
 
-// Measured on 96 seeds (8000–8095): 92 meet the bar. The four misses are a step of 3° or 4° (an ankle)
-// that PM takes for the posture before it, so the step is replayed as none. Three go from −1.3° (the
-// foot's sag) to 1.7°, inside M1's firing threshold (about 1.8°) on both sides of 0 (README: Small steps
-// of the large joints).
-// Not mended: taking a posture 2° away from the one a movement started from as a new one (or PM's
-// tolerance down to 1.5°) also split a large step's settle from it, and its replay as a slow creep ran
-// into the next step (70 instead of 72 of the first 72 generated scenes without noise).
 // Steps half a second apart (README: What the misses are): [`short_gaps_scene`] draws half the gaps
 // from 0.5–0.6 s. Measured on 2026-12-25: without noise 48 of 48; with 3 mm of noise 64 of 72 and with
 // 10 mm (segments of 10 cm or more) 65 of 72, where the uniform gaps of [`generated_scene`] give 71
@@ -641,7 +634,7 @@ fn generated_scenes_are_imitated_without_noise() {
 // second after a large one, whose settle the imitator replays as ramps up to it, so that its motor
 // neurons never fall quiet before it. The noisy floors leave 2 seeds of slack; a mend should raise them.
 #[test]
-fn generated_scenes_with_steps_half_a_second_apart_are_imitated_without_noise() {
+fn steps_half_a_second_apart_are_imitated_without_noise() {
     sweep_of(
         |sk, seed| short_gaps_scene(sk, seed, true),
         0.0,
@@ -652,7 +645,7 @@ fn generated_scenes_with_steps_half_a_second_apart_are_imitated_without_noise() 
 }
 
 #[test]
-fn generated_scenes_with_steps_half_a_second_apart_are_imitated_with_3_mm_of_noise() {
+fn steps_half_a_second_apart_are_imitated_with_3_mm_of_noise() {
     sweep_of(
         |sk, seed| short_gaps_scene(sk, seed, true),
         0.003,
@@ -663,8 +656,7 @@ fn generated_scenes_with_steps_half_a_second_apart_are_imitated_with_3_mm_of_noi
 }
 
 #[test]
-fn generated_scenes_of_long_segments_with_steps_half_a_second_apart_are_imitated_with_10_mm_of_noise()
- {
+fn steps_half_a_second_apart_of_long_segments_are_imitated_with_10_mm_of_noise() {
     sweep_of(
         |sk, seed| short_gaps_scene(sk, seed, false),
         0.01,
@@ -674,6 +666,13 @@ fn generated_scenes_of_long_segments_with_steps_half_a_second_apart_are_imitated
     );
 }
 
+// Measured on 96 seeds (8000–8095): 92 meet the bar. The four misses are a step of 3° or 4° (an ankle)
+// that PM takes for the posture before it, so the step is replayed as none. Three go from −1.3° (the
+// foot's sag) to 1.7°, inside M1's firing threshold (about 1.8°) on both sides of 0 (README: Small steps
+// of the large joints).
+// Not mended: taking a posture 2° away from the one a movement started from as a new one (or PM's
+// tolerance down to 1.5°) also split a large step's settle from it, and its replay as a slow creep ran
+// into the next step (70 instead of 72 of the first 72 generated scenes without noise).
 #[test]
 fn small_steps_of_the_large_joints_are_imitated_without_noise() {
     sweep_of(small_steps_scene, 0.0, 8000, 48, 46);
