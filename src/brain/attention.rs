@@ -370,15 +370,22 @@ impl Plugin for AttentionPlugin {
     }
 }
 
-fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<&mut Attention>) {
+fn attend(
+    params: Res<Params>,
+    tc: Query<&TemporalCortex>,
+    mut attention: Query<&mut Attention>,
+    mut sums: Local<super::constancy::Sums>,
+) {
     let (Ok(tc), Ok(mut attention)) = (tc.single(), attention.single_mut()) else {
         return;
     };
     let a = &mut *attention;
     let c = &tc.constancy;
     let f = &tc.filtered;
+    // the movement floor (rad per tick)
+    let floor = params.attention_threshold * TICK_SECONDS;
     let (motion, dof, after) = if c.settled() {
-        c.motion(f, SIGMAS, params.attention_threshold * TICK_SECONDS)
+        c.motion(f, SIGMAS, floor)
     } else {
         (0.0, 0, 0)
     };
@@ -410,7 +417,6 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             if taken {
                 (after as u32).min(a.since_posture)
             } else {
-                let floor = params.attention_threshold * TICK_SECONDS;
                 let last_start = a.since_onset.saturating_sub(1);
                 let dated = (after as u32).min(a.since_posture.max(last_start));
                 // (only for a movement seen while the gate is closed: in continuous motion the
@@ -420,7 +426,7 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
                     && dated < last_start
                     && co_started(
                         motion,
-                        c.strength_at(dof, last_start as usize, f, SIGMAS, floor),
+                        c.strength_at(dof, last_start as usize, f, SIGMAS, floor, &mut sums),
                     )
                 {
                     last_start
@@ -438,12 +444,9 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             _ => 0,
         },
         quiet_ago: match a.gate {
-            Gate::Open { age } if age + 1 >= window_ticks(&params) => c.quiet_for(
-                f,
-                SIGMAS,
-                params.attention_threshold * TICK_SECONDS,
-                age as usize + 1,
-            ) as u32,
+            Gate::Open { age } if age + 1 >= window_ticks(&params) => {
+                c.quiet_for(f, SIGMAS, floor, age as usize + 1) as u32
+            }
             _ => 0,
         },
         bend: match a.gate {
@@ -477,17 +480,9 @@ fn attend(params: Res<Params>, tc: Query<&TemporalCortex>, mut attention: Query<
             a.leader = None;
             a.still = 0;
             a.via = c.smoothed_posture(ago as usize);
-            let mut sums = super::constancy::Sums::default();
             a.moved.clear();
-            a.moved.extend((0..c.span.len()).map(|d| {
-                c.moved(
-                    d,
-                    f,
-                    SIGMAS,
-                    params.attention_threshold * TICK_SECONDS,
-                    &mut sums,
-                )
-            }));
+            a.moved
+                .extend((0..c.span.len()).map(|d| c.moved(d, f, SIGMAS, floor, &mut sums)));
         }
         None => {}
     }
@@ -518,7 +513,11 @@ mod tests {
             c.update(&[truth + sigma * noise], &f);
             let (m, _, _) = c.motion(&f, SIGMAS, 1e-4);
             if t > 300 && m > 1.0 {
-                return (m, c.strength_at(0, t + 1 - start, &f, SIGMAS, 1e-4));
+                let mut sums = Default::default();
+                return (
+                    m,
+                    c.strength_at(0, t + 1 - start, &f, SIGMAS, 1e-4, &mut sums),
+                );
             }
         }
         panic!("σ {sigma}: never seen ({})", c.motion(&f, SIGMAS, 1e-4).0);

@@ -1059,14 +1059,14 @@ impl Constancy {
         filtered: &Filtered,
         sigmas: f64,
         floor: f64,
+        sums: &mut Sums,
     ) -> f64 {
-        let mut sums = Sums::default();
-        let len = self.split_sums(d, &mut sums);
+        let len = self.split_sums(d, sums);
         if after == 0 || after >= len {
             return 0.0;
         }
         let (noise2, least2) = self.bounds2(d, len, sigmas, floor);
-        split_ratio(&sums, &filtered.mean2, len, after, noise2, least2).sqrt()
+        split_ratio(sums, &filtered.mean2, len, after, noise2, least2).sqrt()
     }
 
     /// DOF `d` is seen to have moved since its last posture: [`dof_motion`](Self::dof_motion)'s
@@ -1533,7 +1533,7 @@ mod tests {
             for d in (0..c.jitter.len()).filter(|&d| c.judged_len(d) >= 2) {
                 let (m, _) = c.dof_motion(d, f, 5.0, 1e-4, sums);
                 let best = (0..=c.judged_len(d))
-                    .map(|after| c.strength_at(d, after, f, 5.0, 1e-4))
+                    .map(|after| c.strength_at(d, after, f, 5.0, 1e-4, sums))
                     .fold(0.0f64, f64::max);
                 assert_eq!(best, m, "DOF {d} at {t}");
                 judged += 1;
