@@ -21,6 +21,15 @@ enum Channel {
     Zrotation,
 }
 
+impl Channel {
+    fn is_position(self) -> bool {
+        matches!(
+            self,
+            Channel::Xposition | Channel::Yposition | Channel::Zposition
+        )
+    }
+}
+
 #[derive(Clone, Debug)]
 struct Joint {
     name: String,
@@ -237,7 +246,10 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
     // Forward kinematics per frame (and of the zero pose, for the rest frame), each frame alone.
     let names: Vec<String> = joints.iter().map(|j| j.name.clone()).collect();
     let zero = vec![0.0; channels_total];
-    let pose = |v: &[f64]| {
+    let body = body_root(&joints);
+    // `rest`: the zero pose keeps every joint's OFFSET (a hierarchy with position channels on every
+    // joint, as Bandai Namco's, would otherwise collapse onto one point there)
+    let pose = |v: &[f64], rest: bool| {
         let mut rot: Vec<Matrix3<f64>> = Vec::with_capacity(joints.len());
         let mut pos: Vec<Vector3<f64>> = Vec::with_capacity(joints.len());
         let mut q = own.as_ref().map(|_| vec![0.0; skeleton.dof_count()]);
@@ -247,6 +259,7 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
             for (k, c) in j.channels.iter().enumerate() {
                 let x = v[j.first_channel + k];
                 match c {
+                    _ if rest && c.is_position() => {}
                     Channel::Xposition => translation.x = x,
                     Channel::Yposition => translation.y = x,
                     Channel::Zposition => translation.z = x,
@@ -265,10 +278,10 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
                 super::avatar_bvh::joint_angles(&skeleton, s, &r, q);
             }
         }
-        (rot[0], pos, q)
+        (rot[body], pos, q)
     };
-    let rest = pose(&zero).1;
-    let posed = crate::par::map(values.len(), 256, |k| pose(&values[k]));
+    let rest = pose(&zero, true).1;
+    let posed = crate::par::map(values.len(), 256, |k| pose(&values[k], false));
     let mut frames = Vec::with_capacity(values.len());
     let mut roots = Vec::with_capacity(values.len());
     let mut own_angles: Vec<Vec<f64>> = Vec::new();
@@ -294,6 +307,24 @@ pub fn parse(file: &str, text: &str) -> Result<Recording, RecordingError> {
             values: own_angles,
         }),
     })
+}
+
+/// The joint the body branches from — the pelvis, whose children are the hips and the spine: down
+/// from the root while a joint has one child. A hierarchy may put a reference joint above the pelvis
+/// (Bandai Namco's `joint_Root`, still while its `Hips` turn); the pelvis frame turns with the
+/// pelvis, not with that joint.
+fn body_root(joints: &[Joint]) -> usize {
+    let mut at = 0;
+    loop {
+        let mut children = joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.parent == Some(at));
+        match (children.next(), children.next()) {
+            (Some((only, _)), None) => at = only,
+            _ => return at,
+        }
+    }
 }
 
 /// For a hierarchy that is Mimesis's own avatar, the skeleton segment of each joint (`None` for the

@@ -602,9 +602,10 @@ fn pose_basis(
             },
         ));
     }
-    let up = (upper? - origin).normalize();
+    // a degenerate pose (hips on the spine's line, joints on one point) has no frame: None, never NaN
+    let up = (upper? - origin).try_normalize(1e-9)?;
     let lateral = lateral?;
-    let x = (lateral - up * lateral.dot(&up)).normalize();
+    let x = (lateral - up * lateral.dot(&up)).try_normalize(1e-9)?;
     let z = x.cross(&up);
     Some((origin, Matrix3::from_columns(&[x, up, z])))
 }
@@ -791,11 +792,16 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
     let solved = crate::par::map(r.frames.len(), 256, |f| solve(f, false, None));
     let mut angles: Vec<Vec<f64>> = Vec::with_capacity(solved.len());
     for (f, (q, limited)) in solved.into_iter().enumerate() {
-        let q = if limited {
+        let mut q = if limited {
             solve(f, true, angles.last().map(Vec::as_slice)).0
         } else {
             q
         };
+        // a frame no joint's geometry could be read from holds the frame before (or rest): the body
+        // never receives a NaN
+        if q.iter().any(|a| !a.is_finite()) {
+            q = angles.last().cloned().unwrap_or_else(|| vec![0.0; n]);
+        }
         angles.push(q);
     }
     Retargeted {
@@ -1465,5 +1471,137 @@ mod tests {
             map(&r, &o),
             Err(MappingError::UnknownLandmark { .. })
         ));
+    }
+
+    /// A small humanoid whose bones lie along their joints' x axes (the hips turned upright by their
+    /// rotation, as in Bandai Namco's files), written with three rotation channels a joint, or with
+    /// six on every joint (positions equal to the offsets) under a still reference joint.
+    fn x_axis_humanoid(reference_root: bool) -> String {
+        // (name, parent, offset)
+        let bones: [(&str, Option<&str>, [f64; 3]); 17] = [
+            ("Hips", None, [0.0, 94.0, 0.0]),
+            ("Spine", Some("Hips"), [15.7, 0.0, 0.0]),
+            ("Chest", Some("Spine"), [9.0, -0.4, 0.0]),
+            ("Neck", Some("Chest"), [16.4, 0.0, 0.0]),
+            ("Head", Some("Neck"), [6.5, 0.0, 0.0]),
+            ("UpperArm_L", Some("Chest"), [13.0, -0.2, 10.0]),
+            ("LowerArm_L", Some("UpperArm_L"), [24.3, 0.0, 0.0]),
+            ("Hand_L", Some("LowerArm_L"), [22.3, 0.0, 0.0]),
+            ("UpperArm_R", Some("Chest"), [13.0, -0.2, -10.0]),
+            ("LowerArm_R", Some("UpperArm_R"), [-24.3, 0.0, 0.0]),
+            ("Hand_R", Some("LowerArm_R"), [-22.3, 0.0, 0.0]),
+            ("UpperLeg_L", Some("Hips"), [-2.2, -6.5, 0.0]),
+            ("LowerLeg_L", Some("UpperLeg_L"), [39.1, 0.0, 0.0]),
+            ("Foot_L", Some("LowerLeg_L"), [41.0, 0.0, 0.0]),
+            ("UpperLeg_R", Some("Hips"), [-2.2, 6.5, 0.0]),
+            ("LowerLeg_R", Some("UpperLeg_R"), [-39.1, 0.0, 0.0]),
+            ("Foot_R", Some("LowerLeg_R"), [-41.0, 0.0, 0.0]),
+        ];
+        let six = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation";
+        let three = "CHANNELS 3 Zrotation Xrotation Yrotation";
+        fn write(
+            out: &mut String,
+            bones: &[(&str, Option<&str>, [f64; 3])],
+            at: usize,
+            channels: &dyn Fn(usize) -> &'static str,
+        ) {
+            let (name, _, o) = bones[at];
+            out.push_str(&format!(
+                "JOINT {name}\n{{\nOFFSET {} {} {}\n{}\n",
+                o[0],
+                o[1],
+                o[2],
+                channels(at)
+            ));
+            let children: Vec<usize> = (0..bones.len())
+                .filter(|&c| bones[c].1 == Some(name))
+                .collect();
+            if children.is_empty() {
+                out.push_str("End Site\n{\nOFFSET 5 0 0\n}\n");
+            }
+            for c in children {
+                write(out, bones, c, channels);
+            }
+            out.push_str("}\n");
+        }
+        let channels = move |at: usize| {
+            if reference_root || at == 0 {
+                six
+            } else {
+                three
+            }
+        };
+        let mut body = String::new();
+        write(&mut body, &bones, 0, &channels);
+        let mut text = String::from("HIERARCHY\n");
+        if reference_root {
+            text.push_str(&format!(
+                "ROOT joint_Root\n{{\nOFFSET 0 0 0\n{six}\n{body}}}\n"
+            ));
+        } else {
+            text.push_str(&body.replacen("JOINT Hips", "ROOT Hips", 1));
+        }
+        let frames = 12;
+        text.push_str(&format!(
+            "MOTION\nFrames: {frames}\nFrame Time: 0.0333333\n"
+        ));
+        for f in 0..frames {
+            let t = f as f64 / frames as f64;
+            let mut row: Vec<f64> = Vec::new();
+            if reference_root {
+                row.extend([0.0; 6]);
+            }
+            for (k, (_, _, o)) in bones.iter().enumerate() {
+                if reference_root || k == 0 {
+                    row.extend(o);
+                }
+                // the hips stand the body up (z 90°) and turn it about; every joint bends a little
+                let wave = (t * 6.0 + k as f64).sin();
+                if k == 0 {
+                    row.extend([90.0 + 10.0 * wave, 20.0 * t, 30.0 * t]);
+                } else {
+                    row.extend([25.0 * wave, 10.0 * (t * 4.0 + k as f64).cos(), 5.0 * wave]);
+                }
+            }
+            let line: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
+            text.push_str(&line.join(" "));
+            text.push('\n');
+        }
+        text
+    }
+
+    #[test]
+    fn a_still_reference_joint_above_the_hips_and_position_channels_change_nothing() {
+        // the reference joint and the positions on every joint (equal to the offsets) describe the
+        // same motion: the same angles, finite, and the hips' turns seen (they move the pelvis frame)
+        let sk = Skeleton::humanoid();
+        let angles = |reference_root: bool| {
+            let text = x_axis_humanoid(reference_root);
+            let r = super::super::bvh::parse("x.bvh", &text).unwrap();
+            let m = map(&r, &BTreeMap::new()).unwrap();
+            retarget(&r, &m, &sk, Plane::Frontal)
+        };
+        let (plain, referenced) = (angles(false), angles(true));
+        assert_eq!(plain.mapped, referenced.mapped);
+        let mut moved = 0.0_f64;
+        for (a, b) in plain.angles.iter().zip(&referenced.angles) {
+            for (x, y) in a.iter().zip(b) {
+                assert!(x.is_finite() && y.is_finite());
+                assert!((x - y).abs() < 1e-9, "{x} against {y}");
+            }
+        }
+        for (a, b) in plain.angles.iter().zip(plain.angles.iter().skip(1)) {
+            for (x, y) in a.iter().zip(b) {
+                moved = moved.max((x - y).abs());
+            }
+        }
+        assert!(moved.to_degrees() > 1.0, "the joints' bends are seen");
+        // the knees bend by the recording's own amount, not by a pelvis frame gone wrong
+        let knee = sk
+            .dofs
+            .iter()
+            .position(|d| d.name == "left_knee.flexion")
+            .unwrap();
+        assert!(plain.mapped[knee]);
     }
 }
