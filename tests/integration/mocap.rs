@@ -709,7 +709,9 @@ fn sequence_two_from_a_real_person_is_learned_and_reproduced() {
 /// Every real recording Mimesis ships — the scenes' and the corpus's (`scenes/corpus/`: different
 /// people, sources, skeletons and movements, none tuned for) — is imitated to every criterion for
 /// recordings, with the default parameters. (`dance_a`, whose arms cross the chest past the shoulder's
-/// range, failed until its angles were fitted within the ranges instead of clamped one by one.)
+/// range, failed until its angles were fitted within the ranges instead of clamped one by one; the
+/// Bandai Namco clips, with a still reference joint above the hips and six channels a joint, had NaN
+/// angles until the pelvis frame turned with the joint the body branches from.)
 #[test]
 fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
     let mut scenes: Vec<PathBuf> = ["sequence2", "punch", "walk", "jumps"]
@@ -757,7 +759,7 @@ fn every_shipped_recording_and_the_corpus_meet_the_criteria() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert!(
-        corpus_met >= 9,
+        corpus_met >= 13,
         "{corpus_met} corpus clips meet every criterion"
     );
 }
