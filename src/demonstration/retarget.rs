@@ -552,14 +552,17 @@ fn pose_basis(
             .and_then(|&j| pose.get(j).copied().flatten())
     };
     let mid = |a: &str, b: &str| Some((at(a)? + at(b)?) / 2.0);
-    let lateral = at("left_hip")
-        .zip(at("right_hip"))
-        .map(|(l, rr)| l - rr)
-        .or_else(|| {
-            at("left_shoulder")
-                .zip(at("right_shoulder"))
-                .map(|(l, rr)| l - rr)
-        });
+    // across the body: the hips, or (missing, or on one point, as where both legs hang from the
+    // pelvis's origin) the shoulders, then the knees
+    let across = |a: &str, b: &str| {
+        at(a)
+            .zip(at(b))
+            .map(|(l, rr)| l - rr)
+            .filter(|v| v.norm() > 1e-9)
+    };
+    let lateral = across("left_hip", "right_hip")
+        .or_else(|| across("left_shoulder", "right_shoulder"))
+        .or_else(|| across("left_knee", "right_knee"));
     let origin = at("pelvis")
         .or_else(|| mid("left_hip", "right_hip"))
         .or_else(|| mid("left_shoulder", "right_shoulder"))?;
@@ -614,6 +617,15 @@ fn pose_basis(
 fn arc(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
     Rotation3::rotation_between(a, b)
         .map(|r| r.into_inner())
+        // parallel up to rounding, their dot a rounding past 1: its arccos is NaN (a wrist at rest
+        // on its forearm's line gave NaN angles); no turn
+        .map(|r| {
+            if r.iter().all(|x| x.is_finite()) {
+                r
+            } else {
+                Matrix3::identity()
+            }
+        })
         .unwrap_or_else(|| {
             // opposite: half a turn about any perpendicular axis
             let perp = if a.x.abs() < 0.9 {
@@ -797,10 +809,12 @@ pub fn retarget(r: &Recording, m: &Mapping, skeleton: &Skeleton, plane: Plane) -
         } else {
             q
         };
-        // a frame no joint's geometry could be read from holds the frame before (or rest): the body
-        // never receives a NaN
-        if q.iter().any(|a| !a.is_finite()) {
-            q = angles.last().cloned().unwrap_or_else(|| vec![0.0; n]);
+        // an angle no geometry could be read from holds the frame before's (or rest): the body never
+        // receives a NaN
+        for (d, a) in q.iter_mut().enumerate() {
+            if !a.is_finite() {
+                *a = angles.last().map_or(0.0, |p| p[d]);
+            }
         }
         angles.push(q);
     }
@@ -1034,6 +1048,12 @@ mod tests {
         let m = map(&r, &BTreeMap::new()).unwrap();
         assert_eq!(m.landmarks["left_hand"], r.joint("LeftFingerBase").unwrap());
         let t = retarget(&r, &m, &s, Plane::Frontal);
+        // the wrists lie on their forearms' lines (at rest): their arc is no turn, not NaN
+        assert!(
+            t.angles[0].iter().all(|a| a.is_finite()),
+            "{:?}",
+            t.angles[0]
+        );
         for name in [
             "left_shoulder.flexion",
             "left_shoulder.abduction",
@@ -1603,5 +1623,41 @@ mod tests {
             .position(|d| d.name == "left_knee.flexion")
             .unwrap();
         assert!(plain.mapped[knee]);
+    }
+
+    #[test]
+    fn hips_on_one_point_take_the_frame_across_the_shoulders() {
+        // both legs hanging from the pelvis's origin: no line across the hips, so the shoulders give it
+        let mut r = named(&[
+            "Hips",
+            "LeftUpLeg",
+            "RightUpLeg",
+            "Neck",
+            "LeftArm",
+            "RightArm",
+        ]);
+        r.frames[0] = [
+            [0.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 1.5, 0.0],
+            [0.0, 1.45, -0.2],
+            [0.0, 1.45, 0.2],
+        ]
+        .iter()
+        .map(|p| Some(Vector3::from(*p)))
+        .collect();
+        let m = map(&r, &BTreeMap::new()).unwrap();
+        let (origin, basis) = pose_basis(&r.frames[0], &m, false, Plane::Frontal).unwrap();
+        assert_eq!(origin, Vector3::new(0.0, 1.0, 0.0));
+        // the avatar's x (its left) is the recording's −z here, its up the recording's y
+        assert!(
+            (basis.column(0) - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12,
+            "{basis}"
+        );
+        assert!((basis.column(1) - Vector3::y()).norm() < 1e-12, "{basis}");
+        // and every joint on one point has no frame at all (None, never NaN)
+        r.frames[0] = vec![Some(Vector3::zeros()); 6];
+        assert!(pose_basis(&r.frames[0], &m, false, Plane::Frontal).is_none());
     }
 }
