@@ -92,9 +92,87 @@ pub fn below(a: Point, b: Point, drop: f32) -> Point {
     }
 }
 
+/// Most links each graph draws (the strongest): past a few hundred the picture is one grey sheet, and
+/// a software rasteriser pays for every line (a 13 s recording's PM learned 3 500–6 000 links, and
+/// the lab drew 12 frames a second where sequence 1, about 600 links, draws 23).
+pub const MOST_LINKS_DRAWN: usize = 600;
+
+/// A link to draw: its weight, and the lower and upper neurons it joins.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    pub weight: f64,
+    pub from: usize,
+    pub to: usize,
+}
+
+/// Keep the `most` strongest of `links` (ties broken by neuron, so the same network always draws
+/// the same lines), in the order they came; returns how many there were.
+pub fn strongest(links: &mut Vec<Link>, most: usize) -> usize {
+    let total = links.len();
+    if total > most {
+        let first = |a: &Link, b: &Link| {
+            b.weight
+                .total_cmp(&a.weight)
+                .then(a.to.cmp(&b.to))
+                .then(a.from.cmp(&b.from))
+        };
+        let mut order: Vec<usize> = (0..total).collect();
+        if most > 0 {
+            order.select_nth_unstable_by(most - 1, |&a, &b| first(&links[a], &links[b]));
+        }
+        let mut keep = vec![false; total];
+        for &k in &order[..most] {
+            keep[k] = true;
+        }
+        let mut k = 0;
+        links.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+    }
+    total
+}
+
+/// The radius of `n` discs in a row `span` wide: `largest`, or half a slot when they are more than
+/// fit (never under a pixel, so each stays visible).
+pub fn disc_radius(n: usize, span: f32, largest: f32) -> f32 {
+    if n == 0 {
+        return largest;
+    }
+    (span.max(0.0) / n as f32 / 2.0).clamp(1.0, largest)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn discs_shrink_to_their_slots() {
+        assert_eq!(disc_radius(10, 400.0, 6.0), 6.0);
+        assert_eq!(disc_radius(100, 400.0, 6.0), 2.0);
+        assert_eq!(disc_radius(10_000, 400.0, 6.0), 1.0);
+        assert_eq!(disc_radius(0, 400.0, 6.0), 6.0);
+    }
+
+    #[test]
+    fn the_strongest_links_are_kept_in_their_order() {
+        let mut links: Vec<Link> = (0..10)
+            .map(|k| Link {
+                weight: ((k * 7) % 10) as f64,
+                from: k,
+                to: 0,
+            })
+            .collect();
+        assert_eq!(strongest(&mut links, 3), 10);
+        // weights 9, 8, 7 are those of k = 7, 4, 1; kept in the order they came
+        let kept: Vec<usize> = links.iter().map(|l| l.from).collect();
+        assert_eq!(kept, vec![1, 4, 7]);
+        // under the cap nothing is dropped
+        assert_eq!(strongest(&mut links, 3), 3);
+        assert_eq!(links.len(), 3);
+        let mut none: Vec<Link> = Vec::new();
+        assert_eq!(strongest(&mut none, 0), 0);
+    }
 
     const BOX: Frame = Frame {
         left: 10.0,

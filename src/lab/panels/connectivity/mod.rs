@@ -62,15 +62,23 @@ fn fig8(
     let max_w = (0..pm.m1.up.units())
         .flat_map(|n| pm.m1.up.incoming(n).iter().map(|l| l.weight))
         .fold(1.0, f64::max);
-    for n in 0..pm.m1.up.units().min(g.upper.len()) {
-        for l in pm.m1.up.incoming(n) {
-            let a = (40.0 + 215.0 * (l.weight / max_w)) as u8;
-            if let Some(&cell) = g.lower.get(l.from) {
-                painter.line_segment(
-                    [pos(cell), pos(g.upper[n])],
-                    egui::Stroke::new(1.0, egui::Color32::from_rgba_unmultiplied(200, 200, 210, a)),
-                );
-            }
+    let mut links: Vec<layout::Link> = (0..pm.m1.up.units().min(g.upper.len()))
+        .flat_map(|n| {
+            pm.m1.up.incoming(n).iter().map(move |l| layout::Link {
+                weight: l.weight,
+                from: l.from,
+                to: n,
+            })
+        })
+        .collect();
+    let total = layout::strongest(&mut links, layout::MOST_LINKS_DRAWN);
+    for l in &links {
+        let a = (40.0 + 215.0 * (l.weight / max_w)) as u8;
+        if let Some(&cell) = g.lower.get(l.from) {
+            painter.line_segment(
+                [pos(cell), pos(g.upper[l.to])],
+                egui::Stroke::new(1.0, egui::Color32::from_rgba_unmultiplied(200, 200, 210, a)),
+            );
         }
     }
     for &c in &g.lower {
@@ -104,9 +112,18 @@ fn fig8(
         rect.left_top() + egui::vec2(6.0, 2.0),
         egui::Align2::LEFT_TOP,
         "PM",
-        small,
+        small.clone(),
         gray,
     );
+    if total > links.len() {
+        painter.text(
+            rect.right_bottom() + egui::vec2(-6.0, -2.0),
+            egui::Align2::RIGHT_BOTTOM,
+            format!("the strongest {} of {total} links", links.len()),
+            small,
+            gray,
+        );
+    }
     if let Some(pointer) = response.hover_pos().map(point) {
         let text = if let Some(n) = layout::hit(&g.upper, pointer, 8.0) {
             Some(pm_node_text(model, pm, nets, pm_e, n))
@@ -191,16 +208,27 @@ fn sequence(
     painter.rect_filled(rect, 4.0, egui::Color32::from_gray(24));
     let units = cb_net.connections.units();
     let g: TwoRows = layout::sequence(units, pm.kinds.len(), &frame(rect));
-    for n in 0..cb.pm.up.units().min(g.upper.len()) {
-        for l in cb.pm.up.incoming(n) {
-            if let Some(&u) = g.lower.get(l.from) {
-                painter.line_segment(
-                    [pos(u), pos(g.upper[n])],
-                    egui::Stroke::new(1.0, egui::Color32::from_rgb(120, 150, 220)),
-                );
-            }
+    let mut links: Vec<layout::Link> = (0..cb.pm.up.units().min(g.upper.len()))
+        .flat_map(|n| {
+            cb.pm.up.incoming(n).iter().map(move |l| layout::Link {
+                weight: l.weight,
+                from: l.from,
+                to: n,
+            })
+        })
+        .collect();
+    layout::strongest(&mut links, layout::MOST_LINKS_DRAWN);
+    for l in &links {
+        if let Some(&u) = g.lower.get(l.from) {
+            painter.line_segment(
+                [pos(u), pos(g.upper[l.to])],
+                egui::Stroke::new(1.0, egui::Color32::from_rgb(120, 150, 220)),
+            );
         }
     }
+    // a unit's disc no wider than its slot: hundreds of units (a long recording) overlapped into one
+    // band that a software rasteriser filled many times over
+    let radius = layout::disc_radius(g.lower.len(), rect.width() - 28.0, 6.0);
     // each skill's chain in its own colour
     let skill_of = |u: usize| cb.skill_of.get(u).copied().unwrap_or(0);
     for to in 0..units {
@@ -233,11 +261,11 @@ fn sequence(
     for (u, &p) in g.lower.iter().enumerate() {
         let y = cb_y.get(u).copied().unwrap_or(0.0) as f32;
         let color = egui::Color32::from_rgb(60 + (195.0 * y) as u8, 60 + (140.0 * y) as u8, 200);
-        painter.circle_filled(pos(p), 6.0, color);
+        painter.circle_filled(pos(p), radius, color);
         if cb.skills.len() > 1 {
             painter.circle_stroke(
                 pos(p),
-                6.5,
+                radius + 0.5,
                 egui::Stroke::new(1.5, skill_color(skill_of(u))),
             );
         }
