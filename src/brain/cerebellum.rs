@@ -265,31 +265,49 @@ impl Cerebellum {
     pub fn refresh_echoes(&mut self, pm: &super::premotor::Premotor, theta: f64) {
         let n = self.moment.len();
         let mut echo = vec![false; n];
+        // once per call, not per unit (a 63 s recording's thousand units made this quadratic scan
+        // most of its run): each skill's most-seen count, and its units seen often enough in the
+        // order of their moments (ties by index, so the latest of equal moments is the last)
+        let mut most_of: Vec<(Option<usize>, f64)> = Vec::new();
+        let mut most = |skill: Option<usize>| {
+            if let Some(&(_, m)) = most_of.iter().find(|(s, _)| *s == skill) {
+                return m;
+            }
+            let m = self.most_seen(skill) as f64;
+            most_of.push((skill, m));
+            m
+        };
+        let mut often: Vec<(Option<usize>, Vec<usize>)> = Vec::new();
+        for v in 0..n {
+            let skill = self.skill_of.get(v).copied();
+            let m = most(skill);
+            if self.seen.get(v).is_some_and(|&s| often_enough(s, m, theta)) {
+                match often.iter_mut().find(|(s, _)| *s == skill) {
+                    Some((_, list)) => list.push(v),
+                    None => often.push((skill, vec![v])),
+                }
+            }
+        }
+        let leads = self.leads_all();
+        for (_, list) in &mut often {
+            list.sort_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]).then(a.cmp(&b)));
+        }
         for (u, e) in echo.iter_mut().enumerate() {
             let skill = self.skill_of.get(u).copied();
-            let most = self.most_seen(skill) as f64;
-            if self
-                .seen
-                .get(u)
-                .is_none_or(|&s| often_enough(s, most, theta))
-            {
+            let m = most(skill);
+            if self.seen.get(u).is_none_or(|&s| often_enough(s, m, theta)) {
                 continue;
             }
             let at = self.moment[u];
-            let before = (0..n)
-                .filter(|&v| {
-                    v != u
-                        && self.skill_of.get(v).copied() == skill
-                        && self
-                            .seen
-                            .get(v)
-                            .is_some_and(|&s| often_enough(s, most, theta))
-                        && self.moment[v] < at
-                })
-                .max_by(|&a, &b| self.moment[a].total_cmp(&self.moment[b]));
-            if let (Some(mine), Some(held)) =
-                (self.leads_to(u), before.and_then(|v| self.leads_to(v)))
-            {
+            // the latest unit of its skill seen often enough that started before it
+            let before = often
+                .iter()
+                .find(|(s, _)| *s == skill)
+                .and_then(|(_, list)| {
+                    let k = list.partition_point(|&v| self.moment[v] < at);
+                    k.checked_sub(1).map(|k| list[k])
+                });
+            if let (Some(mine), Some(held)) = (leads[u], before.and_then(|v| leads[v])) {
                 *e = super::premotor::node_distance(pm, mine, held)
                     <= super::premotor::SAME_OCCURRENCE;
             }
@@ -350,6 +368,23 @@ impl Cerebellum {
             .filter_map(|n| up.get(unit, n).map(|l| (n, l.weight)))
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(n, _)| n)
+    }
+
+    /// [`Cerebellum::leads_to`] of every unit, in one pass over the links (the last node of equal
+    /// weights wins, as there).
+    fn leads_all(&self) -> Vec<Option<usize>> {
+        let up = &self.pm.up;
+        let mut best: Vec<Option<(usize, f64)>> = vec![None; self.moment.len()];
+        for n in 0..up.units() {
+            for l in up.incoming(n) {
+                if let Some(b) = best.get_mut(l.from)
+                    && b.is_none_or(|(_, w)| l.weight.total_cmp(&w).is_ge())
+                {
+                    *b = Some((n, l.weight));
+                }
+            }
+        }
+        best.into_iter().map(|b| b.map(|(n, _)| n)).collect()
     }
 
     /// The sightings of a skill's most-seen unit (`skill` None: the units no skill claims).
@@ -855,6 +890,36 @@ mod tests {
             moment: moment.to_vec(),
             seen: seen.to_vec(),
             ..Default::default()
+        }
+    }
+
+    #[test]
+    fn every_unit_s_posture_in_one_pass_is_each_unit_s_own() {
+        // leads_all against leads_to, over projections with ties, units without links and links
+        // learned one way only
+        for seed in 0..50u64 {
+            let mut x = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let mut next = |m: u64| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (x >> 33) % m
+            };
+            let (units, nodes) = (1 + next(12) as usize, 1 + next(9) as usize);
+            let mut pm = Projection::new(units, nodes);
+            for _ in 0..next(40) {
+                let (u, n) = (next(units as u64) as usize, next(nodes as u64) as usize);
+                pm.up.set(u, n, 0.5, (1 + next(3)) as f64);
+            }
+            let cb = Cerebellum {
+                pm,
+                moment: vec![0.0; units],
+                ..Default::default()
+            };
+            let one_by_one: Vec<Option<usize>> = (0..units).map(|u| cb.leads_to(u)).collect();
+            assert_eq!(cb.leads_all(), one_by_one, "seed {seed}");
         }
     }
 

@@ -105,14 +105,23 @@ pub struct Link {
     pub to: usize,
 }
 
-/// Keep the `most` strongest of `links` (ties broken by neuron, so the same network always draws
-/// the same lines), in the order they came; returns how many there were.
+/// Keep the `most` strongest of `links` (ties broken by a fixed scatter of the neurons, so the same
+/// network always draws the same lines, spread across it), in the order they came; returns how many
+/// there were.
 pub fn strongest(links: &mut Vec<Link>, most: usize) -> usize {
     let total = links.len();
     if total > most {
+        // among equal weights (a cerebellum's links are all alike) a scatter, not the first nodes'
+        let scatter = |l: &Link| {
+            (l.to as u64)
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .wrapping_add((l.from as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F))
+                .rotate_left(29)
+        };
         let first = |a: &Link, b: &Link| {
             b.weight
                 .total_cmp(&a.weight)
+                .then(scatter(a).cmp(&scatter(b)))
                 .then(a.to.cmp(&b.to))
                 .then(a.from.cmp(&b.from))
         };
@@ -172,6 +181,17 @@ mod tests {
         assert_eq!(links.len(), 3);
         let mut none: Vec<Link> = Vec::new();
         assert_eq!(strongest(&mut none, 0), 0);
+        // equal weights: the kept ones spread over the nodes, not the first few
+        let mut equal: Vec<Link> = (0..1000)
+            .map(|k| Link {
+                weight: 1.0,
+                from: k,
+                to: k / 10,
+            })
+            .collect();
+        strongest(&mut equal, 100);
+        let nodes: std::collections::BTreeSet<usize> = equal.iter().map(|l| l.to).collect();
+        assert!(nodes.len() > 50, "{} of 100 nodes", nodes.len());
     }
 
     const BOX: Frame = Frame {

@@ -231,14 +231,26 @@ fn sequence(
     let radius = layout::disc_radius(g.lower.len(), rect.width() - 28.0, 6.0);
     // each skill's chain in its own colour
     let skill_of = |u: usize| cb.skill_of.get(u).copied().unwrap_or(0);
-    for to in 0..units {
-        for l in cb_net.connections.incoming(to) {
-            let (a, b) = (g.lower[l.from], g.lower[to]);
-            let mid = layout::below(a, b, 18.0);
-            let chain = egui::Stroke::new(1.5, skill_color(skill_of(l.from)));
-            painter.line_segment([pos(a), pos(mid)], chain);
-            painter.line_segment([pos(mid), pos(b)], chain);
-        }
+    let mut chain_links: Vec<layout::Link> = (0..units)
+        .flat_map(|to| {
+            cb_net
+                .connections
+                .incoming(to)
+                .iter()
+                .map(move |l| layout::Link {
+                    weight: l.weight,
+                    from: l.from,
+                    to,
+                })
+        })
+        .collect();
+    layout::strongest(&mut chain_links, layout::MOST_LINKS_DRAWN);
+    for l in &chain_links {
+        let (a, b) = (g.lower[l.from], g.lower[l.to]);
+        let mid = layout::below(a, b, 18.0);
+        let chain = egui::Stroke::new(1.5, skill_color(skill_of(l.from)));
+        painter.line_segment([pos(a), pos(mid)], chain);
+        painter.line_segment([pos(mid), pos(b)], chain);
     }
     let pm_y = nets.layers.activities(pm_e);
     let recognised = recognised_nodes(nets);
