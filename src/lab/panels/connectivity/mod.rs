@@ -84,6 +84,7 @@ fn fig8(
     for &c in &g.lower {
         painter.circle_filled(pos(c), 1.8, egui::Color32::from_gray(170));
     }
+    let node_radius = layout::disc_radius(g.upper.len(), rect.width() - 16.0, 4.5);
     for (n, &p) in g.upper.iter().enumerate() {
         let base = match pm.kinds[n] {
             NodeKind::Innate(_) => egui::Color32::from_rgb(70, 160, 80),
@@ -92,11 +93,15 @@ fn fig8(
         let active = pm_y.get(n).copied().unwrap_or(0.0) > 0.0;
         painter.circle_filled(
             pos(p),
-            4.5,
+            node_radius,
             if active { egui::Color32::WHITE } else { base },
         );
         if recognised.contains(&n) {
-            painter.circle_stroke(pos(p), 7.0, egui::Stroke::new(1.5, RECOGNISED));
+            painter.circle_stroke(
+                pos(p),
+                node_radius + 2.5,
+                egui::Stroke::new(1.5, RECOGNISED),
+            );
         }
     }
     let small = egui::FontId::proportional(10.0);
@@ -254,11 +259,12 @@ fn sequence(
     }
     let pm_y = nets.layers.activities(pm_e);
     let recognised = recognised_nodes(nets);
+    let node_radius = layout::disc_radius(g.upper.len(), rect.width() - 16.0, 3.5);
     for (n, &p) in g.upper.iter().enumerate() {
         let active = pm_y.get(n).copied().unwrap_or(0.0) > 0.0;
         painter.circle_filled(
             pos(p),
-            3.5,
+            node_radius,
             if active {
                 egui::Color32::WHITE
             } else {
@@ -266,7 +272,11 @@ fn sequence(
             },
         );
         if recognised.contains(&n) {
-            painter.circle_stroke(pos(p), 6.0, egui::Stroke::new(1.5, RECOGNISED));
+            painter.circle_stroke(
+                pos(p),
+                node_radius + 2.5,
+                egui::Stroke::new(1.5, RECOGNISED),
+            );
         }
     }
     let cb_y = nets.layers.activities(cb_e);
