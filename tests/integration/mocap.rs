@@ -41,6 +41,11 @@ fn every_shipped_bvh_and_deepmimic_clip_imports() {
         ("deepmimic_humanoid3d_walk.txt", (39, 1.0 / 30.0)),
         ("deepmimic_humanoid3d_punch.txt", (65, 1.0 / 30.0)),
         ("deepmimic_humanoid3d_dance_a.txt", (98, 1.0 / 60.0)),
+        // Bandai Namco's: a still reference joint above the hips, six channels on every joint
+        ("dataset-1_kick_normal_001.bvh", (358, 1.0 / 30.0)),
+        ("dataset-1_slash_normal_001.bvh", (402, 1.0 / 30.0)),
+        ("dataset-1_walk_old_001.bvh", (285, 1.0 / 30.0)),
+        ("dataset-1_run_happy_001.bvh", (140, 1.0 / 30.0)),
     ]);
     for name in expected.keys() {
         assert!(
