@@ -11,7 +11,7 @@ use bevy_egui::egui;
 use crate::body::BodyModel;
 use crate::brain::cerebellum::Cerebellum;
 use crate::brain::premotor::{NodeKind, Premotor, node_label};
-use crate::drama::DramaNetwork;
+use crate::drama::{Connections, DramaNetwork};
 use crate::lab::state::{NetworkView, color32};
 use crate::lab::view::avatars::IMITATOR_COLOR;
 use crate::schedule::TICK_SECONDS;
@@ -32,6 +32,19 @@ fn frame(rect: egui::Rect) -> Frame {
         width: rect.width(),
         height: rect.height(),
     }
+}
+
+/// Every link into the first `upper` units of `c` (the ones drawn).
+fn links_into(c: &Connections, upper: usize) -> Vec<layout::Link> {
+    (0..c.units().min(upper))
+        .flat_map(|to| {
+            c.incoming(to).iter().map(move |l| layout::Link {
+                weight: l.weight,
+                from: l.from,
+                to,
+            })
+        })
+        .collect()
 }
 
 /// The panel: both graphs.
@@ -62,15 +75,7 @@ fn fig8(
     let max_w = (0..pm.m1.up.units())
         .flat_map(|n| pm.m1.up.incoming(n).iter().map(|l| l.weight))
         .fold(1.0, f64::max);
-    let mut links: Vec<layout::Link> = (0..pm.m1.up.units().min(g.upper.len()))
-        .flat_map(|n| {
-            pm.m1.up.incoming(n).iter().map(move |l| layout::Link {
-                weight: l.weight,
-                from: l.from,
-                to: n,
-            })
-        })
-        .collect();
+    let mut links = links_into(&pm.m1.up, g.upper.len());
     let total = layout::strongest(&mut links, layout::MOST_LINKS_DRAWN);
     for l in &links {
         let a = (40.0 + 215.0 * (l.weight / max_w)) as u8;
@@ -213,15 +218,7 @@ fn sequence(
     painter.rect_filled(rect, 4.0, egui::Color32::from_gray(24));
     let units = cb_net.connections.units();
     let g: TwoRows = layout::sequence(units, pm.kinds.len(), &frame(rect));
-    let mut links: Vec<layout::Link> = (0..cb.pm.up.units().min(g.upper.len()))
-        .flat_map(|n| {
-            cb.pm.up.incoming(n).iter().map(move |l| layout::Link {
-                weight: l.weight,
-                from: l.from,
-                to: n,
-            })
-        })
-        .collect();
+    let mut links = links_into(&cb.pm.up, g.upper.len());
     layout::strongest(&mut links, layout::MOST_LINKS_DRAWN);
     for l in &links {
         if let Some(&u) = g.lower.get(l.from) {
@@ -236,19 +233,7 @@ fn sequence(
     let radius = layout::disc_radius(g.lower.len(), rect.width() - 28.0, 6.0);
     // each skill's chain in its own colour
     let skill_of = |u: usize| cb.skill_of.get(u).copied().unwrap_or(0);
-    let mut chain_links: Vec<layout::Link> = (0..units)
-        .flat_map(|to| {
-            cb_net
-                .connections
-                .incoming(to)
-                .iter()
-                .map(move |l| layout::Link {
-                    weight: l.weight,
-                    from: l.from,
-                    to,
-                })
-        })
-        .collect();
+    let mut chain_links = links_into(&cb_net.connections, units);
     layout::strongest(&mut chain_links, layout::MOST_LINKS_DRAWN);
     for l in &chain_links {
         let (a, b) = (g.lower[l.from], g.lower[l.to]);
