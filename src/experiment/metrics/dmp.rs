@@ -168,9 +168,9 @@ impl Dmp {
     /// The forcing term of every DOF at phase `z` (into `out`).
     fn forcing(&self, z: f64, act: &mut Vec<f64>, out: &mut [f64]) {
         self.activations(z, act);
-        // only the basis functions whose activation did not underflow to exactly 0 (about 30 either
-        // side of the phase): adding their ±0 terms changed no sum, and a minute-long recording's 600
-        // basis functions per DOF made these products a sixth of its run
+        // only the basis functions whose activation did not underflow to exactly 0 (about 58 either
+        // side of the phase at the overlap 0.8): adding their ±0 terms changed no sum, and a
+        // minute-long recording's 600 basis functions per DOF made these products a sixth of its run
         let lo = act.iter().position(|&a| a != 0.0).unwrap_or(act.len());
         let hi = act.iter().rposition(|&a| a != 0.0).map_or(lo, |k| k + 1);
         for (d, w) in self.weights.iter().enumerate() {

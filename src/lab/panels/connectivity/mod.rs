@@ -72,10 +72,8 @@ fn fig8(
     let g = layout::fig8(2 * model.skeleton.dof_count(), pm.kinds.len(), &frame(rect));
     let pm_y = nets.layers.activities(pm_e);
     let recognised = recognised_nodes(nets);
-    let max_w = (0..pm.m1.up.units())
-        .flat_map(|n| pm.m1.up.incoming(n).iter().map(|l| l.weight))
-        .fold(1.0, f64::max);
     let mut links = links_into(&pm.m1.up, g.upper.len());
+    let max_w = links.iter().map(|l| l.weight).fold(1.0, f64::max);
     let total = layout::strongest(&mut links, layout::MOST_LINKS_DRAWN);
     for l in &links {
         let a = (40.0 + 215.0 * (l.weight / max_w)) as u8;
